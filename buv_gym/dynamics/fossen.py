@@ -1,0 +1,205 @@
+"""Fossen's building blocks for a 6-DOF marine craft, compiled with numba.
+
+Each formula is written once, as an ``*_into`` kernel that fills a caller-provided
+array (no allocation, so the integrator can call it on its hot path), plus a thin
+allocating wrapper for use from Python and tests.
+
+Notation (Fossen, *Handbook of Marine Craft Hydrodynamics and Motion Control*):
+
+=========  =====================================================  ==========
+symbol     meaning                                                unit
+=========  =====================================================  ==========
+eta        [x, y, z, phi, theta, psi], NED position, zyx Euler    m, rad
+nu         [u, v, w, p, q, r], body-fixed velocity                m/s, rad/s
+nu_r       nu - nu_c, velocity relative to the water              m/s, rad/s
+M          M_RB + M_A, rigid-body plus added mass                 kg, kg m^2
+C(nu)      Coriolis-centripetal matrix                            kg/s ...
+D(nu)      damping matrix                                         kg/s ...
+g(eta)     restoring forces and moments (left-hand side)          N, N m
+tau        forces and moments from fins and environment           N, N m
+S(a)       skew-symmetric matrix, S(a) b = a x b                  -
+R          body-to-NED rotation, zyx convention                   -
+T          Euler-angle rate matrix, eta_2_dot = T nu_2            -
+W, B       weight and buoyancy                                    N
+r_g, r_b   CG and CB in body axes, from the body origin           m
+=========  =====================================================  ==========
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "coriolis_from_mass",
+    "coriolis_times_nu_into",
+    "euler_rate_zyx",
+    "euler_rate_zyx_into",
+    "restoring",
+    "restoring_into",
+    "rotation_zyx",
+    "rotation_zyx_into",
+    "skew",
+]
+
+
+@njit(cache=True)
+def skew_into(a: np.ndarray, out: np.ndarray) -> None:
+    """Fill ``out`` (3x3) with S(a), so that S(a) b = a x b."""
+    out[0, 0] = 0.0
+    out[0, 1] = -a[2]
+    out[0, 2] = a[1]
+    out[1, 0] = a[2]
+    out[1, 1] = 0.0
+    out[1, 2] = -a[0]
+    out[2, 0] = -a[1]
+    out[2, 1] = a[0]
+    out[2, 2] = 0.0
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """S(a) (3x3) for a 3-vector ``a``."""
+    out = np.empty((3, 3))
+    skew_into(np.asarray(a, dtype=np.float64), out)
+    return out
+
+
+@njit(cache=True)
+def rotation_zyx_into(phi: float, theta: float, psi: float, out: np.ndarray) -> None:
+    """Fill ``out`` (3x3) with R = Rz(psi) Ry(theta) Rx(phi), body to NED."""
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    out[0, 0] = cpsi * cth
+    out[0, 1] = -spsi * cphi + cpsi * sth * sphi
+    out[0, 2] = spsi * sphi + cpsi * cphi * sth
+    out[1, 0] = spsi * cth
+    out[1, 1] = cpsi * cphi + sphi * sth * spsi
+    out[1, 2] = -cpsi * sphi + sth * spsi * cphi
+    out[2, 0] = -sth
+    out[2, 1] = cth * sphi
+    out[2, 2] = cth * cphi
+
+
+def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
+    """Body-to-NED rotation matrix (3x3) for zyx Euler angles in rad."""
+    out = np.empty((3, 3))
+    rotation_zyx_into(float(phi), float(theta), float(psi), out)
+    return out
+
+
+@njit(cache=True)
+def euler_rate_zyx_into(phi: float, theta: float, out: np.ndarray) -> None:
+    """Fill ``out`` (3x3) with T(phi, theta): [phi, theta, psi]_dot = T [p, q, r].
+
+    Singular at theta = +-90 deg; the env terminates long before (trim limit).
+    """
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    cth = math.cos(theta)
+    tth = math.tan(theta)
+    out[0, 0] = 1.0
+    out[0, 1] = sphi * tth
+    out[0, 2] = cphi * tth
+    out[1, 0] = 0.0
+    out[1, 1] = cphi
+    out[1, 2] = -sphi
+    out[2, 0] = 0.0
+    out[2, 1] = sphi / cth
+    out[2, 2] = cphi / cth
+
+
+def euler_rate_zyx(phi: float, theta: float) -> np.ndarray:
+    """Euler-angle rate matrix T (3x3)."""
+    out = np.empty((3, 3))
+    euler_rate_zyx_into(float(phi), float(theta), out)
+    return out
+
+
+@njit(cache=True)
+def coriolis_times_nu_into(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
+    """Fill ``out`` (6) with C(nu) nu, C from the mass matrix M (6x6).
+
+    Fossen's velocity-independent parametrisation
+    C = [[0, -S(a1)], [-S(a1), -S(a2)]] with [a1; a2] = M nu gives
+    C nu = [nu2 x a1; nu1 x a1 + nu2 x a2], computed here without forming C.
+    It is skew-symmetric, so nu^T C(nu) nu = 0 (C does no work).
+    """
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    b0 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    for j in range(6):
+        a0 += M[0, j] * nu[j]
+        a1 += M[1, j] * nu[j]
+        a2 += M[2, j] * nu[j]
+        b0 += M[3, j] * nu[j]
+        b1 += M[4, j] * nu[j]
+        b2 += M[5, j] * nu[j]
+    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    # nu2 x a1
+    out[0] = q * a2 - r * a1
+    out[1] = r * a0 - p * a2
+    out[2] = p * a1 - q * a0
+    # nu1 x a1 + nu2 x a2
+    out[3] = (v * a2 - w * a1) + (q * b2 - r * b1)
+    out[4] = (w * a0 - u * a2) + (r * b0 - p * b2)
+    out[5] = (u * a1 - v * a0) + (p * b1 - q * b0)
+
+
+def coriolis_from_mass(M: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """The 6x6 matrix C(nu) of :func:`coriolis_times_nu_into`, for analysis and tests."""
+    M = np.asarray(M, dtype=np.float64)
+    nu = np.asarray(nu, dtype=np.float64)
+    a = M @ nu
+    s1 = skew(a[:3])
+    s2 = skew(a[3:])
+    C = np.zeros((6, 6))
+    C[:3, 3:] = -s1
+    C[3:, :3] = -s1
+    C[3:, 3:] = -s2
+    return C
+
+
+@njit(cache=True)
+def restoring_into(
+    W: float,
+    B: float,
+    phi: float,
+    theta: float,
+    r_g: np.ndarray,
+    r_b: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Fill ``out`` (6) with g(eta), as it stands on the left of M nu_dot + ... + g = tau.
+
+    W, B in N; r_g, r_b (3) in m from the body origin; angles in rad.
+    """
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    out[0] = (W - B) * sth
+    out[1] = -(W - B) * cth * sphi
+    out[2] = -(W - B) * cth * cphi
+    out[3] = -(r_g[1] * W - r_b[1] * B) * cth * cphi + (r_g[2] * W - r_b[2] * B) * cth * sphi
+    out[4] = (r_g[2] * W - r_b[2] * B) * sth + (r_g[0] * W - r_b[0] * B) * cth * cphi
+    out[5] = -(r_g[0] * W - r_b[0] * B) * cth * sphi - (r_g[1] * W - r_b[1] * B) * sth
+
+
+def restoring(
+    W: float, B: float, phi: float, theta: float, r_g: np.ndarray, r_b: np.ndarray
+) -> np.ndarray:
+    """Restoring vector g(eta) (6) for weight W, buoyancy B and CG/CB positions."""
+    out = np.empty(6)
+    restoring_into(
+        float(W),
+        float(B),
+        float(phi),
+        float(theta),
+        np.asarray(r_g, dtype=np.float64),
+        np.asarray(r_b, dtype=np.float64),
+        out,
+    )
+    return out

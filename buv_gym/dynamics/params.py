@@ -1,0 +1,286 @@
+"""ABPP2-like vehicle parameters and the matrices derived from them.
+
+ABPP2's mass, dimensions, inertia, fin geometry and thrust curves are not published
+(Szymak & Praczyk give the model's structure only). Every value below is chosen to be
+physically plausible for a 1.6 m torpedo-shaped fish-like vehicle and states its basis.
+All quantities are SI: m, kg, N, s, rad.
+
+The body origin is the centre of gravity (CG), as in the paper. The centre of
+buoyancy (CB) lies on the hull axis, ``cb_above_cg`` above the CG.
+
+:class:`VehicleParams` is the frozen, user-facing parameter set; :class:`VehicleModel`
+holds what is derived from it once (mass matrices, damping, fin positions, thrust
+tables), so that nothing is recomputed per step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from buv_gym.dynamics.thrust import ThrustTable, load_thrust_table
+
+GRAVITY = 9.81  # m/s^2
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+SIDE_FIN_TABLE = DATA_DIR / "side_fin_thrust.csv"
+TAIL_FIN_TABLE = DATA_DIR / "tail_fin_thrust.csv"
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Physical parameters of the ABPP2-like vehicle (SI units; basis per field).
+
+    Hull and mass
+        length: 1.6 m, hull length; REMUS 100 class (Prestero 2001: 1.33-1.6 m).
+        diameter: 0.19 m, hull diameter; REMUS 100 (0.19 m).
+        mass: 30.0 kg, dry mass incl. entrained water; REMUS 100 is 30.5 kg.
+        buoyancy_margin: 10.0 N, B - W > 0 (3.4 % of W; Prestero's REMUS: 2.3 %).
+            The paper's vehicle "has a little positive buoyancy"; a rough heave
+            balance puts the margin at order 10 N.
+        cb_above_cg: 0.035 m, metacentric height BG. Low-slung batteries; REMUS
+            has 0.02 m. Sets the pitch stiffness B * BG = 10.7 N m/rad.
+        rho: 1025 kg/m^3, sea water.
+    Inertia (about the CG)
+        ixx, iyy, izz: solid prolate spheroid with the hull's semi-axes,
+            I_xx = 2/5 m b^2, I_yy = I_zz = m (a^2 + b^2) / 5, mass-concentration
+            factors ``inertia_factor_*`` applied (batteries near the middle).
+    Added mass
+        Lamb's k-factors of a prolate spheroid with the hull's semi-axes
+        (``A11 = k1 rho V``, ``A22 = A33 = k2 rho V``, ``A55 = A66 = k' I_fluid``), plus
+        the side fins as flat plates (``pi/4 rho c^2 s`` normal to each plate) and a
+        small roll term for the fins, since a spheroid has none.
+    Damping (positive coefficients, D on the left-hand side)
+        quadratic: cross-flow drag ``1/2 rho Cd A`` with ``cd_axial`` on the frontal
+            area and ``cd_cross`` on the plan area; pitch/yaw by strip integration of the
+            cross-flow drag along the spheroid.
+        linear: low-speed viscous terms (laminar skin friction and fin wake), of the
+            order that makes the heave time constant a few seconds; see the field
+            docstrings.
+    Side fins (eqs. 12-16)
+        r3: 0.07 m, side-fin pivots ahead of the CG (fin module forward of the
+            batteries, DESIGN.md); sets how strongly fin work pitches the vehicle.
+        r4: 0.13 m, pivot distance from the hull axis (hull radius + fin root).
+        fin_area: 0.015 m^2 per side fin (0.15 m x 0.10 m membrane).
+        fin_plate_cd: 1.2, drag coefficient of the fin plate facing the flow
+            (the paper's X_d "fin as a brake"; flat plate normal to flow ~1.2).
+    Tail (eqs. 9-11)
+        r1: 0.55 m, CG to tail-module pivot; r2: 0.25 m pivot to tail-fin rotation
+        centre; r5 = r1 + r2 with a straight tail module (lambda = 0).
+    """
+
+    length: float = 1.6
+    diameter: float = 0.19
+    mass: float = 30.0
+    buoyancy_margin: float = 10.0
+    cb_above_cg: float = 0.035
+    rho: float = 1025.0
+    inertia_factor_roll: float = 1.0
+    inertia_factor_pitch: float = 0.8
+    # quadratic drag coefficients (dimensionless)
+    cd_axial: float = 0.25
+    cd_cross: float = 1.1
+    cd_roll: float = 0.05
+    # linear damping [kg/s, kg/s, kg/s, N m s, N m s, N m s]
+    linear_damping: tuple[float, float, float, float, float, float] = (
+        2.0,
+        8.0,
+        8.0,
+        0.5,
+        2.0,
+        2.0,
+    )
+    # side fins
+    r3: float = 0.07
+    r4: float = 0.13
+    fin_height: float = 0.0
+    fin_area: float = 0.015
+    fin_chord: float = 0.10
+    fin_plate_cd: float = 1.2
+    # tail
+    r1: float = 0.55
+    r2: float = 0.25
+    # thrust tables (CSV, frequency Hz -> mean thrust N)
+    side_fin_table: str = field(default=str(SIDE_FIN_TABLE))
+    tail_fin_table: str = field(default=str(TAIL_FIN_TABLE))
+
+    def __post_init__(self) -> None:
+        positive = (
+            "length",
+            "diameter",
+            "mass",
+            "rho",
+            "inertia_factor_roll",
+            "inertia_factor_pitch",
+            "fin_area",
+            "fin_chord",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"VehicleParams.{name} must be a finite number > 0, got {value!r}")
+        non_negative = ("cb_above_cg", "cd_axial", "cd_cross", "cd_roll", "r1", "r2", "r4", "fin_plate_cd")
+        for name in non_negative:
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"VehicleParams.{name} must be a finite number >= 0, got {value!r}")
+        for name in ("buoyancy_margin", "r3", "fin_height"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise ValueError(f"VehicleParams.{name} must be a finite number, got {value!r}")
+        if len(self.linear_damping) != 6 or any(
+            not math.isfinite(d) or d < 0 for d in self.linear_damping
+        ):
+            raise ValueError(
+                f"VehicleParams.linear_damping must be 6 finite numbers >= 0, got {self.linear_damping!r}"
+            )
+        if self.diameter >= self.length:
+            raise ValueError("VehicleParams.diameter must be smaller than length (a slender hull)")
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
+
+
+def _spheroid_added_mass(a: float, b: float, rho: float) -> tuple[float, float, float, float]:
+    """Lamb's k-factors for a prolate spheroid (semi-axes a > b): (A11, A22, A55, V).
+
+    Imlay (1961) closed forms with eccentricity e = sqrt(1 - (b/a)^2).
+    """
+    e = math.sqrt(1.0 - (b / a) ** 2)
+    L = math.log((1 + e) / (1 - e))
+    alpha0 = 2 * (1 - e**2) / e**3 * (0.5 * L - e)
+    beta0 = 1 / e**2 - (1 - e**2) / (2 * e**3) * L
+    k1 = alpha0 / (2 - alpha0)
+    k2 = beta0 / (2 - beta0)
+    k_rot = e**4 * (beta0 - alpha0) / ((2 - e**2) * (2 * e**2 - (2 - e**2) * (beta0 - alpha0)))
+    V = 4.0 / 3.0 * math.pi * a * b**2
+    m_f = rho * V
+    I_f = m_f * (a**2 + b**2) / 5.0
+    return k1 * m_f, k2 * m_f, k_rot * I_f, V
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """Matrices and constants derived once from :class:`VehicleParams`.
+
+    Attributes (SI): ``M_RB``, ``M_A``, ``M`` and ``M_inv`` (6x6), ``d_lin`` and
+    ``d_quad`` (6, diagonal damping), ``r_g`` and ``r_b`` (3), ``weight`` and
+    ``buoyancy`` (N), ``hull_radius`` (m), the side-fin pivots ``r_fin_left`` and
+    ``r_fin_right`` (3), the tail-fin point ``r_tail`` (3) and the two thrust tables.
+    """
+
+    params: VehicleParams
+    M_RB: np.ndarray
+    M_A: np.ndarray
+    M: np.ndarray
+    M_inv: np.ndarray
+    d_lin: np.ndarray
+    d_quad: np.ndarray
+    r_g: np.ndarray
+    r_b: np.ndarray
+    weight: float
+    buoyancy: float
+    hull_radius: float
+    r_fin_left: np.ndarray
+    r_fin_right: np.ndarray
+    r_tail: np.ndarray
+    side_thrust: ThrustTable
+    tail_thrust: ThrustTable
+
+    @classmethod
+    def from_params(cls, p: VehicleParams) -> VehicleModel:
+        W = p.mass * GRAVITY
+        B = W + p.buoyancy_margin
+        a = p.length / 2
+        # The hull's displaced volume is B / (rho g); its radius is set by that volume
+        # for a spheroid of the given length, so geometry and buoyancy agree.
+        volume = B / (p.rho * GRAVITY)
+        b = math.sqrt(volume / (4.0 / 3.0 * math.pi * a))
+        if abs(2 * b - p.diameter) > 0.25 * p.diameter:
+            raise ValueError(
+                f"buoyancy {B:.1f} N implies a hull diameter of {2 * b:.3f} m, "
+                f"far from VehicleParams.diameter = {p.diameter} m: mass, margin and size disagree"
+            )
+        A11, A22, A55, _ = _spheroid_added_mass(a, b, p.rho)
+        # Side fins: flat plates, added mass pi/4 rho c^2 s normal to the plate.
+        # At the neutral angle of 90 deg the plate normal is x, so it adds to surge.
+        fin_span = p.fin_area / p.fin_chord
+        A_fin_plate = 2 * (math.pi / 4) * p.rho * p.fin_chord**2 * fin_span
+        A44 = A_fin_plate * p.r4**2 * 0.5  # fins sweeping in roll, half-effective
+        A_diag = np.array([A11 + A_fin_plate, A22, A22, A44, A55, A55])
+        M_A = np.diag(A_diag)
+        # Added mass acts at the hull centroid (CB); move it to the CG origin with
+        # H(r)^T M_A H(r), r = CB position from CG.
+        r_b = np.array([0.0, 0.0, -p.cb_above_cg])
+        M_A = _transform_mass(M_A, r_b)
+
+        ixx = p.inertia_factor_roll * 0.4 * p.mass * b**2
+        iyy = p.inertia_factor_pitch * p.mass * (a**2 + b**2) / 5.0
+        M_RB = np.diag([p.mass, p.mass, p.mass, ixx, iyy, iyy])
+        M = M_RB + M_A
+        M_inv = np.linalg.inv(M)
+
+        half_rho = 0.5 * p.rho
+        frontal = math.pi * b**2
+        plan = math.pi * a * b
+        # Pitch/yaw quadratic drag: strip integral of 1/2 rho Cd (2 b(x)) |q x|^2 x dx.
+        xs = np.linspace(-a, a, 401)
+        width = 2 * b * np.sqrt(np.clip(1 - (xs / a) ** 2, 0.0, None))
+        m_qq = half_rho * p.cd_cross * float(np.trapezoid(width * np.abs(xs) ** 3, xs))
+        k_pp = half_rho * p.cd_roll * 2 * p.fin_area * p.r4**3
+        d_quad = np.array(
+            [
+                half_rho * p.cd_axial * frontal,
+                half_rho * p.cd_cross * plan,
+                half_rho * p.cd_cross * plan,
+                k_pp,
+                m_qq,
+                m_qq,
+            ]
+        )
+        d_lin = np.array(p.linear_damping, dtype=np.float64)
+
+        z_fin = -p.cb_above_cg + p.fin_height
+        r_fin_left = np.array([p.r3, -p.r4, z_fin])
+        r_fin_right = np.array([p.r3, p.r4, z_fin])
+        r_tail = np.array([-(p.r1 + p.r2), 0.0, -p.cb_above_cg])
+        return cls(
+            params=p,
+            M_RB=M_RB,
+            M_A=M_A,
+            M=M,
+            M_inv=M_inv,
+            d_lin=d_lin,
+            d_quad=d_quad,
+            r_g=np.zeros(3),
+            r_b=r_b,
+            weight=W,
+            buoyancy=B,
+            hull_radius=b,
+            r_fin_left=r_fin_left,
+            r_fin_right=r_fin_right,
+            r_tail=r_tail,
+            side_thrust=load_thrust_table(p.side_fin_table),
+            tail_thrust=load_thrust_table(p.tail_fin_table),
+        )
+
+    def heave_terminal_speed(self, net_force: float) -> float:
+        """Steady heave speed (m/s, >= 0) under a net vertical force (N) with fins off.
+
+        Solves d_quad w^2 + d_lin w = F for the hull in pure heave.
+        """
+        a, b, c = self.d_quad[2], self.d_lin[2], -abs(net_force)
+        if a == 0:
+            return abs(net_force) / b if b > 0 else math.inf
+        return (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+
+def _transform_mass(M: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """System transformation H(r)^T M H(r): a mass matrix given at point r, seen from the origin."""
+    H = np.eye(6)
+    S = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    H[:3, 3:] = S.T
+    return H.T @ M @ H

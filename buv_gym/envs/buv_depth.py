@@ -1,0 +1,208 @@
+"""``BUVDepth-v0``: depth control of a fish-like vehicle without a swim bladder."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from buv_gym.envs.config import TaskConfig
+from buv_gym.envs.task import TERMINATION_REASONS, DepthTask
+
+RENDER_FPS = 18
+
+
+class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Hold or change the depth of ABPP2, a biomimetic vehicle that has no swim bladder.
+
+    ## Description
+
+    The vehicle (Szymak & Praczyk, "Depth stabilization of biomimetic underwater
+    vehicle without swim bladder") is slightly positively buoyant: left alone it
+    floats at the surface. It goes down, and stays down, only by oscillating its two
+    side fins, whose thrust points down. The agent picks the side-fin oscillation
+    frequency every 1/18 s. The fins' neutral angle follows the vehicle's trim in
+    2 deg steps so that their thrust stays vertical (the paper's low-level rule,
+    ``trim_compensation=False`` switches it off). Physics: a 6-DOF Fossen model with
+    rigid-body and added-mass Coriolis, quadratic and linear damping, restoring
+    forces with a free surface, fin thrust that ripples at twice the fin frequency
+    and a Gauss-Markov sea current, integrated with RK4 (``buv_gym.dynamics``).
+    Depth is positive down (NED); the surface is depth 0.
+
+    ## Action Space
+
+    ``Box(-1, 1, (1,), float32)``; with ``independent_fins=True`` ``Box(-1, 1, (2,))``.
+    An action ``a`` sets the side-fin frequency ``f = 3 Hz * (a + 1) / 2``. Finite
+    actions outside [-1, 1] are clipped; NaN, inf or a wrong shape raise ValueError.
+
+    | index | meaning                                      | min | max | unit   |
+    |-------|----------------------------------------------|-----|-----|--------|
+    | 0     | both side fins' frequency (left fin if independent) | -1 (0 Hz) | 1 (3 Hz) | scaled |
+    | 1     | right fin's frequency (``independent_fins`` only)   | -1 (0 Hz) | 1 (3 Hz) | scaled |
+
+    ## Observation Space
+
+    ``Box(low, high, (10,), float32)``, clipped to these finite bounds
+    (``D = max_depth``):
+
+    | index | name                 | meaning                                    | min   | max   | unit  |
+    |-------|----------------------|--------------------------------------------|-------|-------|-------|
+    | 0     | depth                | measured depth of the CG (sensor noise)    | -1    | D + 1 | m     |
+    | 1     | depth_error          | setpoint - measured depth (> 0: go deeper) | -D-1  | D + 1 | m     |
+    | 2     | setpoint             | desired depth                              | 0     | D     | m     |
+    | 3     | depth_rate           | vertical speed in NED (> 0: descending)    | -3    | 3     | m/s   |
+    | 4     | trim                 | measured pitch angle theta (> 0: bow up)   | -pi/2 | pi/2  | rad   |
+    | 5     | pitch_rate           | q                                          | -3    | 3     | rad/s |
+    | 6     | surge_speed          | u                                          | -3    | 3     | m/s   |
+    | 7     | fin_frequency_left   | frequency applied in the last step         | 0     | 3     | Hz    |
+    | 8     | fin_frequency_right  | frequency applied in the last step         | 0     | 3     | Hz    |
+    | 9     | depth_error_integral | integral of depth_error over the episode   | -I    | I     | m s   |
+
+    The error integral (clipped to ``I = integral_limit``) lets a memoryless policy
+    remove steady-state error when the buoyancy margin, the thrust or the current is
+    unknown: at equilibrium the fin force must balance an unknown offset, which only
+    an integral state (or a history) can supply.
+
+    ## Rewards
+
+    ``reward = reward_tracking + reward_effort + reward_smoothness + reward_termination``
+    (each term in ``info``), with ``e`` the true depth error in m and ``f`` in Hz:
+
+    * ``reward_tracking = w_track * (1 - min(|e|, depth_error_scale) / depth_error_scale)``, in [0, w_track]
+    * ``reward_effort = -w_effort * mean_fins((f / 3)^2)``
+    * ``reward_smoothness = -w_smooth * mean_fins(|f - f_prev|) / 3``
+    * ``reward_termination = -termination_penalty`` on the step that terminates, else 0
+
+    The tracking term is non-negative so that ending an episode early never pays.
+
+    ## Starting State
+
+    At rest, level, floating at the surface (the CG at the floating equilibrium,
+    about 0.12 m deep), fins still. ``init_noise`` adds uniform perturbations of
+    that size to heave speed (m/s), trim (rad) and pitch rate (rad/s).
+
+    ## Episode End
+
+    * termination: depth beyond ``max_depth`` (the envelope), ``|trim| > max_trim_deg``,
+      or a non-finite state (``info["nonfinite"] = True``; the last finite
+      observation is returned). ``info["termination_reason"]`` names the cause.
+    * truncation: ``max_episode_steps`` (1080 steps = 60 s), by the TimeLimit wrapper.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym, buv_gym
+    env = gym.make("BUVDepth-v0", scenario="random_steps", current_speed=None)
+    ```
+
+    | argument | default | meaning |
+    |---|---|---|
+    | scenario | "paper" | setpoint schedule: "paper" (2 m, then 1 m at 30 s), "random_steps" (new depth in ``depth_range`` every ``step_interval``), "constant" (``target_depth``) |
+    | target_depth | 2.0 | m, the "constant" scenario's depth |
+    | setpoints | None | explicit schedule [(time s, depth m), ...] starting at 0; overrides ``scenario`` |
+    | depth_range | (1.0, 5.0) | m, range of random setpoints |
+    | step_interval | 30.0 | s, time between random setpoints |
+    | episode_duration | 60.0 | s, span the random schedule covers |
+    | independent_fins | False | one action per side fin |
+    | trim_compensation | True | neutral angle follows the trim (False: the paper's "notC") |
+    | neutral_angle_step_deg | 2.0 | deg, quantisation of the neutral angle (0: none) |
+    | fin_ripple | True | instantaneous fin thrust (False: cycle-averaged) |
+    | current_speed | 0.0 | m/s, mean horizontal current, <= 0.5; None draws it in [0, 0.5] per episode |
+    | current_direction | None | rad, direction the current flows to (NED); None draws it per episode |
+    | current_vertical | 0.0 | m/s, vertical current drawn in [-v, v] per episode |
+    | current_gm_mu | 0.01 | 1/s, Gauss-Markov time constant of the speed |
+    | current_gm_sigma | 0.005 | m/s/sqrt(s), Gauss-Markov noise intensity |
+    | buoyancy_margin_range | None | N, domain randomisation of B - W (nominal 10 N) |
+    | thrust_scale_range | None | factor on fin thrust, randomised per episode |
+    | added_mass_scale_range | None | factor on the added-mass matrix, per episode |
+    | depth_noise_std | 0.0 | m, depth sensor noise |
+    | trim_noise_std | 0.0 | rad, trim sensor noise |
+    | init_noise | 0.0 | size of the initial-state perturbation |
+    | w_track, w_effort, w_smooth | 1.0, 0.02, 0.05 | reward weights |
+    | depth_error_scale | 5.0 | m, error at which tracking reward reaches 0 |
+    | termination_penalty | 10.0 | reward lost on termination |
+    | max_depth | 10.0 | m, depth envelope |
+    | max_trim_deg | 45.0 | deg, trim limit |
+    | integral_limit | 20.0 | m s, clip of the error integral |
+    | dt | 1/18 | s, control period |
+    | n_substeps | 2 | RK4 substeps per control period |
+    | tail_fin_frequency, tail_fin_angle | 0.0, 0.0 | Hz, rad: the tail fin (off) |
+    | vehicle | VehicleParams() | vehicle parameters, or a dict of overrides |
+    | render_mode | None | "rgb_array" or "human" |
+
+    ``reset(options=...)`` accepts ``scenario``, ``setpoints``, ``target_depth``,
+    ``current_speed`` and ``current_direction`` for one episode.
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        self.config = TaskConfig.from_kwargs(**kwargs)
+        self.render_mode = render_mode
+        self.task = DepthTask(self.config, 1)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.task.act_dim,), dtype=np.float32)
+        self.observation_space = spaces.Box(self.task.obs_low, self.task.obs_high, dtype=np.float32)
+        self._renderer: Any = None
+        self._history: dict[str, list[float]] = {}
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.task.rngs[0] = self.np_random
+        self.task.reset_envs([0], options)
+        if self.render_mode is not None:
+            self._history = {k: [] for k in ("time", "depth", "setpoint", "freq", "x", "trim")}
+            self._record()
+        return self.task.obs[0].astype(np.float32), self._info()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = self.task.check_action(action)
+        self.task.step(a)
+        task = self.task
+        reward = float(task.terms[0].sum())
+        terminated = bool(task.term[0] != 0)
+        if self.render_mode is not None:
+            self._record()
+            if self.render_mode == "human":
+                self.render()
+        return task.obs[0].astype(np.float32), reward, terminated, False, self._info()
+
+    def _info(self) -> dict[str, Any]:
+        info: dict[str, Any] = {k: v[0].item() for k, v in self.task.info_arrays().items()}
+        info["termination_reason"] = TERMINATION_REASONS[int(self.task.term[0])]
+        return info
+
+    def _record(self) -> None:
+        s = self.task.sim.state[0]
+        h = self._history
+        h["time"].append(float(self.task.t[0]))
+        h["depth"].append(float(s[2]))
+        h["setpoint"].append(float(self.task.obs[0, 2]))
+        h["freq"].append(float(self.task.freq[0, 0]))
+        h["x"].append(float(s[0]))
+        h["trim"].append(float(s[4]))
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        from buv_gym.envs.render import DepthRenderer
+
+        if self._renderer is None:
+            self._renderer = DepthRenderer(self.render_mode, self.task.sim.model)
+        return self._renderer.draw(self._history)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+

@@ -1,0 +1,123 @@
+"""Native vector version of ``BUVDepth-v0``: N vehicles in one compiled step.
+
+``gym.make_vec("BUVDepth-v0", num_envs=N, vectorization_mode="vector_entry_point")``.
+It runs the same :class:`~buv_gym.envs.task.DepthTask` as the single env, so sub-env
+``i`` seeded with ``seed + i`` gives exactly the trajectory of a single env seeded
+with ``seed + i``. Autoreset is Gymnasium's NEXT_STEP mode: the step after an
+episode ends resets that sub-env (its action is ignored, reward 0).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from buv_gym.envs.buv_depth import BUVDepthEnv
+from buv_gym.envs.config import TaskConfig
+from buv_gym.envs.task import TERMINATION_REASONS, DepthTask
+
+from buv_gym import MAX_EPISODE_STEPS as DEFAULT_MAX_EPISODE_STEPS
+
+
+class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
+    """N independent ``BUVDepth-v0`` episodes stepped together (see :class:`BUVDepthEnv`).
+
+    Arguments are those of :class:`BUVDepthEnv`, plus ``num_envs`` and
+    ``max_episode_steps`` (truncation, default 1080 = 60 s). ``infos`` holds the
+    same physical quantities as the single env's ``info``, as arrays of length N
+    (with Gymnasium's ``_name`` masks), and ``termination_reason`` as an object array.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int) or max_episode_steps < 1
+        ):
+            raise ValueError(f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}")
+        if render_mode is not None:
+            raise ValueError("the native vector env does not render; render a single BUVDepth-v0 env instead")
+        self.config = TaskConfig.from_kwargs(**kwargs)
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = max_episode_steps
+        self.render_mode = None
+        self.task = DepthTask(self.config, self.num_envs)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(self.task.act_dim,), dtype=np.float32)
+        self.single_observation_space = spaces.Box(self.task.obs_low, self.task.obs_high, dtype=np.float32)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._truncated = np.zeros(self.num_envs, dtype=bool)
+        self._np_random_seed: int | None = None
+        self._np_random: np.random.Generator | None = None
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset all sub-envs; ``seed`` int seeds sub-env i with ``seed + i``."""
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"reset got {len(seeds)} seeds for {self.num_envs} sub-envs")
+            for i, s in enumerate(seeds):
+                if s is not None:
+                    self.task.rngs[i], _ = seeding.np_random(s)
+            self._np_random_seed = seeds[0]
+        self.task.reset_envs(np.arange(self.num_envs), options)
+        self._elapsed[:] = 0
+        self._autoreset[:] = False
+        return self.task.obs.astype(np.float32), self._infos()
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        task = self.task
+        a = task.check_action(actions)
+        done_before = np.flatnonzero(self._autoreset)
+        task.step(a, None if done_before.size == 0 else ~self._autoreset)
+        self._elapsed += 1
+        rewards = task.terms.sum(axis=1)
+        terminations = task.term != 0
+        if self.max_episode_steps is not None:
+            truncations = (self._elapsed >= self.max_episode_steps) & ~terminations
+        else:
+            truncations = np.zeros(self.num_envs, dtype=bool)
+        if done_before.size:
+            # NEXT_STEP autoreset: these sub-envs ended last step; start them afresh
+            task.reset_envs(done_before)
+            self._elapsed[done_before] = 0
+            rewards[done_before] = 0.0
+            terminations[done_before] = False
+            truncations[done_before] = False
+        self._autoreset = terminations | truncations
+        return task.obs.astype(np.float32), rewards, terminations, truncations, self._infos()
+
+    def _infos(self) -> dict[str, Any]:
+        infos: dict[str, Any] = {}
+        mask = np.ones(self.num_envs, dtype=bool)
+        for k, v in self.task.info_arrays().items():
+            infos[k] = v
+            infos[f"_{k}"] = mask
+        infos["termination_reason"] = np.array([TERMINATION_REASONS[int(c)] for c in self.task.term], dtype=object)
+        infos["_termination_reason"] = mask
+        return infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        pass
+
+
+__all__ = ["BUVDepthEnv", "BUVDepthVectorEnv"]

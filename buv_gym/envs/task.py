@@ -1,0 +1,438 @@
+"""The depth-control task, batch-first: N vehicles, their setpoints, currents, rewards.
+
+Both ``BUVDepthEnv`` (N = 1) and ``BUVDepthVectorEnv`` (N) drive a :class:`DepthTask`,
+so they share every line of task logic as well as the physics kernel. One control
+step of all N vehicles is one call of the compiled :func:`task_step`.
+
+Randomness: vehicle ``i`` draws everything (initial perturbation, random setpoints,
+current, domain randomisation, sensor and current noise) from its own generator
+``rngs[i]``, in a fixed order, so a vector env whose sub-env ``i`` is seeded with
+``seed + i`` reproduces N single envs exactly. Per-step noise is drawn in blocks of
+``NOISE_BLOCK`` rows of standard normals, refilled at reset and when used up.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from buv_gym.dynamics import kernel as K
+from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
+from buv_gym.envs.config import (
+    CURRENT_SPEED_BOUND,
+    MAX_SETPOINTS,
+    TaskConfig,
+    _finite,
+    validate_setpoints,
+)
+
+NOISE_BLOCK = 256
+N_NOISE = 3  # per step: current speed, depth sensor, trim sensor
+
+# observation layout
+OBS_NAMES = (
+    "depth",
+    "depth_error",
+    "setpoint",
+    "depth_rate",
+    "trim",
+    "pitch_rate",
+    "surge_speed",
+    "fin_frequency_left",
+    "fin_frequency_right",
+    "depth_error_integral",
+)
+OBS_DIM = len(OBS_NAMES)
+REWARD_TERMS = ("reward_tracking", "reward_effort", "reward_smoothness", "reward_termination")
+TERMINATION_REASONS = ("", "depth_envelope", "trim_limit", "nonfinite_state")
+
+# packed config layout for the compiled step
+C_COMP, C_QSTEP, C_MU, C_SIGMA, C_VMAX, C_DNOISE, C_TNOISE = 0, 1, 2, 3, 4, 5, 6
+C_WTRACK, C_WEFF, C_WSMOOTH, C_ESCALE, C_TPEN, C_MAXDEPTH, C_MAXTRIM = 7, 8, 9, 10, 11, 12, 13
+C_ILIM, C_FMAX, C_INDEP = 14, 15, 16
+N_CFG = 17
+
+
+def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Finite (low, high) float32 bounds of the observation, in the units of OBS_NAMES."""
+    d = cfg.max_depth
+    low = [-1.0, -(d + 1.0), 0.0, -3.0, -math.pi / 2, -3.0, -3.0, 0.0, 0.0, -cfg.integral_limit]
+    high = [d + 1.0, d + 1.0, d, 3.0, math.pi / 2, 3.0, 3.0, MAX_FIN_FREQUENCY, MAX_FIN_FREQUENCY,
+            cfg.integral_limit]  # fmt: skip
+    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+
+
+@njit(cache=True)
+def _setpoint(t: float, times: np.ndarray, depths: np.ndarray, count: int) -> float:
+    sp = depths[0]
+    for k in range(1, count):
+        if t + 1e-9 >= times[k]:
+            sp = depths[k]
+    return sp
+
+
+@njit(cache=True)
+def _observe(
+    e: int,
+    state: np.ndarray,
+    t: np.ndarray,
+    sp_times: np.ndarray,
+    sp_depths: np.ndarray,
+    sp_count: np.ndarray,
+    integral: np.ndarray,
+    freq: np.ndarray,
+    meas: np.ndarray,
+    obs: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> None:
+    x = state[e]
+    sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
+    # depth rate in NED: third row of R times the body velocity
+    cphi, sphi = math.cos(x[3]), math.sin(x[3])
+    cth, sth = math.cos(x[4]), math.sin(x[4])
+    zdot = -sth * x[6] + cth * sphi * x[7] + cth * cphi * x[8]
+    vals = (
+        meas[e, 0],
+        sp - meas[e, 0],
+        sp,
+        zdot,
+        meas[e, 1],
+        x[10],
+        x[6],
+        freq[e, 0],
+        freq[e, 1],
+        integral[e],
+    )
+    for i in range(10):
+        v = vals[i]
+        obs[e, i] = min(max(v, low[i]), high[i])
+
+
+@njit(cache=True)
+def observe_batch(
+    idx: np.ndarray,
+    state: np.ndarray,
+    t: np.ndarray,
+    sp_times: np.ndarray,
+    sp_depths: np.ndarray,
+    sp_count: np.ndarray,
+    integral: np.ndarray,
+    freq: np.ndarray,
+    meas: np.ndarray,
+    noise: np.ndarray,
+    noise_idx: np.ndarray,
+    cfg: np.ndarray,
+    obs: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> None:
+    """Observation of the (just reset) vehicles ``idx``; draws one row of sensor noise."""
+    for e in idx:
+        row = noise[e, noise_idx[e]]
+        noise_idx[e] += 1
+        meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
+        meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
+        _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
+
+
+@njit(cache=True)
+def task_step(
+    active: np.ndarray,
+    action: np.ndarray,
+    state: np.ndarray,
+    phase: np.ndarray,
+    freq: np.ndarray,
+    delta: np.ndarray,
+    fin_z: np.ndarray,
+    t: np.ndarray,
+    sp_times: np.ndarray,
+    sp_depths: np.ndarray,
+    sp_count: np.ndarray,
+    integral: np.ndarray,
+    cur_speed: np.ndarray,
+    cur_mean: np.ndarray,
+    cur_dir: np.ndarray,
+    cur_vert: np.ndarray,
+    vc: np.ndarray,
+    noise: np.ndarray,
+    noise_idx: np.ndarray,
+    cfg: np.ndarray,
+    obs: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    meas: np.ndarray,
+    terms: np.ndarray,
+    term: np.ndarray,
+    tail: np.ndarray,
+    envp: np.ndarray,
+    M_RB: np.ndarray,
+    M_A: np.ndarray,
+    M_inv: np.ndarray,
+    p: np.ndarray,
+    f_grid: np.ndarray,
+    t_grid: np.ndarray,
+    dt: float,
+    n_sub: int,
+) -> None:
+    """One control step of every ``active`` vehicle: actuation, physics, current, sensors, reward."""
+    scratch = np.empty((8, 12))
+    R = np.empty((3, 3))
+    work = np.empty((5, 6))
+    fmax = cfg[C_FMAX]
+    sqdt = math.sqrt(dt)
+    for e in range(state.shape[0]):
+        if not active[e]:
+            continue
+        # actuation: action in [-1, 1] -> 0..fmax Hz; neutral angle from the trim
+        f0 = 0.5 * (action[e, 0] + 1.0) * fmax
+        f1 = 0.5 * (action[e, 1] + 1.0) * fmax if cfg[C_INDEP] != 0.0 else f0
+        df0 = abs(f0 - freq[e, 0])
+        df1 = abs(f1 - freq[e, 1])
+        freq[e, 0] = f0
+        freq[e, 1] = f1
+        d = K.trim_compensated_angle(state[e, 4], cfg[C_COMP] != 0.0, cfg[C_QSTEP])
+        delta[e, 0] = d
+        delta[e, 1] = d
+        V = cur_speed[e]
+        vc[e, 0] = V * cur_dir[e, 0]
+        vc[e, 1] = V * cur_dir[e, 1]
+        vc[e, 2] = cur_vert[e]
+        fin_z[e] = K.integrate_one(
+            state[e], phase[e], freq[e], delta[e], tail, vc[e], envp[e], M_RB, M_A[e], M_inv[e],
+            p, f_grid, t_grid, dt, n_sub, scratch, R, work,
+        )  # fmt: skip
+        t[e] += dt
+        row = noise[e, noise_idx[e]]
+        noise_idx[e] += 1
+        # first-order Gauss-Markov current speed around its episode mean, bounded
+        V = V - dt * cfg[C_MU] * (V - cur_mean[e]) + cfg[C_SIGMA] * sqdt * row[0]
+        cur_speed[e] = min(max(V, 0.0), cfg[C_VMAX])
+
+        finite = True
+        for i in range(12):
+            if not math.isfinite(state[e, i]):
+                finite = False
+        terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((f0 / fmax) ** 2 + (f1 / fmax) ** 2)
+        terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
+        if not finite:
+            # keep the last finite observation; the episode ends here
+            term[e] = 3
+            terms[e, 0] = 0.0
+            terms[e, 3] = -cfg[C_TPEN]
+            continue
+        meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
+        meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
+        sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
+        err_meas = sp - meas[e, 0]
+        lim = cfg[C_ILIM]
+        integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
+        _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
+        err = abs(sp - state[e, 2])
+        scale = cfg[C_ESCALE]
+        terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
+        if state[e, 2] > cfg[C_MAXDEPTH]:
+            term[e] = 1
+        elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
+            term[e] = 2
+        else:
+            term[e] = 0
+        terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
+
+
+class DepthTask:
+    """N depth-control episodes on one :class:`Simulator`; all arrays are (N, ...)."""
+
+    def __init__(self, cfg: TaskConfig, n: int) -> None:
+        self.cfg = cfg
+        self.n = n
+        self.sim = Simulator(
+            cfg.vehicle, n=n, dt=cfg.dt, n_substeps=cfg.n_substeps, fin_ripple=cfg.fin_ripple
+        )
+        self.sim.set_tail(cfg.tail_fin_frequency, cfg.tail_fin_angle)
+        self.float_depth = self.sim.float_depth()
+        self.act_dim = 2 if cfg.independent_fins else 1
+        self.obs_low, self.obs_high = observation_bounds(cfg)
+        self._low64 = self.obs_low.astype(np.float64)
+        self._high64 = self.obs_high.astype(np.float64)
+        self.packed = np.zeros(N_CFG)
+        c = self.packed
+        c[C_COMP] = 1.0 if cfg.trim_compensation else 0.0
+        c[C_QSTEP] = math.radians(cfg.neutral_angle_step_deg)
+        c[C_MU], c[C_SIGMA], c[C_VMAX] = cfg.current_gm_mu, cfg.current_gm_sigma, CURRENT_SPEED_BOUND
+        c[C_DNOISE], c[C_TNOISE] = cfg.depth_noise_std, cfg.trim_noise_std
+        c[C_WTRACK], c[C_WEFF], c[C_WSMOOTH] = cfg.w_track, cfg.w_effort, cfg.w_smooth
+        c[C_ESCALE], c[C_TPEN] = cfg.depth_error_scale, cfg.termination_penalty
+        c[C_MAXDEPTH], c[C_MAXTRIM] = cfg.max_depth, math.radians(cfg.max_trim_deg)
+        c[C_ILIM], c[C_FMAX] = cfg.integral_limit, MAX_FIN_FREQUENCY
+        c[C_INDEP] = 1.0 if cfg.independent_fins else 0.0
+
+        self.t = np.zeros(n)
+        self.freq = np.zeros((n, 2))
+        self.delta = np.full((n, 2), math.pi / 2)
+        self.fin_z = np.zeros(n)
+        self.sp_times = np.zeros((n, MAX_SETPOINTS))
+        self.sp_depths = np.zeros((n, MAX_SETPOINTS))
+        self.sp_count = np.ones(n, dtype=np.int64)
+        self.integral = np.zeros(n)
+        self.cur_speed = np.zeros(n)
+        self.cur_mean = np.zeros(n)
+        self.cur_dir = np.zeros((n, 2))
+        self.cur_dir[:, 0] = 1.0
+        self.cur_vert = np.zeros(n)
+        self.vc = np.zeros((n, 3))
+        self.noise = np.zeros((n, NOISE_BLOCK, N_NOISE))
+        self.noise_idx = np.zeros(n, dtype=np.int64)
+        self.obs = np.zeros((n, OBS_DIM))
+        self.meas = np.zeros((n, 2))
+        self.terms = np.zeros((n, len(REWARD_TERMS)))
+        self.term = np.zeros(n, dtype=np.int64)
+        self._action = np.zeros((n, 2))
+        self._all_active = np.ones(n, dtype=np.bool_)
+        self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
+
+    # -- reset ----------------------------------------------------------------------
+    def reset_envs(self, idx: Sequence[int] | np.ndarray, options: Mapping[str, Any] | None = None) -> None:
+        """Start new episodes for vehicles ``idx``, each drawing from its own generator."""
+        cfg = self.cfg
+        opts = dict(options or {})
+        unknown = set(opts) - {"scenario", "setpoints", "target_depth", "current_speed", "current_direction"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s): {', '.join(sorted(map(repr, unknown)))}")
+        schedule = self._schedule_from_options(opts)
+        cur_speed_opt = opts.get("current_speed", cfg.current_speed)
+        if "current_speed" in opts and cur_speed_opt is not None:
+            _finite("current_speed", cur_speed_opt, 0.0, CURRENT_SPEED_BOUND)
+        cur_dir_opt = opts.get("current_direction", cfg.current_direction)
+        if cur_dir_opt is not None:
+            _finite("current_direction", cur_dir_opt)
+        idx = np.asarray(idx, dtype=np.int64)
+        sim = self.sim
+        for e in idx:
+            rng = self.rngs[e]
+            s = np.zeros(12)
+            s[2] = self.float_depth
+            if cfg.init_noise > 0:
+                w, th, q = rng.uniform(-1.0, 1.0, size=3) * cfg.init_noise
+                s[8], s[4], s[10] = w, th, q
+            sim.reset(s, index=e)
+            if schedule is None:
+                n_sp = max(1, math.ceil(cfg.episode_duration / cfg.step_interval - 1e-9))
+                lo, hi = cfg.depth_range
+                depths = rng.uniform(lo, hi, size=n_sp)
+                pairs = tuple((k * cfg.step_interval, float(d)) for k, d in enumerate(depths))
+            else:
+                pairs = schedule
+            self.sp_count[e] = len(pairs)
+            self.sp_times[e] = 0.0
+            self.sp_depths[e] = 0.0
+            for k, (tk, dk) in enumerate(pairs):
+                self.sp_times[e, k] = tk
+                self.sp_depths[e, k] = dk
+            speed = rng.uniform(0.0, CURRENT_SPEED_BOUND) if cur_speed_opt is None else cur_speed_opt
+            direction = rng.uniform(-math.pi, math.pi) if cur_dir_opt is None else cur_dir_opt
+            vert = rng.uniform(-cfg.current_vertical, cfg.current_vertical) if cfg.current_vertical > 0 else 0.0
+            self.cur_speed[e] = self.cur_mean[e] = speed
+            self.cur_dir[e] = (math.cos(direction), math.sin(direction))
+            self.cur_vert[e] = vert
+            margin = (
+                rng.uniform(*cfg.buoyancy_margin_range) if cfg.buoyancy_margin_range is not None else None
+            )
+            thrust = rng.uniform(*cfg.thrust_scale_range) if cfg.thrust_scale_range is not None else 1.0
+            added = rng.uniform(*cfg.added_mass_scale_range) if cfg.added_mass_scale_range is not None else 1.0
+            sim.reset_params(int(e), buoyancy_margin=margin, thrust_scale=thrust, added_mass_scale=added)
+            self.noise[e] = rng.standard_normal((NOISE_BLOCK, N_NOISE))
+            self.noise_idx[e] = 0
+            self.t[e] = 0.0
+            self.integral[e] = 0.0
+            self.freq[e] = 0.0
+            self.delta[e] = math.pi / 2
+            self.fin_z[e] = 0.0
+            self.vc[e] = (speed * math.cos(direction), speed * math.sin(direction), vert)
+            self.terms[e] = 0.0
+            self.term[e] = 0
+        observe_batch(
+            idx, sim.state, self.t, self.sp_times, self.sp_depths, self.sp_count, self.integral,
+            self.freq, self.meas, self.noise, self.noise_idx, self.packed, self.obs, self._low64,
+            self._high64,
+        )  # fmt: skip
+
+    def _schedule_from_options(self, opts: Mapping[str, Any]) -> tuple[tuple[float, float], ...] | None:
+        cfg = self.cfg
+        if "setpoints" in opts:
+            return validate_setpoints(opts["setpoints"], cfg.max_depth)
+        scenario = opts.get("scenario", cfg.scenario if "target_depth" not in opts else "constant")
+        if "scenario" in opts or "target_depth" in opts:
+            target = opts.get("target_depth", cfg.target_depth)
+            sub = TaskConfig(
+                scenario=scenario, target_depth=target, max_depth=cfg.max_depth, vehicle=cfg.vehicle
+            )
+            return sub.schedule()
+        return cfg.schedule()
+
+    # -- step -----------------------------------------------------------------------
+    def check_action(self, action: Any) -> np.ndarray:
+        """Validate an action batch (N, act_dim); NaN/inf or a wrong shape raise ValueError."""
+        a = np.asarray(action, dtype=np.float64)
+        expected = (self.n, self.act_dim)
+        if a.shape != expected:
+            if self.n == 1 and a.shape in ((self.act_dim,), ()) and a.size == self.act_dim:
+                a = a.reshape(expected)
+            else:
+                raise ValueError(f"action has shape {a.shape}, expected {expected[1:] if self.n == 1 else expected}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        return a
+
+    def step(self, action: np.ndarray, active: np.ndarray | None = None) -> None:
+        """Advance the ``active`` vehicles (default all); ``action`` from :meth:`check_action`.
+
+        Actions are clipped to [-1, 1]. Inactive vehicles are left untouched.
+        """
+        a = self._action
+        a[:, : self.act_dim] = np.clip(action, -1.0, 1.0)
+        sim = self.sim
+        task_step(
+            self._all_active if active is None else active,
+            a, sim.state, sim.phase, self.freq, self.delta, self.fin_z, self.t, self.sp_times,
+            self.sp_depths, self.sp_count, self.integral, self.cur_speed, self.cur_mean, self.cur_dir,
+            self.cur_vert, self.vc, self.noise, self.noise_idx, self.packed, self.obs, self._low64,
+            self._high64, self.meas, self.terms, self.term, sim.tail, sim.envp, sim.M_RB, sim.M_A,
+            sim.M_inv, sim.p, sim.f_grid, sim.t_grid, sim.dt, sim.n_substeps,
+        )  # fmt: skip
+        used_up = np.flatnonzero(self.noise_idx >= NOISE_BLOCK)
+        for e in used_up:
+            self.noise[e] = self.rngs[e].standard_normal((NOISE_BLOCK, N_NOISE))
+            self.noise_idx[e] = 0
+
+    def setpoint(self) -> np.ndarray:
+        """Current setpoint (N,), m."""
+        return self.obs[:, 2].copy()
+
+    def info_arrays(self) -> dict[str, np.ndarray]:
+        """Physical quantities for analysis (N,) each; SI units, angles in rad."""
+        s = self.sim.state
+        out = {
+            "time": self.t.copy(),
+            "depth": s[:, 2].copy(),
+            "setpoint": self.obs[:, 2].copy(),
+            "depth_error": self.obs[:, 2] - s[:, 2],
+            "trim": s[:, 4].copy(),
+            "fin_frequency_left": self.freq[:, 0].copy(),
+            "fin_frequency_right": self.freq[:, 1].copy(),
+            "neutral_angle": self.delta[:, 0].copy(),
+            "fin_force_z": self.fin_z.copy(),
+            "current_north": self.vc[:, 0].copy(),
+            "current_east": self.vc[:, 1].copy(),
+            "current_down": self.vc[:, 2].copy(),
+            "x": s[:, 0].copy(),
+            "y": s[:, 1].copy(),
+            "nonfinite": self.term == 3,
+        }
+        for k, name in enumerate(REWARD_TERMS):
+            out[name] = self.terms[:, k].copy()
+        return out
