@@ -188,9 +188,7 @@ def restoring_into(
     out[5] = -(r_g[0] * W - r_b[0] * B) * cth * sphi - (r_g[1] * W - r_b[1] * B) * sth
 
 
-def restoring(
-    W: float, B: float, phi: float, theta: float, r_g: np.ndarray, r_b: np.ndarray
-) -> np.ndarray:
+def restoring(W: float, B: float, phi: float, theta: float, r_g: np.ndarray, r_b: np.ndarray) -> np.ndarray:
     """Restoring vector g(eta) (6) for weight W, buoyancy B and CG/CB positions."""
     out = np.empty(6)
     restoring_into(

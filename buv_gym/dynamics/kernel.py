@@ -362,6 +362,22 @@ def step_batch(
     work = np.empty((5, 6))
     for e in range(state.shape[0]):
         fin_force_z[e] = integrate_one(
-            state[e], phase[e], freq[e], delta[e], tail, vc_n[e], envp[e], M_RB, M_A[e], M_inv[e],
-            p, f_grid, t_grid, dt, n_sub, scratch, R, work,
+            state[e],
+            phase[e],
+            freq[e],
+            delta[e],
+            tail,
+            vc_n[e],
+            envp[e],
+            M_RB,
+            M_A[e],
+            M_inv[e],
+            p,
+            f_grid,
+            t_grid,
+            dt,
+            n_sub,
+            scratch,
+            R,
+            work,
         )

@@ -37,9 +37,9 @@ class VehicleParams:
         length: 1.6 m, hull length; REMUS 100 class (Prestero 2001: 1.33-1.6 m).
         diameter: 0.19 m, hull diameter; REMUS 100 (0.19 m).
         mass: 30.0 kg, dry mass incl. entrained water; REMUS 100 is 30.5 kg.
-        buoyancy_margin: 10.0 N, B - W > 0 (3.4 % of W; Prestero's REMUS: 2.3 %).
-            The paper's vehicle "has a little positive buoyancy"; a rough heave
-            balance puts the margin at order 10 N.
+        buoyancy_margin: 12.0 N, B - W > 0 (4.1 % of W; Prestero's REMUS: 2.3 %).
+            The paper's vehicle "has a little positive buoyancy". Calibrated (see
+            below) so that the free rise is fast enough for SMC's 6 s 2 -> 1 m step.
         cb_above_cg: 0.035 m, metacentric height BG. Low-slung batteries; REMUS
             has 0.02 m. Sets the pitch stiffness B * BG = 10.7 N m/rad.
         rho: 1025 kg/m^3, sea water.
@@ -53,12 +53,12 @@ class VehicleParams:
         the side fins as flat plates (``pi/4 rho c^2 s`` normal to each plate) and a
         small roll term for the fins, since a spheroid has none.
     Damping (positive coefficients, D on the left-hand side)
-        quadratic: cross-flow drag ``1/2 rho Cd A`` with ``cd_axial`` on the frontal
-            area and ``cd_cross`` on the plan area; pitch/yaw by strip integration of the
-            cross-flow drag along the spheroid.
-        linear: low-speed viscous terms (laminar skin friction and fin wake), of the
-            order that makes the heave time constant a few seconds; see the field
-            docstrings.
+        quadratic: cross-flow drag ``1/2 rho Cd A`` with ``cd_axial`` = 0.25 on the
+            frontal area and ``cd_cross`` = 0.8 on the plan area (a finite body of
+            L/D ~ 8 in subcritical cross flow, Hoerner: 0.6-1.0); pitch/yaw by strip
+            integration of the cross-flow drag along the spheroid.
+        linear: low-speed viscous terms (skin friction, fin wake) [2, 10, 10 kg/s,
+            0.5, 2, 2 N m s]; they dominate only below a few cm/s.
     Side fins (eqs. 12-16)
         r3: 0.07 m, side-fin pivots ahead of the CG (fin module forward of the
             batteries, DESIGN.md); sets how strongly fin work pitches the vehicle.
@@ -66,6 +66,13 @@ class VehicleParams:
         fin_area: 0.015 m^2 per side fin (0.15 m x 0.10 m membrane).
         fin_plate_cd: 1.2, drag coefficient of the fin plate facing the flow
             (the paper's X_d "fin as a brake"; flat plate normal to flow ~1.2).
+    Calibration against the paper (issue 3, ``scripts/calibration_sweep.py``)
+        The first set (margin 10 N, cd_cross 1.1, heave linear damping 8 kg/s,
+        side-fin C_T 1.2) gave SMC settling of 8.6 s / 6.9 s but a PID first
+        overshoot of only 11 % and a weak fin margin. A sweep over mass, damping,
+        thrust scale and margin against the DESIGN.md targets chose margin 12 N,
+        cd_cross 0.8, heave/sway linear damping 10 kg/s and C_T 1.44 (thrust x 1.2).
+        All stay within the physical ranges stated above.
     Tail (eqs. 9-11)
         r1: 0.55 m, CG to tail-module pivot; r2: 0.25 m pivot to tail-fin rotation
         centre; r5 = r1 + r2 with a straight tail module (lambda = 0).
@@ -74,20 +81,20 @@ class VehicleParams:
     length: float = 1.6
     diameter: float = 0.19
     mass: float = 30.0
-    buoyancy_margin: float = 10.0
+    buoyancy_margin: float = 12.0
     cb_above_cg: float = 0.035
     rho: float = 1025.0
     inertia_factor_roll: float = 1.0
     inertia_factor_pitch: float = 0.8
     # quadratic drag coefficients (dimensionless)
     cd_axial: float = 0.25
-    cd_cross: float = 1.1
+    cd_cross: float = 0.8
     cd_roll: float = 0.05
     # linear damping [kg/s, kg/s, kg/s, N m s, N m s, N m s]
     linear_damping: tuple[float, float, float, float, float, float] = (
         2.0,
-        8.0,
-        8.0,
+        10.0,
+        10.0,
         0.5,
         2.0,
         2.0,
@@ -130,9 +137,7 @@ class VehicleParams:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
                 raise ValueError(f"VehicleParams.{name} must be a finite number, got {value!r}")
-        if len(self.linear_damping) != 6 or any(
-            not math.isfinite(d) or d < 0 for d in self.linear_damping
-        ):
+        if len(self.linear_damping) != 6 or any(not math.isfinite(d) or d < 0 for d in self.linear_damping):
             raise ValueError(
                 f"VehicleParams.linear_damping must be 6 finite numbers >= 0, got {self.linear_damping!r}"
             )

@@ -100,7 +100,8 @@ class Simulator:
         self.fin_force_z = np.zeros(self.n)
         self.set_tail(0.0, 0.0)
         self.reset_params()
-        self.reset()
+        if self.model.buoyancy > self.model.weight:
+            self.reset()
 
     # -- configuration -------------------------------------------------------------
     def reset_params(
@@ -138,7 +139,10 @@ class Simulator:
         return float_depth(self.model)
 
     def reset(self, state: np.ndarray | None = None, index: int | slice = slice(None)) -> None:
-        """Put vehicles at ``state`` (12,) or (N, 12); default: floating at rest, level."""
+        """Put vehicles at ``state`` (12,) or (N, 12); default: floating at rest, level.
+
+        A vehicle that is not positively buoyant does not float: pass ``state``.
+        """
         if state is None:
             s = np.zeros(12)
             s[2] = self.float_depth()

@@ -17,11 +17,10 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from buv_gym import MAX_EPISODE_STEPS as DEFAULT_MAX_EPISODE_STEPS
 from buv_gym.envs.buv_depth import BUVDepthEnv
 from buv_gym.envs.config import TaskConfig
 from buv_gym.envs.task import TERMINATION_REASONS, DepthTask
-
-from buv_gym import MAX_EPISODE_STEPS as DEFAULT_MAX_EPISODE_STEPS
 
 
 class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
@@ -45,9 +44,13 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int) or max_episode_steps < 1
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, int)
+            or max_episode_steps < 1
         ):
-            raise ValueError(f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}")
+            raise ValueError(
+                f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}"
+            )
         if render_mode is not None:
             raise ValueError("the native vector env does not render; render a single BUVDepth-v0 env instead")
         self.config = TaskConfig.from_kwargs(**kwargs)
@@ -112,7 +115,9 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         for k, v in self.task.info_arrays().items():
             infos[k] = v
             infos[f"_{k}"] = mask
-        infos["termination_reason"] = np.array([TERMINATION_REASONS[int(c)] for c in self.task.term], dtype=object)
+        infos["termination_reason"] = np.array(
+            [TERMINATION_REASONS[int(c)] for c in self.task.term], dtype=object
+        )
         infos["_termination_reason"] = mask
         return infos
 

@@ -17,7 +17,9 @@ PAPER_SETPOINTS = ((0.0, 2.0), (30.0, 1.0))  # (time s, depth m): 0 -> 2 m, then
 MAX_SETPOINTS = 16
 
 
-def _finite(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf, strict_lo: bool = False) -> float:
+def _finite(
+    name: str, value: Any, lo: float = -math.inf, hi: float = math.inf, strict_lo: bool = False
+) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"{name} must be a number, got {value!r}")
     v = float(value)
@@ -104,11 +106,18 @@ class TaskConfig:
         if self.scenario not in SCENARIOS:
             raise ValueError(f"unknown scenario {self.scenario!r}; choose one of {', '.join(SCENARIOS)}")
         _finite("max_depth", self.max_depth, 0.0, 1000.0, strict_lo=True)
-        _finite("target_depth", self.target_depth, 0.0, self.max_depth)
+        _finite("target_depth", self.target_depth, 0.0)
         if self.setpoints is not None:
             object.__setattr__(self, "setpoints", validate_setpoints(self.setpoints, self.max_depth))
-        rng = _range("depth_range", self.depth_range, 0.0, self.max_depth)
+        random_schedule = self.scenario == "random_steps" and self.setpoints is None
+        rng = _range("depth_range", self.depth_range, 0.0, self.max_depth if random_schedule else math.inf)
         object.__setattr__(self, "depth_range", rng)
+        fixed = self.schedule()
+        if fixed is not None and max(d for _, d in fixed) > self.max_depth:
+            raise ValueError(
+                f"the {self.scenario!r} schedule goes to {max(d for _, d in fixed)} m, "
+                f"beyond max_depth = {self.max_depth} m"
+            )
         _finite("step_interval", self.step_interval, 0.0, strict_lo=True)
         _finite("episode_duration", self.episode_duration, 0.0, strict_lo=True)
         if self.scenario == "random_steps" and self.episode_duration / self.step_interval > MAX_SETPOINTS:

@@ -31,7 +31,13 @@ class DepthRenderer:
             import matplotlib.pyplot as plt
 
             # on a headless machine (Agg backend) frames are drawn but not shown
-            self._interactive = matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "template")
+            self._interactive = matplotlib.get_backend().lower() not in (
+                "agg",
+                "pdf",
+                "svg",
+                "ps",
+                "template",
+            )
             if self._interactive:
                 plt.ion()
             self.fig = plt.figure(figsize=(6.4, 4.8))
