@@ -39,9 +39,7 @@ class DepthController:
 
     def __init__(self, action_dim: int = 1) -> None:
         if action_dim not in (1, 2):
-            raise ValueError(
-                f"action_dim must be 1 (common fins) or 2 (independent fins), got {action_dim!r}"
-            )
+            raise ValueError(f"action_dim must be 1 (common fins) or 2 (independent fins), got {action_dim!r}")
         self.action_dim = action_dim
         self._n = 0
         self._prev_error = np.zeros(0)

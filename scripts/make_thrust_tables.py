@@ -41,8 +41,7 @@ def main() -> None:
         lines = [
             f"# Cycle-averaged thrust of {t['what']}.",
             "# Basis: quasi-steady flapping-fin law T = 1/2 rho C_T S (2 pi f A)^2 with",
-            f"# rho = {rho} kg/m^3, S = {t['area']} m^2, A = {t['amplitude']} m, "
-            f"C_T = {t['thrust_coefficient']}.",
+            f"# rho = {rho} kg/m^3, S = {t['area']} m^2, A = {t['amplitude']} m, C_T = {t['thrust_coefficient']}.",
             "# NOT measured: the paper's stand measurements are unpublished. The scale was",
             "# chosen so that two side fins at 3 Hz (~28 N) overcome the 12 N buoyancy margin and",
             "# drive the vehicle down at ~0.35 m/s; C_T was calibrated against the paper's SMC and",

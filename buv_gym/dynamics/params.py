@@ -138,9 +138,7 @@ class VehicleParams:
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
                 raise ValueError(f"VehicleParams.{name} must be a finite number, got {value!r}")
         if len(self.linear_damping) != 6 or any(not math.isfinite(d) or d < 0 for d in self.linear_damping):
-            raise ValueError(
-                f"VehicleParams.linear_damping must be 6 finite numbers >= 0, got {self.linear_damping!r}"
-            )
+            raise ValueError(f"VehicleParams.linear_damping must be 6 finite numbers >= 0, got {self.linear_damping!r}")
         if self.diameter >= self.length:
             raise ValueError("VehicleParams.diameter must be smaller than length (a slender hull)")
 

@@ -125,9 +125,7 @@ class Simulator:
     def set_tail(self, frequency: float, angle: float) -> None:
         """Tail fin frequency (Hz) and angle beta (rad); off (0 Hz) by default."""
         if not (math.isfinite(frequency) and 0.0 <= frequency <= self.tail_f_grid[-1]):
-            raise ValueError(
-                f"tail fin frequency must be in [0, {self.tail_f_grid[-1]}] Hz, got {frequency!r}"
-            )
+            raise ValueError(f"tail fin frequency must be in [0, {self.tail_f_grid[-1]}] Hz, got {frequency!r}")
         if not math.isfinite(angle):
             raise ValueError(f"tail fin angle must be finite, got {angle!r}")
         self.tail[0] = float(np.interp(frequency, self.tail_f_grid, self.tail_t_grid))

@@ -44,13 +44,9 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool)
-            or not isinstance(max_episode_steps, int)
-            or max_episode_steps < 1
+            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int) or max_episode_steps < 1
         ):
-            raise ValueError(
-                f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}"
-            )
+            raise ValueError(f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}")
         if render_mode is not None:
             raise ValueError("the native vector env does not render; render a single BUVDepth-v0 env instead")
         self.config = TaskConfig.from_kwargs(**kwargs)
@@ -85,9 +81,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._autoreset[:] = False
         return self.task.obs.astype(np.float32), self._infos()
 
-    def step(
-        self, actions: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         task = self.task
         a = task.check_action(actions)
         done_before = np.flatnonzero(self._autoreset)
@@ -115,9 +109,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         for k, v in self.task.info_arrays().items():
             infos[k] = v
             infos[f"_{k}"] = mask
-        infos["termination_reason"] = np.array(
-            [TERMINATION_REASONS[int(c)] for c in self.task.term], dtype=object
-        )
+        infos["termination_reason"] = np.array([TERMINATION_REASONS[int(c)] for c in self.task.term], dtype=object)
         infos["_termination_reason"] = mask
         return infos
 

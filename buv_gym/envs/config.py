@@ -17,9 +17,7 @@ PAPER_SETPOINTS = ((0.0, 2.0), (30.0, 1.0))  # (time s, depth m): 0 -> 2 m, then
 MAX_SETPOINTS = 16
 
 
-def _finite(
-    name: str, value: Any, lo: float = -math.inf, hi: float = math.inf, strict_lo: bool = False
-) -> float:
+def _finite(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf, strict_lo: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"{name} must be a number, got {value!r}")
     v = float(value)

@@ -250,9 +250,7 @@ class DepthTask:
     def __init__(self, cfg: TaskConfig, n: int) -> None:
         self.cfg = cfg
         self.n = n
-        self.sim = Simulator(
-            cfg.vehicle, n=n, dt=cfg.dt, n_substeps=cfg.n_substeps, fin_ripple=cfg.fin_ripple
-        )
+        self.sim = Simulator(cfg.vehicle, n=n, dt=cfg.dt, n_substeps=cfg.n_substeps, fin_ripple=cfg.fin_ripple)
         self.sim.set_tail(cfg.tail_fin_frequency, cfg.tail_fin_angle)
         self.float_depth = self.sim.float_depth()
         self.act_dim = 2 if cfg.independent_fins else 1
@@ -335,19 +333,13 @@ class DepthTask:
                 self.sp_depths[e, k] = dk
             speed = rng.uniform(0.0, CURRENT_SPEED_BOUND) if cur_speed_opt is None else cur_speed_opt
             direction = rng.uniform(-math.pi, math.pi) if cur_dir_opt is None else cur_dir_opt
-            vert = (
-                rng.uniform(-cfg.current_vertical, cfg.current_vertical) if cfg.current_vertical > 0 else 0.0
-            )
+            vert = rng.uniform(-cfg.current_vertical, cfg.current_vertical) if cfg.current_vertical > 0 else 0.0
             self.cur_speed[e] = self.cur_mean[e] = speed
             self.cur_dir[e] = (math.cos(direction), math.sin(direction))
             self.cur_vert[e] = vert
-            margin = (
-                rng.uniform(*cfg.buoyancy_margin_range) if cfg.buoyancy_margin_range is not None else None
-            )
+            margin = rng.uniform(*cfg.buoyancy_margin_range) if cfg.buoyancy_margin_range is not None else None
             thrust = rng.uniform(*cfg.thrust_scale_range) if cfg.thrust_scale_range is not None else 1.0
-            added = (
-                rng.uniform(*cfg.added_mass_scale_range) if cfg.added_mass_scale_range is not None else 1.0
-            )
+            added = rng.uniform(*cfg.added_mass_scale_range) if cfg.added_mass_scale_range is not None else 1.0
             sim.reset_params(int(e), buoyancy_margin=margin, thrust_scale=thrust, added_mass_scale=added)
             self.noise[e] = rng.standard_normal((NOISE_BLOCK, N_NOISE))
             self.noise_idx[e] = 0
@@ -372,9 +364,7 @@ class DepthTask:
         scenario = opts.get("scenario", cfg.scenario if "target_depth" not in opts else "constant")
         if "scenario" in opts or "target_depth" in opts:
             target = opts.get("target_depth", cfg.target_depth)
-            sub = TaskConfig(
-                scenario=scenario, target_depth=target, max_depth=cfg.max_depth, vehicle=cfg.vehicle
-            )
+            sub = TaskConfig(scenario=scenario, target_depth=target, max_depth=cfg.max_depth, vehicle=cfg.vehicle)
             return sub.schedule()
         return cfg.schedule()
 
@@ -387,9 +377,7 @@ class DepthTask:
             if self.n == 1 and a.shape in ((self.act_dim,), ()) and a.size == self.act_dim:
                 a = a.reshape(expected)
             else:
-                raise ValueError(
-                    f"action has shape {a.shape}, expected {expected[1:] if self.n == 1 else expected}"
-                )
+                raise ValueError(f"action has shape {a.shape}, expected {expected[1:] if self.n == 1 else expected}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a.tolist()}")
         return a
