@@ -66,12 +66,11 @@ def skew(a: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
-def rotation_zyx_into(phi: float, theta: float, psi: float, out: np.ndarray) -> None:
-    """Fill ``out`` (3x3) with R = Rz(psi) Ry(theta) Rx(phi), body to NED."""
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cpsi, spsi = math.cos(psi), math.sin(psi)
+@njit(cache=True, inline="always")
+def rotation_from_trig_into(
+    cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, out: np.ndarray
+) -> None:
+    """Fill ``out`` (3x3) with R = Rz(psi) Ry(theta) Rx(phi) from the angles' cosines and sines."""
     out[0, 0] = cpsi * cth
     out[0, 1] = -spsi * cphi + cpsi * sth * sphi
     out[0, 2] = spsi * sphi + cpsi * cphi * sth
@@ -83,6 +82,14 @@ def rotation_zyx_into(phi: float, theta: float, psi: float, out: np.ndarray) -> 
     out[2, 2] = cth * cphi
 
 
+@njit(cache=True)
+def rotation_zyx_into(phi: float, theta: float, psi: float, out: np.ndarray) -> None:
+    """Fill ``out`` (3x3) with R = Rz(psi) Ry(theta) Rx(phi), body to NED."""
+    rotation_from_trig_into(
+        math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi), out
+    )
+
+
 def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     """Body-to-NED rotation matrix (3x3) for zyx Euler angles in rad."""
     out = np.empty((3, 3))
@@ -90,24 +97,27 @@ def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
-def euler_rate_zyx_into(phi: float, theta: float, out: np.ndarray) -> None:
-    """Fill ``out`` (3x3) with T(phi, theta): [phi, theta, psi]_dot = T [p, q, r].
+@njit(cache=True, inline="always")
+def euler_rates(
+    cphi: float, sphi: float, cth: float, sth: float, p: float, q: float, r: float
+) -> tuple[float, float, float]:
+    """[phi, theta, psi]_dot = T(phi, theta) [p, q, r], from cos/sin of roll and pitch.
 
     Singular at theta = +-90 deg; the env terminates long before (trim limit).
     """
+    a = (sphi * q + cphi * r) / cth
+    return (p + a * sth, cphi * q - sphi * r, a)
+
+
+@njit(cache=True)
+def euler_rate_zyx_into(phi: float, theta: float, out: np.ndarray) -> None:
+    """Fill ``out`` (3x3) with T(phi, theta), column by column from :func:`euler_rates`."""
     cphi, sphi = math.cos(phi), math.sin(phi)
-    cth = math.cos(theta)
-    tth = math.tan(theta)
-    out[0, 0] = 1.0
-    out[0, 1] = sphi * tth
-    out[0, 2] = cphi * tth
-    out[1, 0] = 0.0
-    out[1, 1] = cphi
-    out[1, 2] = -sphi
-    out[2, 0] = 0.0
-    out[2, 1] = sphi / cth
-    out[2, 2] = cphi / cth
+    cth, sth = math.cos(theta), math.sin(theta)
+    for j in range(3):
+        col = euler_rates(cphi, sphi, cth, sth, 1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0, 1.0 if j == 2 else 0.0)
+        for i in range(3):
+            out[i, j] = col[i]
 
 
 def euler_rate_zyx(phi: float, theta: float) -> np.ndarray:
@@ -117,37 +127,39 @@ def euler_rate_zyx(phi: float, theta: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
-def coriolis_times_nu_into(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
-    """Fill ``out`` (6) with C(nu) nu, C from the mass matrix M (6x6).
+@njit(cache=True, inline="always")
+def coriolis_times_nu(
+    M: np.ndarray, u: float, v: float, w: float, p: float, q: float, r: float
+) -> tuple[float, float, float, float, float, float]:
+    """C(nu) nu (6-tuple) for nu = (u, v, w, p, q, r), C from the mass matrix M (6x6).
 
     Fossen's velocity-independent parametrisation
     C = [[0, -S(a1)], [-S(a1), -S(a2)]] with [a1; a2] = M nu gives
     C nu = [nu2 x a1; nu1 x a1 + nu2 x a2], computed here without forming C.
     It is skew-symmetric, so nu^T C(nu) nu = 0 (C does no work).
     """
-    a0 = 0.0
-    a1 = 0.0
-    a2 = 0.0
-    b0 = 0.0
-    b1 = 0.0
-    b2 = 0.0
-    for j in range(6):
-        a0 += M[0, j] * nu[j]
-        a1 += M[1, j] * nu[j]
-        a2 += M[2, j] * nu[j]
-        b0 += M[3, j] * nu[j]
-        b1 += M[4, j] * nu[j]
-        b2 += M[5, j] * nu[j]
-    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
-    # nu2 x a1
-    out[0] = q * a2 - r * a1
-    out[1] = r * a0 - p * a2
-    out[2] = p * a1 - q * a0
-    # nu1 x a1 + nu2 x a2
-    out[3] = (v * a2 - w * a1) + (q * b2 - r * b1)
-    out[4] = (w * a0 - u * a2) + (r * b0 - p * b2)
-    out[5] = (u * a1 - v * a0) + (p * b1 - q * b0)
+    a0 = M[0, 0] * u + M[0, 1] * v + M[0, 2] * w + M[0, 3] * p + M[0, 4] * q + M[0, 5] * r
+    a1 = M[1, 0] * u + M[1, 1] * v + M[1, 2] * w + M[1, 3] * p + M[1, 4] * q + M[1, 5] * r
+    a2 = M[2, 0] * u + M[2, 1] * v + M[2, 2] * w + M[2, 3] * p + M[2, 4] * q + M[2, 5] * r
+    b0 = M[3, 0] * u + M[3, 1] * v + M[3, 2] * w + M[3, 3] * p + M[3, 4] * q + M[3, 5] * r
+    b1 = M[4, 0] * u + M[4, 1] * v + M[4, 2] * w + M[4, 3] * p + M[4, 4] * q + M[4, 5] * r
+    b2 = M[5, 0] * u + M[5, 1] * v + M[5, 2] * w + M[5, 3] * p + M[5, 4] * q + M[5, 5] * r
+    return (
+        q * a2 - r * a1,
+        r * a0 - p * a2,
+        p * a1 - q * a0,
+        (v * a2 - w * a1) + (q * b2 - r * b1),
+        (w * a0 - u * a2) + (r * b0 - p * b2),
+        (u * a1 - v * a0) + (p * b1 - q * b0),
+    )
+
+
+@njit(cache=True)
+def coriolis_times_nu_into(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
+    """Fill ``out`` (6) with C(nu) nu (see :func:`coriolis_times_nu`)."""
+    c = coriolis_times_nu(M, nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
+    for i in range(6):
+        out[i] = c[i]
 
 
 def coriolis_from_mass(M: np.ndarray, nu: np.ndarray) -> np.ndarray:
@@ -164,6 +176,35 @@ def coriolis_from_mass(M: np.ndarray, nu: np.ndarray) -> np.ndarray:
     return C
 
 
+@njit(cache=True, inline="always")
+def restoring_from_trig(
+    W: float,
+    B: float,
+    cphi: float,
+    sphi: float,
+    cth: float,
+    sth: float,
+    xg: float,
+    yg: float,
+    zg: float,
+    xb: float,
+    yb: float,
+    zb: float,
+) -> tuple[float, float, float, float, float, float]:
+    """g(eta) (6-tuple) from cos/sin of roll and pitch; CG (xg, yg, zg), CB (xb, yb, zb) in m."""
+    mx = xg * W - xb * B
+    my = yg * W - yb * B
+    mz = zg * W - zb * B
+    return (
+        (W - B) * sth,
+        -(W - B) * cth * sphi,
+        -(W - B) * cth * cphi,
+        -my * cth * cphi + mz * cth * sphi,
+        mz * sth + mx * cth * cphi,
+        -mx * cth * sphi - my * sth,
+    )
+
+
 @njit(cache=True)
 def restoring_into(
     W: float,
@@ -178,14 +219,12 @@ def restoring_into(
 
     W, B in N; r_g, r_b (3) in m from the body origin; angles in rad.
     """
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    out[0] = (W - B) * sth
-    out[1] = -(W - B) * cth * sphi
-    out[2] = -(W - B) * cth * cphi
-    out[3] = -(r_g[1] * W - r_b[1] * B) * cth * cphi + (r_g[2] * W - r_b[2] * B) * cth * sphi
-    out[4] = (r_g[2] * W - r_b[2] * B) * sth + (r_g[0] * W - r_b[0] * B) * cth * cphi
-    out[5] = -(r_g[0] * W - r_b[0] * B) * cth * sphi - (r_g[1] * W - r_b[1] * B) * sth
+    g = restoring_from_trig(
+        W, B, math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+        r_g[0], r_g[1], r_g[2], r_b[0], r_b[1], r_b[2],
+    )  # fmt: skip
+    for i in range(6):
+        out[i] = g[i]
 
 
 def restoring(W: float, B: float, phi: float, theta: float, r_g: np.ndarray, r_b: np.ndarray) -> np.ndarray:

@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numba import njit
 
-from buv_gym.dynamics.fossen import coriolis_times_nu_into, restoring_into, rotation_zyx_into
+from buv_gym.dynamics.fossen import coriolis_times_nu, euler_rates, restoring_from_trig, rotation_from_trig_into
 
 # Layout of the packed constant vector ``p`` (see ``pack_constants``).
 P_RHO = 0
@@ -81,7 +81,7 @@ def submerged_fraction(depth_axis: float, radius: float) -> float:
     return (math.acos(c) - c * math.sqrt(1.0 - c * c)) / math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _side_fin_wrench(
     r0: float,
     r1: float,
@@ -90,17 +90,14 @@ def _side_fin_wrench(
     cdel: float,
     sdel: float,
     u_r: float,
-    v_r: float,
     w_r: float,
     p: float,
     q: float,
     r: float,
     half_rho_cd_s: float,
-    tau: np.ndarray,
-) -> None:
-    """Add one side fin's thrust and plate drag (force and moment about the CG) to tau."""
-    # local flow at the fin: nu_r1 + omega x r_i
-    # v_r does not enter: the plate normal has no y component
+) -> tuple[float, float, float, float, float]:
+    """One side fin's thrust plus plate drag: (X, Z, K, M, N) about the CG, body axes."""
+    # local flow at the fin, nu_r1 + omega x r_i; v does not enter (the plate normal has no y part)
     vx = u_r + (q * r2 - r * r1)
     vz = w_r + (p * r1 - q * r0)
     nx = sdel
@@ -109,14 +106,10 @@ def _side_fin_wrench(
     drag = -half_rho_cd_s * vn * abs(vn)
     fx = thrust * cdel + drag * nx
     fz = thrust * sdel + drag * nz
-    tau[0] += fx
-    tau[2] += fz
-    tau[3] += r1 * fz
-    tau[4] += r2 * fx - r0 * fz
-    tau[5] += -r1 * fx
+    return fx, fz, r1 * fz, r2 * fx - r0 * fz, -r1 * fx
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rhs(
     x: np.ndarray,
     t_off: float,
@@ -133,7 +126,6 @@ def rhs(
     M_inv: np.ndarray,
     p: np.ndarray,
     R: np.ndarray,
-    work: np.ndarray,
     dx: np.ndarray,
 ) -> None:
     """Time derivative ``dx`` (12) of the state ``x`` at ``t_off`` s into the control period.
@@ -142,107 +134,93 @@ def rhs(
     (2, Hz) their frequencies, ``tbar`` (2, N) their mean thrusts, ``cdel``/``sdel``
     cos/sin of their neutral angles; ``tail`` = [mean thrust N, cos beta, sin beta];
     ``vc_n`` (3) the current in NED (m/s); ``envp`` the per-env [W, B, thrust scale].
-    ``R`` (3x3) and ``work`` (5x6) are scratch.
+    ``R`` (3x3) is scratch. Written with scalars: no array is created on this path.
     """
-    phi, theta, psi = x[3], x[4], x[5]
-    rotation_zyx_into(phi, theta, psi, R)
-    nu = work[0]
-    nur = work[1]
-    tau = work[2]
-    tmp = work[3]
-    g = work[4]
-    for i in range(6):
-        nu[i] = x[6 + i]
-    # current in body axes: R^T v_c
+    cphi, sphi = math.cos(x[3]), math.sin(x[3])
+    cth, sth = math.cos(x[4]), math.sin(x[4])
+    cpsi, spsi = math.cos(x[5]), math.sin(x[5])
+    rotation_from_trig_into(cphi, sphi, cth, sth, cpsi, spsi, R)
+    u, v, w, pr, qr, rr = x[6], x[7], x[8], x[9], x[10], x[11]
+    # current in body axes, R^T v_c, and the velocity relative to the water
     ucb = R[0, 0] * vc_n[0] + R[1, 0] * vc_n[1] + R[2, 0] * vc_n[2]
     vcb = R[0, 1] * vc_n[0] + R[1, 1] * vc_n[1] + R[2, 1] * vc_n[2]
     wcb = R[0, 2] * vc_n[0] + R[1, 2] * vc_n[1] + R[2, 2] * vc_n[2]
-    nur[0] = nu[0] - ucb
-    nur[1] = nu[1] - vcb
-    nur[2] = nu[2] - wcb
-    nur[3] = nu[3]
-    nur[4] = nu[4]
-    nur[5] = nu[5]
-    pr, qr, rr = nu[3], nu[4], nu[5]
+    ur, vr, wr = u - ucb, v - vcb, w - wcb
 
     # --- propulsion tau (body axes, about the CG) ---
-    for i in range(6):
-        tau[i] = 0.0
     half_rho_cd_s = 0.5 * p[P_RHO] * p[P_FIN_CD] * p[P_FIN_AREA]
     ripple = p[P_RIPPLE]
+    t0 = t1 = t2 = t3 = t4 = t5 = 0.0
     for k in range(2):
-        ph = phase[k] + TWO_PI * freq[k] * t_off
-        thrust = tbar[k] * (1.0 + ripple * math.cos(2.0 * ph))
         base = P_FIN_L if k == 0 else P_FIN_R
-        _side_fin_wrench(
-            p[base],
-            p[base + 1],
-            p[base + 2],
-            thrust,
-            cdel[k],
-            sdel[k],
-            nur[0],
-            nur[1],
-            nur[2],
-            pr,
-            qr,
-            rr,
-            half_rho_cd_s,
-            tau,
+        thrust = tbar[k] * (1.0 + ripple * math.cos(2.0 * (phase[k] + TWO_PI * freq[k] * t_off)))
+        fx, fz, mx, my, mz = _side_fin_wrench(
+            p[base], p[base + 1], p[base + 2], thrust, cdel[k], sdel[k], ur, wr, pr, qr, rr, half_rho_cd_s
         )
+        t0 += fx
+        t2 += fz
+        t3 += mx
+        t4 += my
+        t5 += mz
     if tail[0] != 0.0:
         fx = tail[0] * tail[1]
         fy = tail[0] * tail[2]
         tx, ty, tz = p[P_TAIL], p[P_TAIL + 1], p[P_TAIL + 2]
-        tau[0] += fx
-        tau[1] += fy
-        tau[3] += -tz * fy
-        tau[4] += tz * fx
-        tau[5] += tx * fy - ty * fx
+        t0 += fx
+        t1 += fy
+        t3 += -tz * fy
+        t4 += tz * fx
+        t5 += tx * fy - ty * fx
 
     # --- restoring, with buoyancy reduced as the hull leaves the water ---
     W = envp[E_W]
     B = envp[E_B]
+    xb, yb, zb = p[P_RB], p[P_RB + 1], p[P_RB + 2]
     if p[P_SURFACE] != 0.0:
-        depth_cb = x[2] + R[2, 0] * p[P_RB] + R[2, 1] * p[P_RB + 1] + R[2, 2] * p[P_RB + 2]
+        depth_cb = x[2] + R[2, 0] * xb + R[2, 1] * yb + R[2, 2] * zb
         B = B * submerged_fraction(depth_cb, p[P_HULL_R])
-    restoring_into(W, B, phi, theta, p[P_RG : P_RG + 3], p[P_RB : P_RB + 3], g)
-
-    # --- right-hand side: tau - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r - g + M_A nu_c_dot
-    for i in range(6):
-        tau[i] -= g[i]
-        tau[i] -= (p[P_DLIN + i] + p[P_DQUAD + i] * abs(nur[i])) * nur[i]
-    coriolis_times_nu_into(M_RB, nu, tmp)
-    for i in range(6):
-        tau[i] -= tmp[i]
-    coriolis_times_nu_into(M_A, nur, tmp)
-    for i in range(6):
-        tau[i] -= tmp[i]
-    # nu_c_dot = -omega x nu_c (current constant in NED over the period)
+    g = restoring_from_trig(W, B, cphi, sphi, cth, sth, p[P_RG], p[P_RG + 1], p[P_RG + 2], xb, yb, zb)
+    crb = coriolis_times_nu(M_RB, u, v, w, pr, qr, rr)
+    ca = coriolis_times_nu(M_A, ur, vr, wr, pr, qr, rr)
+    # nu_c_dot = -omega x nu_c (the current is constant in NED over the period)
     ax = -(qr * wcb - rr * vcb)
     ay = -(rr * ucb - pr * wcb)
     az = -(pr * vcb - qr * ucb)
-    for i in range(6):
-        tau[i] += M_A[i, 0] * ax + M_A[i, 1] * ay + M_A[i, 2] * az
-
-    # --- nu_dot = M^-1 (...)
-    for i in range(6):
-        acc = 0.0
-        for j in range(6):
-            acc += M_inv[i, j] * tau[j]
-        dx[6 + i] = acc
+    # tau - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r - g + M_A nu_c_dot, written out per DOF
+    # (a loop over tuples with a runtime index costs more than the arithmetic here)
+    dl = P_DLIN
+    dq = P_DQUAD
+    f0 = t0 - crb[0] - ca[0] - (p[dl] + p[dq] * abs(ur)) * ur - g[0]
+    f1 = t1 - crb[1] - ca[1] - (p[dl + 1] + p[dq + 1] * abs(vr)) * vr - g[1]
+    f2 = t2 - crb[2] - ca[2] - (p[dl + 2] + p[dq + 2] * abs(wr)) * wr - g[2]
+    f3 = t3 - crb[3] - ca[3] - (p[dl + 3] + p[dq + 3] * abs(pr)) * pr - g[3]
+    f4 = t4 - crb[4] - ca[4] - (p[dl + 4] + p[dq + 4] * abs(qr)) * qr - g[4]
+    f5 = t5 - crb[5] - ca[5] - (p[dl + 5] + p[dq + 5] * abs(rr)) * rr - g[5]
+    f0 += M_A[0, 0] * ax + M_A[0, 1] * ay + M_A[0, 2] * az
+    f1 += M_A[1, 0] * ax + M_A[1, 1] * ay + M_A[1, 2] * az
+    f2 += M_A[2, 0] * ax + M_A[2, 1] * ay + M_A[2, 2] * az
+    f3 += M_A[3, 0] * ax + M_A[3, 1] * ay + M_A[3, 2] * az
+    f4 += M_A[4, 0] * ax + M_A[4, 1] * ay + M_A[4, 2] * az
+    f5 += M_A[5, 0] * ax + M_A[5, 1] * ay + M_A[5, 2] * az
+    # nu_dot = M^-1 (...)
+    for j in range(6):
+        dx[6 + j] = (
+            M_inv[j, 0] * f0
+            + M_inv[j, 1] * f1
+            + M_inv[j, 2] * f2
+            + M_inv[j, 3] * f3
+            + M_inv[j, 4] * f4
+            + M_inv[j, 5] * f5
+        )
 
     # --- kinematics: eta_dot = J(eta) nu
-    u, v, w = nu[0], nu[1], nu[2]
     dx[0] = R[0, 0] * u + R[0, 1] * v + R[0, 2] * w
     dx[1] = R[1, 0] * u + R[1, 1] * v + R[1, 2] * w
     dx[2] = R[2, 0] * u + R[2, 1] * v + R[2, 2] * w
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth = math.cos(theta)
-    tth = math.tan(theta)
-    dx[3] = pr + (sphi * qr + cphi * rr) * tth
-    dx[4] = cphi * qr - sphi * rr
-    dx[5] = (sphi * qr + cphi * rr) / cth
+    e0, e1, e2 = euler_rates(cphi, sphi, cth, sth, pr, qr, rr)
+    dx[3] = e0
+    dx[4] = e1
+    dx[5] = e2
 
 
 @njit(cache=True)
@@ -287,14 +265,13 @@ def integrate_one(
     n_sub: int,
     scratch: np.ndarray,
     R: np.ndarray,
-    work: np.ndarray,
 ) -> float:
     """Advance one vehicle's state ``x`` (12) and fin ``phase`` (2) by ``dt`` s in place.
 
     ``freq`` (2, Hz) and ``delta`` (2, rad) are the side fins' frequencies and neutral
     angles, ``tail`` = [mean tail thrust N, cos beta, sin beta], ``vc`` the current
-    (3, NED, m/s), ``envp`` [W, B, thrust scale]. ``scratch`` (8, 12), ``R`` (3, 3)
-    and ``work`` (5, 6) are scratch space. Integration: ``n_sub`` classical RK4
+    (3, NED, m/s), ``envp`` [W, B, thrust scale]. ``scratch`` (8, 12) and ``R`` (3, 3)
+    are scratch space. Integration: ``n_sub`` classical RK4
     substeps; the inputs are held over the period and the fin phase advances exactly.
     Returns the body-axis Z force (N) of both side fins' thrust at the end (eq. 5).
     """
@@ -313,16 +290,16 @@ def integrate_one(
         sdel[k] = math.sin(delta[k])
     for s in range(n_sub):
         t0 = s * h
-        rhs(x, t0, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, work, k1)
+        rhs(x, t0, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, k1)
         for i in range(12):
             xs[i] = x[i] + 0.5 * h * k1[i]
-        rhs(xs, t0 + 0.5 * h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, work, k2)
+        rhs(xs, t0 + 0.5 * h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, k2)
         for i in range(12):
             xs[i] = x[i] + 0.5 * h * k2[i]
-        rhs(xs, t0 + 0.5 * h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, work, k3)
+        rhs(xs, t0 + 0.5 * h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, k3)
         for i in range(12):
             xs[i] = x[i] + h * k3[i]
-        rhs(xs, t0 + h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, work, k4)
+        rhs(xs, t0 + h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, k4)
         for i in range(12):
             x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     ripple = p[P_RIPPLE]
@@ -359,7 +336,6 @@ def step_batch(
     """
     scratch = np.empty((8, 12))
     R = np.empty((3, 3))
-    work = np.empty((5, 6))
     for e in range(state.shape[0]):
         fin_force_z[e] = integrate_one(
             state[e],
@@ -379,5 +355,4 @@ def step_batch(
             n_sub,
             scratch,
             R,
-            work,
         )

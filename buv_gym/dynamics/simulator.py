@@ -211,6 +211,6 @@ class Simulator:
             tbar, np.cos(delta), np.sin(delta), self.tail,
             np.zeros(3) if current is None else np.asarray(current, dtype=np.float64),
             self.envp[index], self.M_RB, self.M_A[index], self.M_inv[index], self.p,
-            np.empty((3, 3)), np.empty((5, 6)), dx,
+            np.empty((3, 3)), dx,
         )  # fmt: skip
         return dx

@@ -182,7 +182,6 @@ def task_step(
     """One control step of every ``active`` vehicle: actuation, physics, current, sensors, reward."""
     scratch = np.empty((8, 12))
     R = np.empty((3, 3))
-    work = np.empty((5, 6))
     fmax = cfg[C_FMAX]
     sqdt = math.sqrt(dt)
     for e in range(state.shape[0]):
@@ -204,7 +203,7 @@ def task_step(
         vc[e, 2] = cur_vert[e]
         fin_z[e] = K.integrate_one(
             state[e], phase[e], freq[e], delta[e], tail, vc[e], envp[e], M_RB, M_A[e], M_inv[e],
-            p, f_grid, t_grid, dt, n_sub, scratch, R, work,
+            p, f_grid, t_grid, dt, n_sub, scratch, R,
         )  # fmt: skip
         t[e] += dt
         row = noise[e, noise_idx[e]]
