@@ -12,9 +12,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-
-class UserError(Exception):
-    """A problem with what the user asked for; reported in one line."""
+from buv_gym.errors import UserError
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -37,12 +35,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
     p.add_argument("--seed", type=int, default=0, help="env seed (the scenario has no randomness by default)")
     p.set_defaults(func=_cmd_reproduce)
+    from buv_gym.bench import register_cli as register_bench
+    from training.cli import register_cli as register_training
+
+    register_training(sub)
+    register_bench(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    args.argv = argv  # what was asked, recorded by `train` so a run can be repeated
     try:
         return int(args.func(args))
     except UserError as exc:

@@ -44,51 +44,73 @@ class Policy(Protocol):
     ) -> tuple[np.ndarray, Any]: ...
 
 
-def run_episode(
+def run_episodes(
     policy: Policy,
-    env: gym.Env | None = None,
+    n_episodes: int = 1,
     env_kwargs: Mapping[str, Any] | None = None,
-    seed: int | None = 0,
+    seed: int = 0,
     options: Mapping[str, Any] | None = None,
-) -> dict[str, np.ndarray]:
-    """One episode; returns arrays of the info quantities (index 0 = the reset state).
+) -> list[dict[str, np.ndarray]]:
+    """``n_episodes`` episodes side by side in the native vector env, episode i seeded ``seed + i``.
 
-    Besides :data:`TRACE_KEYS` it holds ``reward``, ``fin_force_z_mean`` (the
-    cycle-averaged side-fin Z force of each step, N) and the scalar-like arrays
-    ``terminated`` / ``truncated`` of the last step.
+    The one evaluation path for PID, SMC and learned policies: the policy gets the
+    batch of observations with ``episode_start`` on the first step. Returns, per
+    episode, arrays of the info quantities (index 0 = the reset state): the
+    :data:`TRACE_KEYS`, ``reward``, ``fin_force_z_mean`` (the cycle-averaged side-fin
+    Z force of each step, N) and one-element ``terminated`` / ``truncated``. An
+    episode that terminates early ends there.
     """
-    own = env is None
-    if env is None:
-        env = gym.make(ENV_ID, **dict(env_kwargs or {}))
+    venv = gym.make_vec(ENV_ID, num_envs=n_episodes, vectorization_mode="vector_entry_point", **dict(env_kwargs or {}))
     try:
-        obs, info = env.reset(seed=seed, options=dict(options) if options else None)
+        obs, info = venv.reset(seed=seed, options=dict(options) if options else None)
         if hasattr(policy, "reset"):
             policy.reset()
-        task = env.unwrapped.task  # type: ignore[attr-defined]
+        task = venv.unwrapped.task  # type: ignore[attr-defined]
         table = task.sim.model.side_thrust
-        scale = float(task.sim.envp[0, 2])
-        rows = [info]
-        rewards = [0.0]
+        scale = task.sim.envp[:, 2].copy()
+        rows = [{k: np.asarray(info[k], dtype=np.float64).copy() for k in TRACE_KEYS}]
+        rewards = [np.zeros(n_episodes)]
+        length = np.full(n_episodes, -1)
+        terminated = np.zeros(n_episodes, dtype=bool)
+        truncated = np.zeros(n_episodes, dtype=bool)
         state = None
-        start = np.ones(1, dtype=bool)
-        terminated = truncated = False
-        while not (terminated or truncated):
+        start = np.ones(n_episodes, dtype=bool)
+        k = 0
+        while np.any(length < 0):
             action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-            start = np.zeros(1, dtype=bool)
-            obs, reward, terminated, truncated, info = env.step(action)
-            rows.append(info)
-            rewards.append(float(reward))
-        out = {k: np.array([r[k] for r in rows], dtype=np.float64) for k in TRACE_KEYS}
-        out["reward"] = np.array(rewards)
-        fl, fr = out["fin_frequency_left"], out["fin_frequency_right"]
-        out["fin_force_z_mean"] = scale * (table(fl) + table(fr)) * np.sin(out["neutral_angle"])
-        out["fin_force_z_mean"][0] = 0.0
-        out["terminated"] = np.array([terminated])
-        out["truncated"] = np.array([truncated])
+            start = np.zeros(n_episodes, dtype=bool)
+            obs, reward, term, trunc, info = venv.step(np.asarray(action).reshape(n_episodes, -1))
+            k += 1
+            rows.append({key: np.asarray(info[key], dtype=np.float64).copy() for key in TRACE_KEYS})
+            rewards.append(np.asarray(reward, dtype=np.float64))
+            ended = (term | trunc) & (length < 0)
+            length[ended] = k
+            terminated |= term & ended
+            truncated |= trunc & ended
+        out = []
+        for e in range(n_episodes):
+            n = length[e] + 1
+            traj = {key: np.array([r[key][e] for r in rows[:n]]) for key in TRACE_KEYS}
+            traj["reward"] = np.array([r[e] for r in rewards[:n]])
+            fl, fr = traj["fin_frequency_left"], traj["fin_frequency_right"]
+            traj["fin_force_z_mean"] = scale[e] * (table(fl) + table(fr)) * np.sin(traj["neutral_angle"])
+            traj["fin_force_z_mean"][0] = 0.0
+            traj["terminated"] = np.array([terminated[e]])
+            traj["truncated"] = np.array([truncated[e]])
+            out.append(traj)
         return out
     finally:
-        if own:
-            env.close()
+        venv.close()
+
+
+def run_episode(
+    policy: Policy,
+    env_kwargs: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    options: Mapping[str, Any] | None = None,
+) -> dict[str, np.ndarray]:
+    """One episode (see :func:`run_episodes`), seeded as ``gym.make(...).reset(seed=seed)``."""
+    return run_episodes(policy, 1, env_kwargs, seed, options)[0]
 
 
 def setpoint_segments(traj: Mapping[str, np.ndarray]) -> list[tuple[int, int]]:

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from buv_gym.envs.config import TaskConfig
-from buv_gym.envs.task import TERMINATION_REASONS, DepthTask
+from buv_gym.envs.task import DepthTask
 
 RENDER_FPS = 18
 
@@ -177,9 +177,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
         return task.obs[0].astype(np.float32), reward, terminated, False, self._info()
 
     def _info(self) -> dict[str, Any]:
-        info: dict[str, Any] = {k: v[0].item() for k, v in self.task.info_arrays().items()}
-        info["termination_reason"] = TERMINATION_REASONS[int(self.task.term[0])]
-        return info
+        return self.task.info_dict(0)
 
     def _record(self) -> None:
         s = self.task.sim.state[0]

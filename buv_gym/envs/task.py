@@ -17,8 +17,9 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numba
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
@@ -130,19 +131,68 @@ def observe_batch(
     obs: np.ndarray,
     low: np.ndarray,
     high: np.ndarray,
+    delta: np.ndarray,
+    fin_z: np.ndarray,
+    vc: np.ndarray,
+    terms: np.ndarray,
+    info: np.ndarray,
 ) -> None:
-    """Observation of the (just reset) vehicles ``idx``; draws one row of sensor noise."""
+    """Observation and info of the (just reset) vehicles ``idx``; draws one row of sensor noise."""
     for e in idx:
         row = noise[e, noise_idx[e]]
         noise_idx[e] += 1
         meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
         meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
         _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
+        _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms)
+
+
+INFO_KEYS = (
+    "time",
+    "depth",
+    "setpoint",
+    "depth_error",
+    "trim",
+    "fin_frequency_left",
+    "fin_frequency_right",
+    "neutral_angle",
+    "fin_force_z",
+    "current_north",
+    "current_east",
+    "current_down",
+    "x",
+    "y",
+    *REWARD_TERMS,
+)
+N_INFO = len(INFO_KEYS)
+PARALLEL_MIN_ENVS = 256  # below this, one thread steps all vehicles (no threading overhead)
 
 
 @njit(cache=True)
-def task_step(
-    active: np.ndarray,
+def _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms):
+    """Row ``e`` of the info array, in the order of INFO_KEYS."""
+    x = state[e]
+    info[e, 0] = t[e]
+    info[e, 1] = x[2]
+    info[e, 2] = obs[e, 2]
+    info[e, 3] = obs[e, 2] - x[2]
+    info[e, 4] = x[4]
+    info[e, 5] = freq[e, 0]
+    info[e, 6] = freq[e, 1]
+    info[e, 7] = delta[e, 0]
+    info[e, 8] = fin_z[e]
+    info[e, 9] = vc[e, 0]
+    info[e, 10] = vc[e, 1]
+    info[e, 11] = vc[e, 2]
+    info[e, 12] = x[0]
+    info[e, 13] = x[1]
+    for k in range(4):
+        info[e, 14 + k] = terms[e, k]
+
+
+@njit(cache=True)
+def _step_env(
+    e: int,
     action: np.ndarray,
     state: np.ndarray,
     phase: np.ndarray,
@@ -154,10 +204,7 @@ def task_step(
     sp_depths: np.ndarray,
     sp_count: np.ndarray,
     integral: np.ndarray,
-    cur_speed: np.ndarray,
-    cur_mean: np.ndarray,
-    cur_dir: np.ndarray,
-    cur_vert: np.ndarray,
+    cur: np.ndarray,
     vc: np.ndarray,
     noise: np.ndarray,
     noise_idx: np.ndarray,
@@ -168,6 +215,7 @@ def task_step(
     meas: np.ndarray,
     terms: np.ndarray,
     term: np.ndarray,
+    info: np.ndarray,
     tail: np.ndarray,
     envp: np.ndarray,
     M_RB: np.ndarray,
@@ -178,69 +226,105 @@ def task_step(
     t_grid: np.ndarray,
     dt: float,
     n_sub: int,
+    scratch: np.ndarray,
+    R: np.ndarray,
 ) -> None:
-    """One control step of every ``active`` vehicle: actuation, physics, current, sensors, reward."""
+    """One control step of vehicle ``e``: actuation, physics, current, sensors, reward.
+
+    ``cur`` holds per vehicle [speed, episode mean, cos dir, sin dir, vertical] (m/s).
+    """
+    fmax = cfg[C_FMAX]
+    # actuation: action in [-1, 1] -> 0..fmax Hz; neutral angle from the trim
+    f0 = 0.5 * (action[e, 0] + 1.0) * fmax
+    f1 = 0.5 * (action[e, 1] + 1.0) * fmax if cfg[C_INDEP] != 0.0 else f0
+    df0 = abs(f0 - freq[e, 0])
+    df1 = abs(f1 - freq[e, 1])
+    freq[e, 0] = f0
+    freq[e, 1] = f1
+    d = K.trim_compensated_angle(state[e, 4], cfg[C_COMP] != 0.0, cfg[C_QSTEP])
+    delta[e, 0] = d
+    delta[e, 1] = d
+    V = cur[e, 0]
+    vc[e, 0] = V * cur[e, 2]
+    vc[e, 1] = V * cur[e, 3]
+    vc[e, 2] = cur[e, 4]
+    fin_z[e] = K.integrate_one(
+        state[e], phase[e], freq[e], delta[e], tail, vc[e], envp[e], M_RB, M_A[e], M_inv[e],
+        p, f_grid, t_grid, dt, n_sub, scratch, R,
+    )  # fmt: skip
+    t[e] += dt
+    row = noise[e, noise_idx[e]]
+    noise_idx[e] += 1
+    # first-order Gauss-Markov current speed around its episode mean, bounded
+    V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
+    cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
+
+    finite = True
+    for i in range(12):
+        if not math.isfinite(state[e, i]):
+            finite = False
+    terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((f0 / fmax) ** 2 + (f1 / fmax) ** 2)
+    terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
+    if not finite:
+        # keep the last finite observation; the episode ends here
+        term[e] = 3
+        terms[e, 0] = 0.0
+        terms[e, 3] = -cfg[C_TPEN]
+        info[e, 0] = t[e]
+        for k in range(4):
+            info[e, 14 + k] = terms[e, k]
+        return
+    meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
+    meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
+    sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
+    err_meas = sp - meas[e, 0]
+    lim = cfg[C_ILIM]
+    integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
+    _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
+    err = abs(sp - state[e, 2])
+    scale = cfg[C_ESCALE]
+    terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
+    if state[e, 2] > cfg[C_MAXDEPTH]:
+        term[e] = 1
+    elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
+        term[e] = 2
+    else:
+        term[e] = 0
+    terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
+    _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms)
+
+
+@njit(cache=True)
+def task_step(active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur,
+              vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A, M_inv, p,
+              f_grid, t_grid, dt, n_sub):  # fmt: skip
+    """One control step of every ``active`` vehicle, on one thread (see :func:`_step_env`)."""
     scratch = np.empty((8, 12))
     R = np.empty((3, 3))
-    fmax = cfg[C_FMAX]
-    sqdt = math.sqrt(dt)
     for e in range(state.shape[0]):
-        if not active[e]:
-            continue
-        # actuation: action in [-1, 1] -> 0..fmax Hz; neutral angle from the trim
-        f0 = 0.5 * (action[e, 0] + 1.0) * fmax
-        f1 = 0.5 * (action[e, 1] + 1.0) * fmax if cfg[C_INDEP] != 0.0 else f0
-        df0 = abs(f0 - freq[e, 0])
-        df1 = abs(f1 - freq[e, 1])
-        freq[e, 0] = f0
-        freq[e, 1] = f1
-        d = K.trim_compensated_angle(state[e, 4], cfg[C_COMP] != 0.0, cfg[C_QSTEP])
-        delta[e, 0] = d
-        delta[e, 1] = d
-        V = cur_speed[e]
-        vc[e, 0] = V * cur_dir[e, 0]
-        vc[e, 1] = V * cur_dir[e, 1]
-        vc[e, 2] = cur_vert[e]
-        fin_z[e] = K.integrate_one(
-            state[e], phase[e], freq[e], delta[e], tail, vc[e], envp[e], M_RB, M_A[e], M_inv[e],
-            p, f_grid, t_grid, dt, n_sub, scratch, R,
-        )  # fmt: skip
-        t[e] += dt
-        row = noise[e, noise_idx[e]]
-        noise_idx[e] += 1
-        # first-order Gauss-Markov current speed around its episode mean, bounded
-        V = V - dt * cfg[C_MU] * (V - cur_mean[e]) + cfg[C_SIGMA] * sqdt * row[0]
-        cur_speed[e] = min(max(V, 0.0), cfg[C_VMAX])
+        if active[e]:
+            _step_env(e, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur,
+                      vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A,
+                      M_inv, p, f_grid, t_grid, dt, n_sub, scratch, R)  # fmt: skip
 
-        finite = True
-        for i in range(12):
-            if not math.isfinite(state[e, i]):
-                finite = False
-        terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((f0 / fmax) ** 2 + (f1 / fmax) ** 2)
-        terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
-        if not finite:
-            # keep the last finite observation; the episode ends here
-            term[e] = 3
-            terms[e, 0] = 0.0
-            terms[e, 3] = -cfg[C_TPEN]
-            continue
-        meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
-        meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
-        sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
-        err_meas = sp - meas[e, 0]
-        lim = cfg[C_ILIM]
-        integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
-        _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
-        err = abs(sp - state[e, 2])
-        scale = cfg[C_ESCALE]
-        terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
-        if state[e, 2] > cfg[C_MAXDEPTH]:
-            term[e] = 1
-        elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
-            term[e] = 2
-        else:
-            term[e] = 0
-        terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
+
+@njit(cache=True, parallel=True)
+def task_step_parallel(active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count,
+                       integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp,
+                       M_RB, M_A, M_inv, p, f_grid, t_grid, dt, n_sub, n_chunks):  # fmt: skip
+    """:func:`task_step` with the vehicles split into ``n_chunks`` chunks over numba's threads.
+
+    Each vehicle's arithmetic is the same as on one thread, so results are identical.
+    """
+    n = state.shape[0]
+    for c in prange(n_chunks):
+        scratch = np.empty((8, 12))
+        R = np.empty((3, 3))
+        for e in range(c * n // n_chunks, (c + 1) * n // n_chunks):
+            if active[e]:
+                _step_env(e, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
+                          cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB,
+                          M_A, M_inv, p, f_grid, t_grid, dt, n_sub, scratch, R)  # fmt: skip
 
 
 class DepthTask:
@@ -276,11 +360,10 @@ class DepthTask:
         self.sp_depths = np.zeros((n, MAX_SETPOINTS))
         self.sp_count = np.ones(n, dtype=np.int64)
         self.integral = np.zeros(n)
-        self.cur_speed = np.zeros(n)
-        self.cur_mean = np.zeros(n)
-        self.cur_dir = np.zeros((n, 2))
-        self.cur_dir[:, 0] = 1.0
-        self.cur_vert = np.zeros(n)
+        # current per vehicle: [speed, episode mean speed, cos dir, sin dir, vertical]
+        self.cur = np.zeros((n, 5))
+        self.cur[:, 2] = 1.0
+        self.info = np.zeros((n, N_INFO))
         self.vc = np.zeros((n, 3))
         self.noise = np.zeros((n, NOISE_BLOCK, N_NOISE))
         self.noise_idx = np.zeros(n, dtype=np.int64)
@@ -290,6 +373,7 @@ class DepthTask:
         self.term = np.zeros(n, dtype=np.int64)
         self._action = np.zeros((n, 2))
         self._all_active = np.ones(n, dtype=np.bool_)
+        self._n_chunks = 4 * numba.get_num_threads()
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
 
     # -- reset ----------------------------------------------------------------------
@@ -333,9 +417,7 @@ class DepthTask:
             speed = rng.uniform(0.0, CURRENT_SPEED_BOUND) if cur_speed_opt is None else cur_speed_opt
             direction = rng.uniform(-math.pi, math.pi) if cur_dir_opt is None else cur_dir_opt
             vert = rng.uniform(-cfg.current_vertical, cfg.current_vertical) if cfg.current_vertical > 0 else 0.0
-            self.cur_speed[e] = self.cur_mean[e] = speed
-            self.cur_dir[e] = (math.cos(direction), math.sin(direction))
-            self.cur_vert[e] = vert
+            self.cur[e] = (speed, speed, math.cos(direction), math.sin(direction), vert)
             margin = rng.uniform(*cfg.buoyancy_margin_range) if cfg.buoyancy_margin_range is not None else None
             thrust = rng.uniform(*cfg.thrust_scale_range) if cfg.thrust_scale_range is not None else 1.0
             added = rng.uniform(*cfg.added_mass_scale_range) if cfg.added_mass_scale_range is not None else 1.0
@@ -353,7 +435,7 @@ class DepthTask:
         observe_batch(
             idx, sim.state, self.t, self.sp_times, self.sp_depths, self.sp_count, self.integral,
             self.freq, self.meas, self.noise, self.noise_idx, self.packed, self.obs, self._low64,
-            self._high64,
+            self._high64, self.delta, self.fin_z, self.vc, self.terms, self.info,
         )  # fmt: skip
 
     def _schedule_from_options(self, opts: Mapping[str, Any]) -> tuple[tuple[float, float], ...] | None:
@@ -389,43 +471,33 @@ class DepthTask:
         a = self._action
         a[:, : self.act_dim] = np.clip(action, -1.0, 1.0)
         sim = self.sim
-        task_step(
+        args = (
             self._all_active if active is None else active,
             a, sim.state, sim.phase, self.freq, self.delta, self.fin_z, self.t, self.sp_times,
-            self.sp_depths, self.sp_count, self.integral, self.cur_speed, self.cur_mean, self.cur_dir,
-            self.cur_vert, self.vc, self.noise, self.noise_idx, self.packed, self.obs, self._low64,
-            self._high64, self.meas, self.terms, self.term, sim.tail, sim.envp, sim.M_RB, sim.M_A,
-            sim.M_inv, sim.p, sim.f_grid, sim.t_grid, sim.dt, sim.n_substeps,
+            self.sp_depths, self.sp_count, self.integral, self.cur, self.vc, self.noise, self.noise_idx,
+            self.packed, self.obs, self._low64, self._high64, self.meas, self.terms, self.term, self.info,
+            sim.tail, sim.envp, sim.M_RB, sim.M_A, sim.M_inv, sim.p, sim.f_grid, sim.t_grid, sim.dt,
+            sim.n_substeps,
         )  # fmt: skip
+        if self.n >= PARALLEL_MIN_ENVS:
+            task_step_parallel(*args, self._n_chunks)
+        else:
+            task_step(*args)
         used_up = np.flatnonzero(self.noise_idx >= NOISE_BLOCK)
         for e in used_up:
             self.noise[e] = self.rngs[e].standard_normal((NOISE_BLOCK, N_NOISE))
             self.noise_idx[e] = 0
 
-    def setpoint(self) -> np.ndarray:
-        """Current setpoint (N,), m."""
-        return self.obs[:, 2].copy()
-
     def info_arrays(self) -> dict[str, np.ndarray]:
-        """Physical quantities for analysis (N,) each; SI units, angles in rad."""
-        s = self.sim.state
-        out = {
-            "time": self.t.copy(),
-            "depth": s[:, 2].copy(),
-            "setpoint": self.obs[:, 2].copy(),
-            "depth_error": self.obs[:, 2] - s[:, 2],
-            "trim": s[:, 4].copy(),
-            "fin_frequency_left": self.freq[:, 0].copy(),
-            "fin_frequency_right": self.freq[:, 1].copy(),
-            "neutral_angle": self.delta[:, 0].copy(),
-            "fin_force_z": self.fin_z.copy(),
-            "current_north": self.vc[:, 0].copy(),
-            "current_east": self.vc[:, 1].copy(),
-            "current_down": self.vc[:, 2].copy(),
-            "x": s[:, 0].copy(),
-            "y": s[:, 1].copy(),
-            "nonfinite": self.term == 3,
-        }
-        for k, name in enumerate(REWARD_TERMS):
-            out[name] = self.terms[:, k].copy()
+        """Physical quantities for analysis (N,) each, keyed as INFO_KEYS; SI units, angles in rad."""
+        out = {k: self.info[:, i].copy() for i, k in enumerate(INFO_KEYS)}
+        out["nonfinite"] = self.term == 3
+        return out
+
+    def info_dict(self, e: int) -> dict[str, Any]:
+        """Vehicle ``e``'s info as Python scalars (the single env's ``info``)."""
+        out: dict[str, Any] = dict(zip(INFO_KEYS, self.info[e].tolist(), strict=True))
+        code = int(self.term[e])
+        out["nonfinite"] = code == 3
+        out["termination_reason"] = TERMINATION_REASONS[code]
         return out

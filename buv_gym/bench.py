@@ -1,0 +1,185 @@
+"""``buv-gym bench``: throughput of BUVDepth-v0 against Gymnasium yardsticks, in one run.
+
+Prints medians over repetitions (the machines are shared and noisy: compare the
+ratios measured in the same run):
+
+* BUVDepth-v0 through ``gym.make`` with pre-sampled actions, and Pendulum-v1 likewise;
+* the native vector env at N = 1, 64, 1024, 4096 and CartPole-v1's at the same N;
+* the wall time of one PID + SMC benchmark suite (``buv-gym benchmark``);
+* peak memory (RSS) of a process stepping the vector env at N = 4096;
+* PPO training frames per second: the native vector env vs DummyVecEnv with 8 envs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+import buv_gym  # noqa: F401  (registers BUVDepth-v0)
+from buv_gym import ENV_ID
+
+VECTOR_SIZES = (1, 64, 1024, 4096)
+
+
+def _median_rate(run: Callable[[], int], repeats: int) -> float:
+    """Median over ``repeats`` of (steps done by ``run``) / (its wall time)."""
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        n = run()
+        rates.append(n / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def single_env_rate(env_id: str, steps: int, repeats: int, **kwargs: Any) -> float:
+    """Steps per second of ``gym.make(env_id)`` with pre-sampled actions (resets included)."""
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    for a in actions[:100]:  # warm-up (compilation, caches)
+        env.step(a)
+
+    def run() -> int:
+        env.reset(seed=0)
+        for a in actions:
+            _, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+        return steps
+
+    return _median_rate(run, repeats)
+
+
+def vector_env_rate(env_id: str, n: int, steps: int, repeats: int) -> float:
+    """Env-steps per second of the native vector env (``vector_entry_point``) of ``env_id``."""
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    venv.action_space.seed(0)
+    actions = [venv.action_space.sample() for _ in range(min(steps, 64))]
+    for a in actions[:5]:
+        venv.step(a)
+
+    def run() -> int:
+        for k in range(steps):
+            venv.step(actions[k % len(actions)])
+        return steps * n
+
+    rate = _median_rate(run, repeats)
+    venv.close()
+    return rate
+
+
+def suite_time(seeds: int = 5) -> float:
+    """Wall time (s) of one PID + SMC run of the benchmark suite (no files kept)."""
+    import tempfile
+
+    from training.benchmark import run_benchmark
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        run_benchmark(Path(tmp), models=None, n_seeds=seeds, progress=False)
+        return time.perf_counter() - t0
+
+
+def peak_rss_mb(n: int = 4096, steps: int = 200) -> float:
+    """Peak RSS (MB) of a fresh process that builds the vector env at N and steps it."""
+    code = (
+        "import resource, numpy as np, gymnasium as gym, buv_gym\n"
+        f"v = gym.make_vec('{ENV_ID}', num_envs={n}, vectorization_mode='vector_entry_point')\n"
+        "v.reset(seed=0)\n"
+        f"a = np.zeros(({n}, 1), dtype=np.float32)\n"
+        f"for _ in range({steps}): v.step(a)\n"
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return int(out.stdout.strip().splitlines()[-1]) / 1024.0
+
+
+def ppo_fps(kind: str, n_envs: int, timesteps: int) -> float:
+    """PPO training frames per second (ppo.yml hyperparameters) on the given vec-env kind."""
+    import tempfile
+
+    from training import train as T
+
+    cfg = T.resolve_config("ppo", 0, timesteps, None, {}, n_envs=n_envs, vec_env=kind, eval_freq=10**9,
+                           checkpoint_freq=10**9)  # fmt: skip
+    hp = dict(cfg.hyperparams)
+    # keep a rollout a fixed size in frames so the kinds do the same learning work
+    hp["n_steps"] = max(8, 8192 // n_envs)
+    cfg.hyperparams = hp
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = T.train(cfg, Path(tmp), progress_bar=False)
+    return float(summary["fps"])
+
+
+def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
+    steps = 5_000 if quick else 20_000
+    res: dict[str, Any] = {"repeats": repeats}
+    res["single"] = {
+        "BUVDepth-v0": single_env_rate(ENV_ID, steps, repeats),
+        "Pendulum-v1": single_env_rate("Pendulum-v1", steps, repeats),
+    }
+    res["vector"] = {}
+    for n in VECTOR_SIZES:
+        vsteps = max(20, (200_000 if quick else 1_000_000) // (n * 4) if n > 1 else steps)
+        res["vector"][n] = {
+            "BUVDepth-v0": vector_env_rate(ENV_ID, n, vsteps, repeats),
+            "CartPole-v1": vector_env_rate("CartPole-v1", n, vsteps, repeats),
+        }
+    res["suite_seconds"] = suite_time(seeds=1 if quick else 5)
+    res["suite_seeds"] = 1 if quick else 5
+    res["peak_rss_mb_n4096"] = peak_rss_mb()
+    ppo_steps = 20_000 if quick else 100_000
+    res["ppo_fps"] = {"native x32": ppo_fps("native", 32, ppo_steps), "DummyVecEnv x8": ppo_fps("dummy", 8, ppo_steps)}
+    return res
+
+
+def format_report(res: dict[str, Any]) -> str:
+    s = res["single"]
+    lines = [
+        f"medians over {res['repeats']} repetitions",
+        "",
+        "| what | BUVDepth-v0 | yardstick | ratio |",
+        "|---|---|---|---|",
+        f"| single env via gym.make, steps/s | {s['BUVDepth-v0']:,.0f} | Pendulum-v1 {s['Pendulum-v1']:,.0f} | "
+        f"{s['BUVDepth-v0'] / s['Pendulum-v1']:.2f} |",
+    ]
+    for n, v in res["vector"].items():
+        lines.append(
+            f"| native vector env N={n}, env-steps/s | {v['BUVDepth-v0']:,.0f} | CartPole-v1 {v['CartPole-v1']:,.0f} | "
+            f"{v['BUVDepth-v0'] / v['CartPole-v1']:.3f} |"
+        )
+    p = res["ppo_fps"]
+    lines += [
+        f"| PID + SMC benchmark suite ({res['suite_seeds']} seeds), s | {res['suite_seconds']:.1f} | | |",
+        f"| peak RSS, vector env N=4096, MB | {res['peak_rss_mb_n4096']:.0f} | | |",
+        f"| PPO training, frames/s | native x32: {p['native x32']:,.0f} | DummyVecEnv x8: {p['DummyVecEnv x8']:,.0f} | "
+        f"{p['native x32'] / p['DummyVecEnv x8']:.2f} |",
+    ]
+    return "\n".join(lines)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    res = run(quick=args.quick, repeats=args.repeats)
+    print(format_report(res))
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=2, default=str) + "\n")
+    return 0
+
+
+def register_cli(sub: Any) -> None:
+    p = sub.add_parser("bench", help="throughput: steps/s, vector env, suite time, memory, PPO fps")
+    p.add_argument("--quick", action="store_true", help="fewer steps (about a minute)")
+    p.add_argument("--repeats", type=int, default=5, help="repetitions per figure (median reported)")
+    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    p.set_defaults(func=_cmd_bench)

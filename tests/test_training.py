@@ -1,0 +1,105 @@
+"""Training and benchmark tooling: a tiny run end to end, resume, determinism, bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from buv_gym.cli import main
+from training.benchmark import SB3Policy, run_benchmark
+
+TINY = ["--algo", "ppo", "--n-envs", "4", "--eval-freq", "512", "--eval-episodes", "2",
+        "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("runs") / "tiny"
+    assert main(["train", *TINY, "--timesteps", "1024", "--seed", "3", "--out", str(run)]) == 0
+    return run
+
+
+def test_tiny_training_run_writes_a_rerunnable_directory(tiny_run):
+    for name in ("config.yaml", "args.json", "command.txt", "git_rev.txt", "summary.json", "final_model.zip",
+                 "final_model_vecnormalize.pkl", "checkpoints/latest.zip", "best/best_model.zip",
+                 "best/best_model_vecnormalize.pkl"):  # fmt: skip
+        assert (tiny_run / name).is_file(), name
+    cfg = yaml.safe_load((tiny_run / "config.yaml").read_text())
+    assert cfg["algo"] == "ppo" and cfg["seed"] == 3 and cfg["total_timesteps"] == 1024
+    assert cfg["env_kwargs"]["scenario"] == "random_steps"
+    assert "--seed 3" in (tiny_run / "command.txt").read_text()
+    assert json.loads((tiny_run / "summary.json").read_text())["num_timesteps"] >= 1024
+    assert not list(tiny_run.rglob("*.partial*"))  # no half-written files left
+    policy = SB3Policy(tiny_run / "final_model.zip")
+    assert policy.obs_rms is not None
+    action, _ = policy.predict(policy.obs_rms.mean.astype("float32"))
+    assert action.shape == (1,)
+
+
+def test_resume_continues_the_run(tiny_run):
+    before = json.loads((tiny_run / "checkpoints" / "latest.json").read_text())["num_timesteps"]
+    assert main(["train", "--resume", str(tiny_run), "--timesteps", str(before + 1024), "--no-progress"]) == 0
+    after = json.loads((tiny_run / "checkpoints" / "latest.json").read_text())["num_timesteps"]
+    assert after >= before + 1024
+
+
+def test_benchmark_files_and_determinism(tiny_run, tmp_path):
+    kw = dict(n_seeds=1, schedules=["surface_to_2m", "4m_to_1m"], progress=False)
+    rows_a, md = run_benchmark(tmp_path / "a", models={"tiny": tiny_run / "final_model.zip"}, **kw)
+    rows_b, _ = run_benchmark(tmp_path / "b", models=None, **kw)
+    assert {r["controller"] for r in rows_a} == {"PID", "SMC", "tiny"}
+    assert len(rows_a) == 3 * 2 * 3 * 2  # controllers x schedules x currents x randomisation
+    for name in ("results.csv", "report.md", "metrics_comparison.png", "depth_surface_to_2m.png"):
+        assert (tmp_path / "a" / name).is_file(), name
+    assert "| IAE | m s |" in md
+    # PID and SMC rows are the same in both runs: the suite is seeded
+    base_a = [r for r in rows_a if r["controller"] in ("PID", "SMC")]
+    assert base_a == rows_b
+    with open(tmp_path / "b" / "results.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == len(rows_b)
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "buv_gym.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["benchmark", "--model", "x=/nonexistent/model.zip"], "model file not found: /nonexistent/model.zip"),
+        (["train", "--algo", "dqn", "--timesteps", "10"], "unknown algorithm 'dqn'"),
+        (["train", "--timesteps", "10", "--env-kwargs", "warp=1"], "unknown argument(s) 'warp'"),
+        (["train", "--timesteps", "10", "--env-kwargs", "current_speed=0.9"], "current_speed must be in"),
+        (["train", "--resume", "/nonexistent/run"], "is not a run directory"),
+    ],
+)
+def test_bad_input_gives_one_line_error(args, message):
+    out = _cli(*args)
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+    assert message in out.stderr
+
+
+def test_malformed_yaml_gives_one_line_error(tmp_path):
+    bad = tmp_path / "bad.yml"
+    bad.write_text("BUVDepth-v0:\n  n_steps: [1, 2\n")
+    out = _cli("train", "--hyperparams", str(bad), "--timesteps", "10")
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert "malformed YAML" in out.stderr and len(out.stderr.strip().splitlines()) == 1
+    other = tmp_path / "other.yml"
+    other.write_text("CartPole-v1: {}\n")
+    out = _cli("train", "--hyperparams", str(other), "--timesteps", "10")
+    assert out.returncode == 2 and "has no mapping for 'BUVDepth-v0'" in out.stderr
+
+
+def test_cli_usage_error_exits_nonzero_without_traceback():
+    out = _cli("train", "--timesteps", "many")
+    assert out.returncode == 2 and "Traceback" not in out.stderr
