@@ -259,7 +259,9 @@ def _step_env(
     V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
     cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
 
-    finite = True
+    m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
+    m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
+    finite = math.isfinite(m0) and math.isfinite(m1)
     for i in range(12):
         if not math.isfinite(state[e, i]):
             finite = False
@@ -274,8 +276,8 @@ def _step_env(
         for k in range(4):
             info[e, 14 + k] = terms[e, k]
         return
-    meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
-    meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
+    meas[e, 0] = m0
+    meas[e, 1] = m1
     sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
     err_meas = sp - meas[e, 0]
     lim = cfg[C_ILIM]
@@ -452,6 +454,12 @@ class DepthTask:
     # -- step -----------------------------------------------------------------------
     def check_action(self, action: Any) -> np.ndarray:
         """Validate an action batch (N, act_dim); NaN/inf or a wrong shape raise ValueError."""
+        if self.n == 1 and type(action) is np.ndarray and action.shape == (self.act_dim,):
+            # the single env's common case, without the general checks' overhead
+            vals = action.tolist()
+            if all(math.isfinite(v) for v in vals):
+                return action.reshape(1, self.act_dim)
+            raise ValueError(f"action must be finite, got {vals}")
         a = np.asarray(action, dtype=np.float64)
         expected = (self.n, self.act_dim)
         if a.shape != expected:
@@ -483,7 +491,10 @@ class DepthTask:
             task_step_parallel(*args, self._n_chunks)
         else:
             task_step(*args)
-        used_up = np.flatnonzero(self.noise_idx >= NOISE_BLOCK)
+        if self.n == 1:
+            used_up = [0] if self.noise_idx[0] >= NOISE_BLOCK else []
+        else:
+            used_up = np.flatnonzero(self.noise_idx >= NOISE_BLOCK).tolist()
         for e in used_up:
             self.noise[e] = self.rngs[e].standard_normal((NOISE_BLOCK, N_NOISE))
             self.noise_idx[e] = 0

@@ -3,7 +3,7 @@
 # (VecNormalize kwargs), env_kwargs, policy, policy_kwargs, torch_threads; every other
 # key is passed to stable_baselines3.PPO.
 BUVDepth-v0:
-  n_timesteps: 3000000
+  n_timesteps: 8000000
   n_envs: 32
   vec_env: native
   torch_threads: 1
@@ -18,9 +18,10 @@ BUVDepth-v0:
     depth_noise_std: 0.005
     trim_noise_std: 0.002
     init_noise: 0.02
-    w_smooth: 0.3
+    w_smooth: 0.1
+    depth_error_scale: 2.5
   policy: MlpPolicy
-  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: 0.0}
   n_steps: 256
   batch_size: 1024
   n_epochs: 5
