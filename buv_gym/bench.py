@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import buv_gym  # noqa: F401  (registers BUVDepth-v0)
 from buv_gym import ENV_ID
@@ -92,17 +93,21 @@ def suite_time(seeds: int = 5) -> float:
 
 
 def peak_rss_mb(n: int = 4096, steps: int = 200) -> float:
-    """Peak RSS (MB) of a fresh process that builds the vector env at N and steps it."""
+    """Peak RSS (MiB) of a fresh process that builds the vector env at N and steps it (warm cache)."""
+    # VmHWM is this process's own high-water mark; ru_maxrss would include the parent's RSS at fork
     code = (
-        "import resource, numpy as np, gymnasium as gym, buv_gym\n"
+        "import numpy as np, gymnasium as gym, buv_gym\n"
         f"v = gym.make_vec('{ENV_ID}', num_envs={n}, vectorization_mode='vector_entry_point')\n"
         "v.reset(seed=0)\n"
         f"a = np.zeros(({n}, 1), dtype=np.float32)\n"
         f"for _ in range({steps}): v.step(a)\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+        "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0])\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return int(out.stdout.strip().splitlines()[-1]) / 1024.0
+    peaks = []
+    for _ in range(2):  # the first run may compile (an empty or stale numba cache), the second may not
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        peaks.append(int(out.stdout.strip().splitlines()[-1]) / 1024.0)
+    return min(peaks)
 
 
 def ppo_fps(kind: str, n_envs: int, timesteps: int) -> float:
@@ -120,6 +125,67 @@ def ppo_fps(kind: str, n_envs: int, timesteps: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         summary = T.train(cfg, Path(tmp), progress_bar=False)
     return float(summary["fps"])
+
+
+def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
+    """Where a single-env step's time goes (median microseconds per step), and one RHS evaluation (ns).
+
+    Layers, outermost first: ``gym.make`` wrappers (TimeLimit, OrderEnforcing, PassiveEnvChecker)
+    around ``BUVDepthEnv.step``, which validates the action, calls ``DepthTask.step`` (clip, the
+    compiled task step, noise refill) and builds the observation and info.
+    """
+    from numba import njit
+
+    from buv_gym.dynamics import kernel as K
+
+    env = gym.make(ENV_ID)
+    env.reset(seed=0)
+    u = env.unwrapped
+    task = u.task  # type: ignore[attr-defined]
+    a = np.array([0.3], dtype=np.float32)
+    a2 = task.check_action(a)
+
+    def per_step(f: Callable[[], Any]) -> float:
+        f()
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                f()
+            times.append((time.perf_counter() - t0) / steps * 1e6)
+        env.reset(seed=0)
+        return statistics.median(times)
+
+    out = {
+        "gym.make step": per_step(lambda: env.step(a)),
+        "BUVDepthEnv.step": per_step(lambda: u.step(a)),
+        "DepthTask.step": per_step(lambda: task.step(a2)),
+        "info dict": per_step(lambda: task.info_dict(0)),
+    }
+    sim = task.sim
+    x = sim.state[0].copy()
+    x[2] = 3.0
+    R = np.empty((3, 3))
+    dx = np.empty(12)
+
+    @njit
+    def rhs_loop(n, x, ph, fr, tb, cd, sd, tl, vc, ep, MRB, MA, Mi, p, R, dx):
+        for _ in range(n):
+            x[0] += 1e-9
+            K.rhs(x, 0.01, ph, fr, tb, cd, sd, tl, vc, ep, MRB, MA, Mi, p, R, dx)
+        return dx[0]
+
+    rhs_args = (x, np.zeros(2), np.full(2, 2.0), np.full(2, 5.0), np.zeros(2), np.ones(2), sim.tail, np.zeros(3),
+                sim.envp[0], sim.M_RB, sim.M_A[0], sim.M_inv[0], sim.p, R, dx)  # fmt: skip
+    rhs_loop(10, *rhs_args)
+    ns = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        rhs_loop(200_000, *rhs_args)
+        ns.append((time.perf_counter() - t0) / 200_000 * 1e9)
+    out["one RHS evaluation (ns)"] = statistics.median(ns)
+    out["RHS evaluations per step"] = 4 * sim.n_substeps
+    return out
 
 
 def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
@@ -140,7 +206,13 @@ def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
     res["suite_seeds"] = 1 if quick else 5
     res["peak_rss_mb_n4096"] = peak_rss_mb()
     ppo_steps = 20_000 if quick else 100_000
-    res["ppo_fps"] = {"native x32": ppo_fps("native", 32, ppo_steps), "DummyVecEnv x8": ppo_fps("dummy", 8, ppo_steps)}
+    res["ppo_fps"] = {
+        "native x32": ppo_fps("native", 32, ppo_steps),
+        "DummyVecEnv x8": ppo_fps("dummy", 8, ppo_steps),
+        "SubprocVecEnv x8": ppo_fps("subproc", 8, ppo_steps),
+        "DummyVecEnv x32": ppo_fps("dummy", 32, ppo_steps),
+    }
+    res["profile"] = step_profile(repeats, steps)
     return res
 
 
@@ -162,10 +234,18 @@ def format_report(res: dict[str, Any]) -> str:
     p = res["ppo_fps"]
     lines += [
         f"| PID + SMC benchmark suite ({res['suite_seeds']} seeds), s | {res['suite_seconds']:.1f} | | |",
-        f"| peak RSS, vector env N=4096, MB | {res['peak_rss_mb_n4096']:.0f} | | |",
+        f"| peak RSS, vector env N=4096 (warm numba cache), MiB | {res['peak_rss_mb_n4096']:.0f} | | |",
         f"| PPO training, frames/s | native x32: {p['native x32']:,.0f} | DummyVecEnv x8: {p['DummyVecEnv x8']:,.0f} | "
         f"{p['native x32'] / p['DummyVecEnv x8']:.2f} |",
+        f"| PPO training, frames/s, other setups | SubprocVecEnv x8: {p['SubprocVecEnv x8']:,.0f} | "
+        f"DummyVecEnv x32: {p['DummyVecEnv x32']:,.0f} | |",
+        "",
+        "single-env step profile (median microseconds per step; each layer includes the ones below it)",
+        "",
+        "| layer | time |",
+        "|---|---|",
     ]
+    lines += [f"| {k} | {v:.2f} |" for k, v in res["profile"].items()]
     return "\n".join(lines)
 
 

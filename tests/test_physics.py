@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from buv_gym.dynamics import fossen
 from buv_gym.dynamics import kernel as K
+from buv_gym.dynamics.accuracy import compare_with_solve_ivp
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
 from buv_gym.dynamics.simulator import CONTROL_DT, Simulator
 from buv_gym.dynamics.thrust import ThrustTable, load_thrust_table
@@ -168,44 +168,17 @@ def test_vehicle_drifts_with_the_current():
     assert sim.state[0, 0] > 20.0
 
 
-def _chattering_schedule(n: int, seed: int = 0) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    return np.where(rng.random(n) < 0.5, 3.0, rng.random(n) * 3.0)
-
-
 def test_rk4_matches_solve_ivp_over_60s_with_fins_working():
     """Default settings (2 RK4 substeps, ripple on) vs DOP853 at rtol 1e-11.
 
     The fin schedule switches like SMC (0-3 Hz each step); the neutral angle follows
     each solution's own trim. Required: depth error < 1 mm, trim error < 0.01 deg.
     """
-    sim = Simulator()
-    ref = sim.state[0].copy()
-    ref_phase = np.zeros(2)
-    freqs = _chattering_schedule(int(60 / CONTROL_DT))
-    step = math.radians(2.0)
-    depth_err = trim_err = 0.0
-    for f_k in freqs:
-        f = np.full(2, f_k)
-        d_ref = np.full(2, K.trim_compensated_angle(ref[4], True, step))
-        d_sim = np.full(2, K.trim_compensated_angle(sim.state[0, 4], True, step))
-        sol = solve_ivp(
-            lambda t, x, f=f, d=d_ref, ph=ref_phase: sim.derivative(x, t, ph, f, d),
-            (0.0, CONTROL_DT),
-            ref,
-            method="DOP853",
-            rtol=1e-11,
-            atol=1e-12,
-        )
-        ref = sol.y[:, -1]
-        ref_phase = (ref_phase + 2 * math.pi * f * CONTROL_DT) % (2 * math.pi)
-        sim.step(f[None, :], d_sim[None, :])
-        depth_err = max(depth_err, abs(sim.state[0, 2] - ref[2]))
-        trim_err = max(trim_err, abs(math.degrees(sim.state[0, 4] - ref[4])))
-    assert sim.depth[0] > 3.0  # the vehicle really went down
-    assert depth_err < 1e-3
-    assert trim_err < 0.01
-    np.testing.assert_allclose(sim.phase[0], ref_phase, atol=1e-9)
+    r = compare_with_solve_ivp(duration=60.0)
+    assert r["final_depth_m"] > 3.0  # the vehicle really went down
+    assert r["depth_error_m"] < 1e-3
+    assert r["trim_error_deg"] < 0.01
+    assert r["phase_error_rad"] < 1e-9
 
 
 def test_thrust_table_interpolation():

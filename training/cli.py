@@ -67,10 +67,20 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         raise UserError(f"--seeds must be >= 1, got {args.seeds}")
     t0 = time.perf_counter()
+    root = PRETRAINED.parent.parent.parent
+
+    def shown(path: str) -> str:
+        p = Path(path).resolve()
+        return str(p.relative_to(root)) if p.is_relative_to(root) else str(path)
+
+    names = (["PID (paper gains)", "SMC (paper gains)"] if not args.no_baselines else []) + [
+        f"{name} ({shown(path)})" for name, path in models.items()
+    ]
+    header = "Command: `buv-gym " + " ".join(args.argv) + "`. Controllers: " + ", ".join(names) + "."
     try:
         rows, md = run_benchmark(
             Path(args.out), models, include_baselines=not args.no_baselines, n_seeds=args.seeds,
-            schedules=args.schedules, progress=not args.no_progress,
+            schedules=args.schedules, progress=not args.no_progress, header=header,
         )  # fmt: skip
     except (ValueError, FileNotFoundError) as exc:
         raise UserError(str(exc)) from None

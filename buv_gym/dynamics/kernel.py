@@ -109,7 +109,7 @@ def _side_fin_wrench(
     return fx, fz, r1 * fz, r2 * fx - r0 * fz, -r1 * fx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rhs(
     x: np.ndarray,
     t_off: float,

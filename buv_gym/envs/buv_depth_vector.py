@@ -22,6 +22,8 @@ from buv_gym.envs.buv_depth import BUVDepthEnv
 from buv_gym.envs.config import TaskConfig
 from buv_gym.envs.task import TERMINATION_REASONS, DepthTask
 
+_REASONS = np.array(TERMINATION_REASONS, dtype=object)
+
 
 class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     """N independent ``BUVDepth-v0`` episodes stepped together (see :class:`BUVDepthEnv`).
@@ -60,7 +62,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
-        self._truncated = np.zeros(self.num_envs, dtype=bool)
+        self._mask = np.ones(self.num_envs, dtype=bool)
         self._np_random_seed: int | None = None
         self._np_random: np.random.Generator | None = None
 
@@ -105,11 +107,11 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
 
     def _infos(self) -> dict[str, Any]:
         infos: dict[str, Any] = {}
-        mask = np.ones(self.num_envs, dtype=bool)
+        mask = self._mask
         for k, v in self.task.info_arrays().items():
             infos[k] = v
             infos[f"_{k}"] = mask
-        infos["termination_reason"] = np.array([TERMINATION_REASONS[int(c)] for c in self.task.term], dtype=object)
+        infos["termination_reason"] = _REASONS[self.task.term]
         infos["_termination_reason"] = mask
         return infos
 

@@ -501,7 +501,8 @@ class DepthTask:
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Physical quantities for analysis (N,) each, keyed as INFO_KEYS; SI units, angles in rad."""
-        out = {k: self.info[:, i].copy() for i, k in enumerate(INFO_KEYS)}
+        cols = self.info.T.copy()  # one copy; each quantity is then a contiguous row
+        out = dict(zip(INFO_KEYS, cols, strict=True))
         out["nonfinite"] = self.term == 3
         return out
 
