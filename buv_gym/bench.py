@@ -110,6 +110,35 @@ def peak_rss_mb(n: int = 4096, steps: int = 200) -> float:
     return min(peaks)
 
 
+def first_use_seconds() -> dict[str, float]:
+    """Compile-and-run time of the first single-env step and of the first threaded vector step.
+
+    Measured in a fresh process with an empty numba cache (``NUMBA_CACHE_DIR`` set to a
+    temporary folder), then again with that cache filled.
+    """
+    import os
+    import tempfile
+
+    code = (
+        "import time; t0 = time.perf_counter()\n"
+        "import numpy as np, gymnasium as gym, buv_gym\n"
+        f"e = gym.make('{ENV_ID}'); e.reset(seed=0); e.step(np.zeros(1, dtype=np.float32))\n"
+        "t1 = time.perf_counter()\n"
+        f"v = gym.make_vec('{ENV_ID}', num_envs=512, vectorization_mode='vector_entry_point')\n"
+        "v.reset(seed=0); v.step(np.zeros((512, 1), dtype=np.float32))\n"
+        "print(t1 - t0, time.perf_counter() - t1)\n"
+    )
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("cold", "cached"):
+            res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+            single, vector = (float(x) for x in res.stdout.split())
+            out[f"{label} single env"] = single
+            out[f"{label} vector env"] = vector
+    return out
+
+
 def ppo_fps(kind: str, n_envs: int, timesteps: int) -> float:
     """PPO training frames per second (ppo.yml hyperparameters) on the given vec-env kind."""
     import tempfile
@@ -205,6 +234,7 @@ def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
     res["suite_seconds"] = suite_time(seeds=1 if quick else 5)
     res["suite_seeds"] = 1 if quick else 5
     res["peak_rss_mb_n4096"] = peak_rss_mb()
+    res["first_use_s"] = first_use_seconds()
     ppo_steps = 20_000 if quick else 100_000
     res["ppo_fps"] = {
         "native x32": ppo_fps("native", 32, ppo_steps),
@@ -235,6 +265,10 @@ def format_report(res: dict[str, Any]) -> str:
     lines += [
         f"| PID + SMC benchmark suite ({res['suite_seeds']} seeds), s | {res['suite_seconds']:.1f} | | |",
         f"| peak RSS, vector env N=4096 (warm numba cache), MiB | {res['peak_rss_mb_n4096']:.0f} | | |",
+        "| first use: import + compile + first step, s (empty numba cache / filled) | "
+        f"single env {res['first_use_s']['cold single env']:.1f} / {res['first_use_s']['cached single env']:.1f} | "
+        f"+ threaded vector env {res['first_use_s']['cold vector env']:.1f} / "
+        f"{res['first_use_s']['cached vector env']:.1f} | |",
         f"| PPO training, frames/s | native x32: {p['native x32']:,.0f} | DummyVecEnv x8: {p['DummyVecEnv x8']:,.0f} | "
         f"{p['native x32'] / p['DummyVecEnv x8']:.2f} |",
         f"| PPO training, frames/s, other setups | SubprocVecEnv x8: {p['SubprocVecEnv x8']:,.0f} | "
