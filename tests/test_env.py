@@ -282,3 +282,21 @@ def test_human_render_mode_runs_headless():
     for _ in range(3):
         env.step(np.array([0.5], dtype=np.float32))
     env.close()
+
+
+def test_docstring_kwargs_table_matches_the_signature():
+    """The env docstring is its spec: every argument is in the Arguments table and vice versa."""
+    import dataclasses
+    import re
+
+    from buv_gym.envs.buv_depth import BUVDepthEnv
+    from buv_gym.envs.config import TaskConfig
+
+    doc = BUVDepthEnv.__doc__ or ""
+    table = doc[doc.index("## Arguments") : doc.index("## Version History")]
+    documented = set()
+    for row in re.findall(r"^\s*\| ([a-z_, ]+) \|", table, flags=re.M):
+        documented.update(name.strip() for name in row.split(","))
+    documented.discard("argument")
+    fields = {f.name for f in dataclasses.fields(TaskConfig)} | {"render_mode"}
+    assert documented == fields

@@ -94,6 +94,11 @@ def test_malformed_yaml_gives_one_line_error(tmp_path):
     out = _cli("train", "--hyperparams", str(bad), "--timesteps", "10")
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert "malformed YAML" in out.stderr and len(out.stderr.strip().splitlines()) == 1
+    wrong = tmp_path / "wrong.yml"
+    wrong.write_text("BUVDepth-v0:\n  n_envs: 2\n  learning_rate: fast\n")
+    out = _cli("train", "--hyperparams", str(wrong), "--timesteps", "10", "--out", str(tmp_path / "run"))
+    assert out.returncode == 2 and "Traceback" not in out.stderr and "bad hyperparameter for ppo" in out.stderr
+    assert not (tmp_path / "run" / "config.yaml").exists()  # nothing half-made
     other = tmp_path / "other.yml"
     other.write_text("CartPole-v1: {}\n")
     out = _cli("train", "--hyperparams", str(other), "--timesteps", "10")
@@ -103,3 +108,16 @@ def test_malformed_yaml_gives_one_line_error(tmp_path):
 def test_cli_usage_error_exits_nonzero_without_traceback():
     out = _cli("train", "--timesteps", "many")
     assert out.returncode == 2 and "Traceback" not in out.stderr
+
+
+def test_same_command_trains_the_same_model(tmp_path):
+    """Exact reproducibility from the saved config: two runs, identical parameters."""
+    import torch
+
+    params = []
+    for name in ("a", "b"):
+        out = tmp_path / name
+        assert main(["train", *TINY, "--timesteps", "2048", "--seed", "5", "--out", str(out)]) == 0
+        policy = SB3Policy(out / "final_model.zip")
+        params.append([t.detach().clone() for t in policy.model.policy.parameters()])
+    assert all(torch.equal(x, y) for x, y in zip(*params, strict=True))

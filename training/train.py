@@ -28,7 +28,6 @@ from buv_gym.envs.config import TaskConfig
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 ALGOS = ("ppo", "sac", "td3", "a2c", "ddpg")
 VEC_KINDS = ("native", "dummy", "subproc")
-RUN_KEYS = {"policy", "n_envs", "vec_env", "normalize", "env_kwargs", "policy_kwargs", "n_timesteps", "torch_threads"}
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 EVAL_SEED = 1_000_000  # held-out seeds for the EvalCallback, disjoint from training seeds
 
@@ -194,7 +193,7 @@ def resolve_config(
     env_kwargs = dict(hp.pop("env_kwargs", None) or {})
     env_kwargs.update(env_kwargs_cli)
     check_env_kwargs(env_kwargs)
-    total = int(timesteps if timesteps is not None else hp.pop("n_timesteps", 1_000_000))
+    total = _as_int("n_timesteps", timesteps if timesteps is not None else hp.pop("n_timesteps", 1_000_000))
     hp.pop("n_timesteps", None)
     if total < 1:
         raise TrainingError(f"--timesteps must be >= 1, got {total}")
@@ -202,14 +201,18 @@ def resolve_config(
     hp.pop("vec_env", None)
     if kind not in VEC_KINDS:
         raise TrainingError(f"unknown vec_env {kind!r}; choose one of {', '.join(VEC_KINDS)}")
-    n = int(n_envs or hp.pop("n_envs", 1))
+    n = _as_int("n_envs", n_envs or hp.pop("n_envs", 1))
+    if n < 1:
+        raise TrainingError(f"n_envs must be >= 1, got {n}")
     hp.pop("n_envs", None)
     normalize = hp.pop("normalize", None)
     if normalize is True:
         normalize = {}
-    if normalize is not None and not isinstance(normalize, dict):
+    elif normalize is False:
         normalize = None
-    threads = int(hp.pop("torch_threads", 1))
+    elif normalize is not None and not isinstance(normalize, dict):
+        raise TrainingError(f"normalize must be true, false or a mapping of VecNormalize arguments, got {normalize!r}")
+    threads = _as_int("torch_threads", hp.pop("torch_threads", 1))
     return RunConfig(
         algo=algo,
         seed=seed,
@@ -224,6 +227,18 @@ def resolve_config(
         checkpoint_freq=checkpoint_freq,
         torch_threads=threads,
     )
+
+
+def _as_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise TrainingError(f"{name} must be an integer, got {value!r}")
+    try:
+        f = float(value)
+    except ValueError:
+        raise TrainingError(f"{name} must be an integer, got {value!r}") from None
+    if not f.is_integer():
+        raise TrainingError(f"{name} must be an integer, got {value!r}")
+    return int(f)
 
 
 def _build(cfg: RunConfig, run_dir: Path) -> tuple[Any, Any, Any]:
@@ -262,7 +277,7 @@ def _model(cfg: RunConfig, venv: Any, run_dir: Path) -> Any:
     try:
         return cls(policy, venv, seed=cfg.seed, policy_kwargs=policy_kwargs, tensorboard_log=str(run_dir / "tb"),
                    verbose=0, device="cpu", **hp)  # fmt: skip
-    except TypeError as exc:
+    except (TypeError, ValueError, AssertionError) as exc:
         raise TrainingError(f"bad hyperparameter for {cfg.algo}: {exc}") from None
 
 
@@ -321,12 +336,6 @@ def train(
     from stable_baselines3.common.vec_env import VecNormalize
 
     run_dir.mkdir(parents=True, exist_ok=True)
-    if not resume:
-        atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg.to_dict(), sort_keys=False))
-        atomic_write_text(run_dir / "args.json", json.dumps({"argv": argv or []}, indent=2))
-        cmd = "buv-gym " + " ".join(shlex.quote(a) for a in (argv or []))
-        atomic_write_text(run_dir / "command.txt", cmd + "\n")
-        atomic_write_text(run_dir / "git_rev.txt", git_revision() + "\n")
     venv, eval_env, vecnorm = _build(cfg, run_dir)
     done_steps = 0
     if resume:
@@ -339,7 +348,12 @@ def train(
         model = algo_class(cfg.algo).load(ckpt, env=venv, device="cpu", tensorboard_log=str(run_dir / "tb"))
         done_steps = int(model.num_timesteps)
     else:
-        model = _model(cfg, venv, run_dir)
+        model = _model(cfg, venv, run_dir)  # bad hyperparameters fail here, before any file is written
+        atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+        atomic_write_text(run_dir / "args.json", json.dumps({"argv": argv or []}, indent=2))
+        cmd = "buv-gym " + " ".join(shlex.quote(a) for a in (argv or []))
+        atomic_write_text(run_dir / "command.txt", cmd + "\n")
+        atomic_write_text(run_dir / "git_rev.txt", git_revision() + "\n")
     remaining = cfg.total_timesteps - done_steps
     t0 = time.perf_counter()
     interrupted = False
