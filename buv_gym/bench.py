@@ -192,27 +192,31 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
         "info dict": per_step(lambda: task.info_dict(0)),
     }
     sim = task.sim
-    x = sim.state[0].copy()
-    x[2] = 3.0
-    R = np.empty((3, 3))
-    dx = np.empty(12)
+    block = np.zeros(K.BLOCK_SIZE)
+    vehicles = np.zeros((K.LANES, 12))
+    vehicles[:, 2] = 3.0  # submerged
+    vehicles[:, 4] = np.linspace(-0.1, 0.1, K.LANES)
+    vehicles[:, 6:] = 0.1
+    K.load_block(block, 0, K.LANES, vehicles, np.zeros((K.LANES, 2)), np.full((K.LANES, 2), 2.0),
+                 np.full((K.LANES, 2), 1.5), np.zeros((K.LANES, 3)), np.repeat(sim.envp[:1], K.LANES, 0),
+                 np.repeat(sim.M_inv[:1], K.LANES, 0), sim.f_grid, sim.t_grid)  # fmt: skip
+    for i in range(12):
+        block[(K.R_XS + i) * K.LANES : (K.R_XS + i + 1) * K.LANES] = block[
+            (K.R_X + i) * K.LANES : (K.R_X + i + 1) * K.LANES
+        ]
 
     @njit
-    def rhs_loop(n, x, ph, fr, tb, cd, sd, tl, vc, ep, MRB, MA, Mi, p, R, dx):
+    def rhs_loop(n, S, tail, MRB, MA0, p):
         for _ in range(n):
-            x[0] += 1e-9
-            K.rhs(x, 0.01, ph, fr, tb, cd, sd, tl, vc, ep, MRB, MA, Mi, p, R, dx)
-        return dx[0]
+            K.rhs_block(S, K.LANES, 0.01, tail, MRB, MA0, p)
 
-    rhs_args = (x, np.zeros(2), np.full(2, 2.0), np.full(2, 5.0), np.zeros(2), np.ones(2), sim.tail, np.zeros(3),
-                sim.envp[0], sim.M_RB, sim.M_A[0], sim.M_inv[0], sim.p, R, dx)  # fmt: skip
-    rhs_loop(10, *rhs_args)
+    rhs_loop(10, block, sim.tail, sim.M_RB, sim.M_A0, sim.p)
     ns = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        rhs_loop(200_000, *rhs_args)
-        ns.append((time.perf_counter() - t0) / 200_000 * 1e9)
-    out["one RHS evaluation (ns)"] = statistics.median(ns)
+        rhs_loop(50_000, block, sim.tail, sim.M_RB, sim.M_A0, sim.p)
+        ns.append((time.perf_counter() - t0) / (50_000 * K.LANES) * 1e9)
+    out["one RHS evaluation per vehicle, block of 8 (ns)"] = statistics.median(ns)
     out["RHS evaluations per step"] = 4 * sim.n_substeps
     return out
 

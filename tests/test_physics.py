@@ -277,3 +277,17 @@ def test_bad_vehicle_parameters_raise():
         VehicleModel.from_params(VehicleParams(mass=60.0))
     with pytest.raises(ValueError, match="dt"):
         Simulator(dt=0.0)
+
+
+def test_table_lookup_matches_numpy_interp():
+    table = MODEL.side_thrust
+    xs = np.concatenate([np.linspace(-1, 4, 2001), table.frequency])
+    ours = np.array([K.table_lookup(x, table.frequency, table.thrust) for x in xs])
+    np.testing.assert_allclose(ours, np.interp(xs, table.frequency, table.thrust), rtol=1e-14, atol=1e-14)
+
+
+def test_polynomial_sincos_matches_libm():
+    xs = np.concatenate([np.linspace(-1000.0, 1000.0, 20001), np.linspace(-4.0, 4.0, 20001)])
+    s, c = zip(*(fossen.sincos(x) for x in xs), strict=True)
+    assert np.abs(np.array(s) - np.sin(xs)).max() < 5e-16
+    assert np.abs(np.array(c) - np.cos(xs)).max() < 5e-16

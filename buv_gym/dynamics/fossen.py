@@ -41,8 +41,72 @@ __all__ = [
     "restoring_into",
     "rotation_zyx",
     "rotation_zyx_into",
+    "sincos",
     "skew",
 ]
+
+
+_TWO_OVER_PI = 2.0 / math.pi
+_PIO2_HI = 1.5707963267341256  # pi/2 split in two for an accurate range reduction (Cody-Waite)
+_PIO2_LO = 6.077100506506192e-11
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def sincos(x: float) -> tuple[float, float]:
+    """(sin x, cos x) from polynomials, branch-free, so loops over vehicles vectorise.
+
+    x is reduced to r in [-pi/4, pi/4] by multiples of pi/2; the Taylor series to r^15
+    (sin) and r^16 (cos) are accurate to about 1e-16 there; the quadrant is applied with
+    arithmetic instead of branches. Within 2.3e-16 of libm for |x| < 1e3 (tested).
+    """
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = (x - k * _PIO2_HI) - k * _PIO2_LO
+    r2 = r * r
+    s = r * (
+        1.0
+        + r2
+        * (
+            -1.0 / 6.0
+            + r2
+            * (
+                1.0 / 120.0
+                + r2
+                * (
+                    -1.0 / 5040.0
+                    + r2
+                    * (
+                        1.0 / 362880.0
+                        + r2 * (-1.0 / 39916800.0 + r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0)))
+                    )
+                )
+            )
+        )
+    )
+    c = 1.0 + r2 * (
+        -0.5
+        + r2
+        * (
+            1.0 / 24.0
+            + r2
+            * (
+                -1.0 / 720.0
+                + r2
+                * (
+                    1.0 / 40320.0
+                    + r2
+                    * (
+                        -1.0 / 3628800.0
+                        + r2 * (1.0 / 479001600.0 + r2 * (-1.0 / 87178291200.0 + r2 * (1.0 / 20922789888000.0)))
+                    )
+                )
+            )
+        )
+    )
+    q = k - 4.0 * math.floor(k * 0.25)  # quadrant 0..3
+    h = math.floor(q * 0.5)
+    t = q - 2.0 * h
+    sign = 1.0 - 2.0 * h
+    return sign * (s + t * (c - s)), sign * (c - t * (s + c))
 
 
 @njit(cache=True)
@@ -66,7 +130,7 @@ def skew(a: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def rotation_from_trig_into(
     cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, out: np.ndarray
 ) -> None:
@@ -97,7 +161,7 @@ def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def euler_rates(
     cphi: float, sphi: float, cth: float, sth: float, p: float, q: float, r: float
 ) -> tuple[float, float, float]:
@@ -127,7 +191,7 @@ def euler_rate_zyx(phi: float, theta: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def coriolis_times_nu(
     M: np.ndarray, u: float, v: float, w: float, p: float, q: float, r: float
 ) -> tuple[float, float, float, float, float, float]:
@@ -176,7 +240,7 @@ def coriolis_from_mass(M: np.ndarray, nu: np.ndarray) -> np.ndarray:
     return C
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def restoring_from_trig(
     W: float,
     B: float,

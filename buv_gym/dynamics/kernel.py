@@ -1,7 +1,10 @@
 """The one physics kernel: 6-DOF Fossen dynamics of the fin-driven vehicle, batch-first.
 
 ``step_batch`` advances N vehicles by one control period with fixed-step RK4
-substeps. The single env calls it with N = 1 and the vector env with N; there is no
+substeps, in blocks of ``LANES`` vehicles whose right-hand side (``rhs_block``) is
+evaluated lane by lane in one loop that LLVM vectorises (SIMD across vehicles; the
+trigonometry is polynomial, ``fossen.sincos``, so nothing in the loop is a library
+call). The single env calls it with N = 1 and the vector env with N; there is no
 other implementation of these equations.
 
 Equation of motion (Fossen, eq. (1) of the paper, with Coriolis and current)::
@@ -40,7 +43,7 @@ import math
 import numpy as np
 from numba import njit
 
-from buv_gym.dynamics.fossen import coriolis_times_nu, euler_rates, restoring_from_trig, rotation_from_trig_into
+from buv_gym.dynamics.fossen import coriolis_times_nu, euler_rates, restoring_from_trig, sincos
 
 # Layout of the packed constant vector ``p`` (see ``pack_constants``).
 P_RHO = 0
@@ -62,7 +65,8 @@ N_CONST = 33
 E_W = 0
 E_B = 1
 E_THRUST = 2
-N_ENVP = 3
+E_ADDED = 3  # added-mass scale (domain randomisation); M_A = scale * M_A0
+N_ENVP = 4
 
 TWO_PI = 2.0 * math.pi
 
@@ -81,7 +85,7 @@ def submerged_fraction(depth_axis: float, radius: float) -> float:
     return (math.acos(c) - c * math.sqrt(1.0 - c * c)) / math.pi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _side_fin_wrench(
     r0: float,
     r1: float,
@@ -109,118 +113,169 @@ def _side_fin_wrench(
     return fx, fz, r1 * fz, r2 * fx - r0 * fz, -r1 * fx
 
 
-@njit(cache=True)
-def rhs(
-    x: np.ndarray,
-    t_off: float,
-    phase: np.ndarray,
-    freq: np.ndarray,
-    tbar: np.ndarray,
-    cdel: np.ndarray,
-    sdel: np.ndarray,
-    tail: np.ndarray,
-    vc_n: np.ndarray,
-    envp: np.ndarray,
-    M_RB: np.ndarray,
-    M_A: np.ndarray,
-    M_inv: np.ndarray,
-    p: np.ndarray,
-    R: np.ndarray,
-    dx: np.ndarray,
+# --- the vehicle block: scratch rows of LANES values, one lane per vehicle -------------
+# Loops over the lanes of one row layout with a constant row stride let LLVM prove that
+# the rows do not overlap and vectorise the right-hand side across vehicles (SIMD).
+LANES = 8
+R_X = 0  # 12 rows: state being integrated
+R_XS = 12  # 12: stage state the right-hand side reads
+R_DX = 24  # 12: right-hand side output
+R_ACC = 36  # 12: RK4 accumulator k1 + 2 k2 + 2 k3 + k4
+R_PH = 48  # 2: fin phases at the start of the period, rad
+R_FR = 50  # 2: fin frequencies, Hz
+R_TB = 52  # 2: mean fin thrusts, N
+R_CD = 54  # 2: cos of the neutral angles
+R_SD = 56  # 2: sin of the neutral angles
+R_VC = 58  # 3: current in NED, m/s
+R_W = 61
+R_B = 62
+R_AS = 63  # added-mass scale
+R_MI = 64  # 36: M^-1, row-major
+R_DCB = 100  # depth of the CB
+R_FRAC = 101  # submerged fraction
+N_ROWS = 102
+BLOCK_SIZE = N_ROWS * LANES
+
+
+@njit(cache=True, error_model="numpy")
+def rhs_block(
+    S: np.ndarray, L: int, t_off: float, tail: np.ndarray, M_RB: np.ndarray, M_A0: np.ndarray, p: np.ndarray
 ) -> None:
-    """Time derivative ``dx`` (12) of the state ``x`` at ``t_off`` s into the control period.
+    """Right-hand side for the ``L`` lanes of a block: rows R_DX from the stage state rows R_XS.
 
-    ``phase`` (2, rad) are the side-fin phases at the start of the period, ``freq``
-    (2, Hz) their frequencies, ``tbar`` (2, N) their mean thrusts, ``cdel``/``sdel``
-    cos/sin of their neutral angles; ``tail`` = [mean thrust N, cos beta, sin beta];
-    ``vc_n`` (3) the current in NED (m/s); ``envp`` the per-env [W, B, thrust scale].
-    ``R`` (3x3) is scratch. Written with scalars: no array is created on this path.
+    ``S`` is the flat block buffer (row r, lane l at ``r * LANES + l``); per-vehicle inputs
+    are in rows R_PH .. R_MI. ``tail`` = [mean thrust N, cos beta, sin beta]; ``M_A0`` is
+    the nominal added-mass matrix, scaled per vehicle by row R_AS (C_A is linear in M_A).
     """
-    cphi, sphi = math.cos(x[3]), math.sin(x[3])
-    cth, sth = math.cos(x[4]), math.sin(x[4])
-    cpsi, spsi = math.cos(x[5]), math.sin(x[5])
-    rotation_from_trig_into(cphi, sphi, cth, sth, cpsi, spsi, R)
-    u, v, w, pr, qr, rr = x[6], x[7], x[8], x[9], x[10], x[11]
-    # current in body axes, R^T v_c, and the velocity relative to the water
-    ucb = R[0, 0] * vc_n[0] + R[1, 0] * vc_n[1] + R[2, 0] * vc_n[2]
-    vcb = R[0, 1] * vc_n[0] + R[1, 1] * vc_n[1] + R[2, 1] * vc_n[2]
-    wcb = R[0, 2] * vc_n[0] + R[1, 2] * vc_n[1] + R[2, 2] * vc_n[2]
-    ur, vr, wr = u - ucb, v - vcb, w - wcb
+    xb, yb, zb = p[P_RB], p[P_RB + 1], p[P_RB + 2]
+    surface = p[P_SURFACE] != 0.0
+    radius = p[P_HULL_R]
+    # depth of the CB (vectorised), then the submerged fraction (scalar: it needs acos)
+    for l in range(L):
+        sphi, cphi = sincos(S[(R_XS + 3) * LANES + l])
+        sth, cth = sincos(S[(R_XS + 4) * LANES + l])
+        S[R_DCB * LANES + l] = S[(R_XS + 2) * LANES + l] - sth * xb + cth * sphi * yb + cth * cphi * zb
+    for l in range(L):
+        S[R_FRAC * LANES + l] = submerged_fraction(S[R_DCB * LANES + l], radius) if surface else 1.0
 
-    # --- propulsion tau (body axes, about the CG) ---
     half_rho_cd_s = 0.5 * p[P_RHO] * p[P_FIN_CD] * p[P_FIN_AREA]
     ripple = p[P_RIPPLE]
-    t0 = t1 = t2 = t3 = t4 = t5 = 0.0
-    for k in range(2):
-        base = P_FIN_L if k == 0 else P_FIN_R
-        thrust = tbar[k] * (1.0 + ripple * math.cos(2.0 * (phase[k] + TWO_PI * freq[k] * t_off)))
+    xg, yg, zg = p[P_RG], p[P_RG + 1], p[P_RG + 2]
+    lx, ly, lz = p[P_FIN_L], p[P_FIN_L + 1], p[P_FIN_L + 2]
+    rx, ry, rz = p[P_FIN_R], p[P_FIN_R + 1], p[P_FIN_R + 2]
+    tx, ty, tz = p[P_TAIL], p[P_TAIL + 1], p[P_TAIL + 2]
+    dl0, dl1, dl2, dl3, dl4, dl5 = p[P_DLIN], p[P_DLIN + 1], p[P_DLIN + 2], p[P_DLIN + 3], p[P_DLIN + 4], p[P_DLIN + 5]
+    dq0, dq1, dq2 = p[P_DQUAD], p[P_DQUAD + 1], p[P_DQUAD + 2]
+    dq3, dq4, dq5 = p[P_DQUAD + 3], p[P_DQUAD + 4], p[P_DQUAD + 5]
+    tfx = tail[0] * tail[1]
+    tfy = tail[0] * tail[2]
+    for l in range(L):
+        sphi, cphi = sincos(S[(R_XS + 3) * LANES + l])
+        sth, cth = sincos(S[(R_XS + 4) * LANES + l])
+        spsi, cpsi = sincos(S[(R_XS + 5) * LANES + l])
+        # R = Rz(psi) Ry(theta) Rx(phi), as fossen.rotation_from_trig_into
+        R00 = cpsi * cth
+        R01 = -spsi * cphi + cpsi * sth * sphi
+        R02 = spsi * sphi + cpsi * cphi * sth
+        R10 = spsi * cth
+        R11 = cpsi * cphi + sphi * sth * spsi
+        R12 = -cpsi * sphi + sth * spsi * cphi
+        R20 = -sth
+        R21 = cth * sphi
+        R22 = cth * cphi
+        u = S[(R_XS + 6) * LANES + l]
+        v = S[(R_XS + 7) * LANES + l]
+        w = S[(R_XS + 8) * LANES + l]
+        pr = S[(R_XS + 9) * LANES + l]
+        qr = S[(R_XS + 10) * LANES + l]
+        rr = S[(R_XS + 11) * LANES + l]
+        vcx = S[R_VC * LANES + l]
+        vcy = S[(R_VC + 1) * LANES + l]
+        vcz = S[(R_VC + 2) * LANES + l]
+        # current in body axes, R^T v_c, and the velocity relative to the water
+        ucb = R00 * vcx + R10 * vcy + R20 * vcz
+        vcb = R01 * vcx + R11 * vcy + R21 * vcz
+        wcb = R02 * vcx + R12 * vcy + R22 * vcz
+        ur, vr, wr = u - ucb, v - vcb, w - wcb
+
+        # propulsion: tail fin (cycle-averaged) and the two side fins (rippling thrust)
+        t0 = tfx
+        t1 = tfy
+        t2 = 0.0
+        t3 = -tz * tfy
+        t4 = tz * tfx
+        t5 = tx * tfy - ty * tfx
+        _, c_l = sincos(2.0 * (S[R_PH * LANES + l] + TWO_PI * S[R_FR * LANES + l] * t_off))
         fx, fz, mx, my, mz = _side_fin_wrench(
-            p[base], p[base + 1], p[base + 2], thrust, cdel[k], sdel[k], ur, wr, pr, qr, rr, half_rho_cd_s
-        )
+            lx, ly, lz, S[R_TB * LANES + l] * (1.0 + ripple * c_l), S[R_CD * LANES + l], S[R_SD * LANES + l],
+            ur, wr, pr, qr, rr, half_rho_cd_s,
+        )  # fmt: skip
         t0 += fx
         t2 += fz
         t3 += mx
         t4 += my
         t5 += mz
-    if tail[0] != 0.0:
-        fx = tail[0] * tail[1]
-        fy = tail[0] * tail[2]
-        tx, ty, tz = p[P_TAIL], p[P_TAIL + 1], p[P_TAIL + 2]
+        _, c_r = sincos(2.0 * (S[(R_PH + 1) * LANES + l] + TWO_PI * S[(R_FR + 1) * LANES + l] * t_off))
+        fx, fz, mx, my, mz = _side_fin_wrench(
+            rx, ry, rz, S[(R_TB + 1) * LANES + l] * (1.0 + ripple * c_r), S[(R_CD + 1) * LANES + l],
+            S[(R_SD + 1) * LANES + l], ur, wr, pr, qr, rr, half_rho_cd_s,
+        )  # fmt: skip
         t0 += fx
-        t1 += fy
-        t3 += -tz * fy
-        t4 += tz * fx
-        t5 += tx * fy - ty * fx
+        t2 += fz
+        t3 += mx
+        t4 += my
+        t5 += mz
 
-    # --- restoring, with buoyancy reduced as the hull leaves the water ---
-    W = envp[E_W]
-    B = envp[E_B]
-    xb, yb, zb = p[P_RB], p[P_RB + 1], p[P_RB + 2]
-    if p[P_SURFACE] != 0.0:
-        depth_cb = x[2] + R[2, 0] * xb + R[2, 1] * yb + R[2, 2] * zb
-        B = B * submerged_fraction(depth_cb, p[P_HULL_R])
-    g = restoring_from_trig(W, B, cphi, sphi, cth, sth, p[P_RG], p[P_RG + 1], p[P_RG + 2], xb, yb, zb)
-    crb = coriolis_times_nu(M_RB, u, v, w, pr, qr, rr)
-    ca = coriolis_times_nu(M_A, ur, vr, wr, pr, qr, rr)
-    # nu_c_dot = -omega x nu_c (the current is constant in NED over the period)
-    ax = -(qr * wcb - rr * vcb)
-    ay = -(rr * ucb - pr * wcb)
-    az = -(pr * vcb - qr * ucb)
-    # tau - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r - g + M_A nu_c_dot, written out per DOF
-    # (a loop over tuples with a runtime index costs more than the arithmetic here)
-    dl = P_DLIN
-    dq = P_DQUAD
-    f0 = t0 - crb[0] - ca[0] - (p[dl] + p[dq] * abs(ur)) * ur - g[0]
-    f1 = t1 - crb[1] - ca[1] - (p[dl + 1] + p[dq + 1] * abs(vr)) * vr - g[1]
-    f2 = t2 - crb[2] - ca[2] - (p[dl + 2] + p[dq + 2] * abs(wr)) * wr - g[2]
-    f3 = t3 - crb[3] - ca[3] - (p[dl + 3] + p[dq + 3] * abs(pr)) * pr - g[3]
-    f4 = t4 - crb[4] - ca[4] - (p[dl + 4] + p[dq + 4] * abs(qr)) * qr - g[4]
-    f5 = t5 - crb[5] - ca[5] - (p[dl + 5] + p[dq + 5] * abs(rr)) * rr - g[5]
-    f0 += M_A[0, 0] * ax + M_A[0, 1] * ay + M_A[0, 2] * az
-    f1 += M_A[1, 0] * ax + M_A[1, 1] * ay + M_A[1, 2] * az
-    f2 += M_A[2, 0] * ax + M_A[2, 1] * ay + M_A[2, 2] * az
-    f3 += M_A[3, 0] * ax + M_A[3, 1] * ay + M_A[3, 2] * az
-    f4 += M_A[4, 0] * ax + M_A[4, 1] * ay + M_A[4, 2] * az
-    f5 += M_A[5, 0] * ax + M_A[5, 1] * ay + M_A[5, 2] * az
-    # nu_dot = M^-1 (...)
-    for j in range(6):
-        dx[6 + j] = (
-            M_inv[j, 0] * f0
-            + M_inv[j, 1] * f1
-            + M_inv[j, 2] * f2
-            + M_inv[j, 3] * f3
-            + M_inv[j, 4] * f4
-            + M_inv[j, 5] * f5
+        # restoring with the free surface, Coriolis, damping, and M_A nu_c_dot
+        B = S[R_B * LANES + l] * S[R_FRAC * LANES + l]
+        g = restoring_from_trig(S[R_W * LANES + l], B, cphi, sphi, cth, sth, xg, yg, zg, xb, yb, zb)
+        crb = coriolis_times_nu(M_RB, u, v, w, pr, qr, rr)
+        ca = coriolis_times_nu(M_A0, ur, vr, wr, pr, qr, rr)
+        a_s = S[R_AS * LANES + l]
+        # nu_c_dot = -omega x nu_c (the current is constant in NED over the period)
+        ax = -(qr * wcb - rr * vcb)
+        ay = -(rr * ucb - pr * wcb)
+        az = -(pr * vcb - qr * ucb)
+        f0 = t0 - crb[0] - a_s * (ca[0] - (M_A0[0, 0] * ax + M_A0[0, 1] * ay + M_A0[0, 2] * az))
+        f1 = t1 - crb[1] - a_s * (ca[1] - (M_A0[1, 0] * ax + M_A0[1, 1] * ay + M_A0[1, 2] * az))
+        f2 = t2 - crb[2] - a_s * (ca[2] - (M_A0[2, 0] * ax + M_A0[2, 1] * ay + M_A0[2, 2] * az))
+        f3 = t3 - crb[3] - a_s * (ca[3] - (M_A0[3, 0] * ax + M_A0[3, 1] * ay + M_A0[3, 2] * az))
+        f4 = t4 - crb[4] - a_s * (ca[4] - (M_A0[4, 0] * ax + M_A0[4, 1] * ay + M_A0[4, 2] * az))
+        f5 = t5 - crb[5] - a_s * (ca[5] - (M_A0[5, 0] * ax + M_A0[5, 1] * ay + M_A0[5, 2] * az))
+        f0 -= (dl0 + dq0 * abs(ur)) * ur + g[0]
+        f1 -= (dl1 + dq1 * abs(vr)) * vr + g[1]
+        f2 -= (dl2 + dq2 * abs(wr)) * wr + g[2]
+        f3 -= (dl3 + dq3 * abs(pr)) * pr + g[3]
+        f4 -= (dl4 + dq4 * abs(qr)) * qr + g[4]
+        f5 -= (dl5 + dq5 * abs(rr)) * rr + g[5]
+        # nu_dot = M^-1 (...), written out (an inner loop would stop the vectorisation)
+        m = R_MI * LANES + l
+        S[(R_DX + 6) * LANES + l] = (
+            S[m] * f0 + S[m + 8] * f1 + S[m + 16] * f2 + S[m + 24] * f3 + S[m + 32] * f4 + S[m + 40] * f5
         )
-
-    # --- kinematics: eta_dot = J(eta) nu
-    dx[0] = R[0, 0] * u + R[0, 1] * v + R[0, 2] * w
-    dx[1] = R[1, 0] * u + R[1, 1] * v + R[1, 2] * w
-    dx[2] = R[2, 0] * u + R[2, 1] * v + R[2, 2] * w
-    e0, e1, e2 = euler_rates(cphi, sphi, cth, sth, pr, qr, rr)
-    dx[3] = e0
-    dx[4] = e1
-    dx[5] = e2
+        S[(R_DX + 7) * LANES + l] = (
+            S[m + 48] * f0 + S[m + 56] * f1 + S[m + 64] * f2 + S[m + 72] * f3 + S[m + 80] * f4 + S[m + 88] * f5
+        )
+        S[(R_DX + 8) * LANES + l] = (
+            S[m + 96] * f0 + S[m + 104] * f1 + S[m + 112] * f2 + S[m + 120] * f3 + S[m + 128] * f4 + S[m + 136] * f5
+        )
+        S[(R_DX + 9) * LANES + l] = (
+            S[m + 144] * f0 + S[m + 152] * f1 + S[m + 160] * f2 + S[m + 168] * f3 + S[m + 176] * f4 + S[m + 184] * f5
+        )
+        S[(R_DX + 10) * LANES + l] = (
+            S[m + 192] * f0 + S[m + 200] * f1 + S[m + 208] * f2 + S[m + 216] * f3 + S[m + 224] * f4 + S[m + 232] * f5
+        )
+        S[(R_DX + 11) * LANES + l] = (
+            S[m + 240] * f0 + S[m + 248] * f1 + S[m + 256] * f2 + S[m + 264] * f3 + S[m + 272] * f4 + S[m + 280] * f5
+        )
+        # kinematics: eta_dot = J(eta) nu
+        S[R_DX * LANES + l] = R00 * u + R01 * v + R02 * w
+        S[(R_DX + 1) * LANES + l] = R10 * u + R11 * v + R12 * w
+        S[(R_DX + 2) * LANES + l] = R20 * u + R21 * v + R22 * w
+        e0, e1, e2 = euler_rates(cphi, sphi, cth, sth, pr, qr, rr)
+        S[(R_DX + 3) * LANES + l] = e0
+        S[(R_DX + 4) * LANES + l] = e1
+        S[(R_DX + 5) * LANES + l] = e2
 
 
 @njit(cache=True)
@@ -247,71 +302,128 @@ def trim_compensated_angle(theta: float, compensate: bool, step: float) -> float
 
 
 @njit(cache=True)
-def integrate_one(
-    x: np.ndarray,
+def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
+    """Linear interpolation in a table with increasing ``xs``, held constant outside it.
+
+    The same as ``np.interp`` for finite x, at a fraction of its cost in compiled code.
+    """
+    n = xs.shape[0]
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if xs[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return ys[lo] + (ys[hi] - ys[lo]) / (xs[hi] - xs[lo]) * (x - xs[lo])
+
+
+@njit(cache=True)
+def load_block(
+    S: np.ndarray,
+    lo: int,
+    hi: int,
+    state: np.ndarray,
     phase: np.ndarray,
     freq: np.ndarray,
     delta: np.ndarray,
-    tail: np.ndarray,
-    vc: np.ndarray,
+    vc_n: np.ndarray,
     envp: np.ndarray,
-    M_RB: np.ndarray,
-    M_A: np.ndarray,
     M_inv: np.ndarray,
-    p: np.ndarray,
     f_grid: np.ndarray,
     t_grid: np.ndarray,
-    dt: float,
-    n_sub: int,
-    scratch: np.ndarray,
-    R: np.ndarray,
-) -> float:
-    """Advance one vehicle's state ``x`` (12) and fin ``phase`` (2) by ``dt`` s in place.
+) -> None:
+    """Copy vehicles lo..hi-1 (at most LANES) into the block buffer's lanes."""
+    for l in range(hi - lo):
+        e = lo + l
+        for i in range(12):
+            S[(R_X + i) * LANES + l] = state[e, i]
+        for k in range(2):
+            S[(R_PH + k) * LANES + l] = phase[e, k]
+            S[(R_FR + k) * LANES + l] = freq[e, k]
+            S[(R_TB + k) * LANES + l] = envp[e, E_THRUST] * table_lookup(freq[e, k], f_grid, t_grid)
+            S[(R_CD + k) * LANES + l] = math.cos(delta[e, k])
+            S[(R_SD + k) * LANES + l] = math.sin(delta[e, k])
+        for i in range(3):
+            S[(R_VC + i) * LANES + l] = vc_n[e, i]
+        S[R_W * LANES + l] = envp[e, E_W]
+        S[R_B * LANES + l] = envp[e, E_B]
+        S[R_AS * LANES + l] = envp[e, E_ADDED]
+        for i in range(6):
+            for j in range(6):
+                S[(R_MI + 6 * i + j) * LANES + l] = M_inv[e, i, j]
 
-    ``freq`` (2, Hz) and ``delta`` (2, rad) are the side fins' frequencies and neutral
-    angles, ``tail`` = [mean tail thrust N, cos beta, sin beta], ``vc`` the current
-    (3, NED, m/s), ``envp`` [W, B, thrust scale]. ``scratch`` (8, 12) and ``R`` (3, 3)
-    are scratch space. Integration: ``n_sub`` classical RK4
-    substeps; the inputs are held over the period and the fin phase advances exactly.
-    Returns the body-axis Z force (N) of both side fins' thrust at the end (eq. 5).
+
+@njit(cache=True, error_model="numpy")
+def integrate_block(
+    S: np.ndarray, L: int, tail: np.ndarray, M_RB: np.ndarray, M_A0: np.ndarray, p: np.ndarray, dt: float, n_sub: int
+) -> None:
+    """Advance the ``L`` lanes of a loaded block by ``dt`` s: ``n_sub`` classical RK4 substeps.
+
+    The fin frequencies, neutral angles and the current are held over the period; the
+    fin phase advances exactly inside the right-hand side.
     """
     h = dt / n_sub
-    k1 = scratch[0]
-    k2 = scratch[1]
-    k3 = scratch[2]
-    k4 = scratch[3]
-    xs = scratch[4]
-    tbar = scratch[5, 0:2]
-    cdel = scratch[5, 2:4]
-    sdel = scratch[5, 4:6]
-    for k in range(2):
-        tbar[k] = envp[E_THRUST] * np.interp(freq[k], f_grid, t_grid)
-        cdel[k] = math.cos(delta[k])
-        sdel[k] = math.sin(delta[k])
     for s in range(n_sub):
         t0 = s * h
-        rhs(x, t0, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, k1)
         for i in range(12):
-            xs[i] = x[i] + 0.5 * h * k1[i]
-        rhs(xs, t0 + 0.5 * h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, k2)
+            for l in range(L):
+                S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l]
+        rhs_block(S, L, t0, tail, M_RB, M_A0, p)
         for i in range(12):
-            xs[i] = x[i] + 0.5 * h * k2[i]
-        rhs(xs, t0 + 0.5 * h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, k3)
+            for l in range(L):
+                k1 = S[(R_DX + i) * LANES + l]
+                S[(R_ACC + i) * LANES + l] = k1
+                S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + 0.5 * h * k1
+        rhs_block(S, L, t0 + 0.5 * h, tail, M_RB, M_A0, p)
         for i in range(12):
-            xs[i] = x[i] + h * k3[i]
-        rhs(xs, t0 + h, phase, freq, tbar, cdel, sdel, tail, vc, envp, M_RB, M_A, M_inv, p, R, k4)
+            for l in range(L):
+                k2 = S[(R_DX + i) * LANES + l]
+                S[(R_ACC + i) * LANES + l] += 2.0 * k2
+                S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + 0.5 * h * k2
+        rhs_block(S, L, t0 + 0.5 * h, tail, M_RB, M_A0, p)
         for i in range(12):
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    ripple = p[P_RIPPLE]
-    fz = 0.0
-    for k in range(2):
-        phase[k] = (phase[k] + TWO_PI * freq[k] * dt) % TWO_PI
-        fz += side_fin_thrust_now(tbar[k], phase[k], ripple) * sdel[k]
-    return fz
+            for l in range(L):
+                k3 = S[(R_DX + i) * LANES + l]
+                S[(R_ACC + i) * LANES + l] += 2.0 * k3
+                S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + h * k3
+        rhs_block(S, L, t0 + h, tail, M_RB, M_A0, p)
+        for i in range(12):
+            for l in range(L):
+                S[(R_X + i) * LANES + l] += h / 6.0 * (S[(R_ACC + i) * LANES + l] + S[(R_DX + i) * LANES + l])
+
+
+@njit(cache=True)
+def store_block(
+    S: np.ndarray, lo: int, hi: int, active: np.ndarray, state: np.ndarray, phase: np.ndarray, dt: float,
+    ripple: float, fin_force_z: np.ndarray,
+) -> None:  # fmt: skip
+    """Write the integrated lanes back (active vehicles only), advance the fin phases.
+
+    ``fin_force_z`` receives the body-axis Z force of both side fins' thrust at the end
+    of the period (eq. 5), N.
+    """
+    for l in range(hi - lo):
+        e = lo + l
+        if not active[e]:
+            continue
+        for i in range(12):
+            state[e, i] = S[(R_X + i) * LANES + l]
+        fz = 0.0
+        for k in range(2):
+            ph = (S[(R_PH + k) * LANES + l] + TWO_PI * S[(R_FR + k) * LANES + l] * dt) % TWO_PI
+            phase[e, k] = ph
+            fz += side_fin_thrust_now(S[(R_TB + k) * LANES + l], ph, ripple) * S[(R_SD + k) * LANES + l]
+        fin_force_z[e] = fz
 
 
 @njit(cache=True)
 def step_batch(
+    active: np.ndarray,
     state: np.ndarray,
     phase: np.ndarray,
     freq: np.ndarray,
@@ -320,7 +432,7 @@ def step_batch(
     vc_n: np.ndarray,
     envp: np.ndarray,
     M_RB: np.ndarray,
-    M_A: np.ndarray,
+    M_A0: np.ndarray,
     M_inv: np.ndarray,
     p: np.ndarray,
     f_grid: np.ndarray,
@@ -328,31 +440,20 @@ def step_batch(
     dt: float,
     n_sub: int,
     fin_force_z: np.ndarray,
+    lo: int,
+    hi: int,
+    S: np.ndarray,
 ) -> None:
-    """Advance N vehicles by one control period, in place (see :func:`integrate_one`).
+    """Advance vehicles lo..hi-1 (the ``active`` ones) by one control period, in blocks of LANES.
 
     Shapes: ``state`` (N, 12), ``phase``/``freq``/``delta`` (N, 2), ``vc_n`` (N, 3),
-    ``envp`` (N, 3), ``M_A``/``M_inv`` (N, 6, 6), ``fin_force_z`` (N,) output.
+    ``envp`` (N, N_ENVP), ``M_inv`` (N, 6, 6), ``fin_force_z`` (N,) output; ``S`` a
+    scratch buffer of BLOCK_SIZE. Each vehicle's arithmetic does not depend on which
+    others share its block, so any partition gives the same result.
     """
-    scratch = np.empty((8, 12))
-    R = np.empty((3, 3))
-    for e in range(state.shape[0]):
-        fin_force_z[e] = integrate_one(
-            state[e],
-            phase[e],
-            freq[e],
-            delta[e],
-            tail,
-            vc_n[e],
-            envp[e],
-            M_RB,
-            M_A[e],
-            M_inv[e],
-            p,
-            f_grid,
-            t_grid,
-            dt,
-            n_sub,
-            scratch,
-            R,
-        )
+    ripple = p[P_RIPPLE]
+    for b in range(lo, hi, LANES):
+        bh = min(b + LANES, hi)
+        load_block(S, b, bh, state, phase, freq, delta, vc_n, envp, M_inv, f_grid, t_grid)
+        integrate_block(S, bh - b, tail, M_RB, M_A0, p, dt, n_sub)
+        store_block(S, b, bh, active, state, phase, dt, ripple, fin_force_z)

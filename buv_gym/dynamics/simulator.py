@@ -60,9 +60,10 @@ class Simulator:
     """N vehicles stepped together; arrays are batch-first.
 
     Attributes: ``state`` (N, 12) = [eta, nu] in m, rad, m/s, rad/s; ``phase`` (N, 2)
-    side-fin phases (rad); ``envp`` (N, 3) per-vehicle [W N, B N, thrust scale];
-    ``M_A`` and ``M_inv`` (N, 6, 6) per-vehicle added mass and inverse mass matrix
-    (so domain randomisation can vary them per vehicle).
+    side-fin phases (rad); ``envp`` (N, 4) per-vehicle [W N, B N, thrust scale,
+    added-mass scale]; ``M_A`` and ``M_inv`` (N, 6, 6) per-vehicle added mass and
+    inverse mass matrix (so domain randomisation can vary them per vehicle; the kernel
+    uses the nominal ``M_A0`` times the scale, which is the same matrix).
     """
 
     def __init__(
@@ -91,6 +92,9 @@ class Simulator:
         self.tail_f_grid = self.model.tail_thrust.frequency
         self.tail_t_grid = self.model.tail_thrust.thrust
         self.M_RB = np.ascontiguousarray(self.model.M_RB)
+        self.M_A0 = np.ascontiguousarray(self.model.M_A)  # nominal; per vehicle x envp[:, E_ADDED]
+        self.block = np.zeros(K.BLOCK_SIZE)
+        self._all = np.ones(self.n, dtype=np.bool_)
         self.state = np.zeros((self.n, 12))
         self.phase = np.zeros((self.n, 2))
         self.envp = np.zeros((self.n, K.N_ENVP))
@@ -118,6 +122,7 @@ class Simulator:
         self.envp[index, K.E_W] = W
         self.envp[index, K.E_B] = W + margin
         self.envp[index, K.E_THRUST] = thrust_scale
+        self.envp[index, K.E_ADDED] = added_mass_scale
         M_A = m.M_A * added_mass_scale
         self.M_A[index] = M_A
         self.M_inv[index] = np.linalg.inv(m.M_RB + M_A)
@@ -185,9 +190,9 @@ class Simulator:
             current = np.zeros((self.n, 3))
         current = np.ascontiguousarray(np.broadcast_to(current, (self.n, 3)), dtype=np.float64)
         K.step_batch(
-            self.state, self.phase, np.ascontiguousarray(freq), delta, self.tail, current, self.envp,
-            self.M_RB, self.M_A, self.M_inv, self.p, self.f_grid, self.t_grid, self.dt,
-            self.n_substeps, self.fin_force_z,
+            self._all, self.state, self.phase, np.ascontiguousarray(freq), delta, self.tail, current, self.envp,
+            self.M_RB, self.M_A0, self.M_inv, self.p, self.f_grid, self.t_grid, self.dt, self.n_substeps,
+            self.fin_force_z, 0, self.n, self.block,
         )  # fmt: skip
         return self.fin_force_z.copy()
 
@@ -202,15 +207,15 @@ class Simulator:
         index: int = 0,
     ) -> np.ndarray:
         """The kernel's state derivative (12,) for vehicle ``index``, for reference solvers."""
-        freq = np.asarray(freq, dtype=np.float64)
-        delta = np.asarray(delta, dtype=np.float64)
-        tbar = self.envp[index, K.E_THRUST] * np.interp(freq, self.f_grid, self.t_grid)
-        dx = np.empty(12)
-        K.rhs(
-            np.asarray(x, dtype=np.float64), float(t_off), np.asarray(phase, dtype=np.float64), freq,
-            tbar, np.cos(delta), np.sin(delta), self.tail,
-            np.zeros(3) if current is None else np.asarray(current, dtype=np.float64),
-            self.envp[index], self.M_RB, self.M_A[index], self.M_inv[index], self.p,
-            np.empty((3, 3)), dx,
+        freq = np.asarray(freq, dtype=np.float64).reshape(1, 2)
+        delta = np.asarray(delta, dtype=np.float64).reshape(1, 2)
+        S = np.zeros(K.BLOCK_SIZE)
+        K.load_block(
+            S, 0, 1, np.asarray(x, dtype=np.float64).reshape(1, 12), np.asarray(phase, dtype=np.float64).reshape(1, 2),
+            freq, delta, np.zeros((1, 3)) if current is None else np.asarray(current, dtype=np.float64).reshape(1, 3),
+            self.envp[index : index + 1], self.M_inv[index : index + 1], self.f_grid, self.t_grid,
         )  # fmt: skip
-        return dx
+        for i in range(12):
+            S[(K.R_XS + i) * K.LANES] = S[(K.R_X + i) * K.LANES]
+        K.rhs_block(S, 1, float(t_off), self.tail, self.M_RB, self.M_A0, self.p)
+        return np.array([S[(K.R_DX + i) * K.LANES] for i in range(12)])

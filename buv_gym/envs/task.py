@@ -191,50 +191,10 @@ def _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms):
 
 
 @njit(cache=True)
-def _step_env(
-    e: int,
-    action: np.ndarray,
-    state: np.ndarray,
-    phase: np.ndarray,
-    freq: np.ndarray,
-    delta: np.ndarray,
-    fin_z: np.ndarray,
-    t: np.ndarray,
-    sp_times: np.ndarray,
-    sp_depths: np.ndarray,
-    sp_count: np.ndarray,
-    integral: np.ndarray,
-    cur: np.ndarray,
-    vc: np.ndarray,
-    noise: np.ndarray,
-    noise_idx: np.ndarray,
-    cfg: np.ndarray,
-    obs: np.ndarray,
-    low: np.ndarray,
-    high: np.ndarray,
-    meas: np.ndarray,
-    terms: np.ndarray,
-    term: np.ndarray,
-    info: np.ndarray,
-    tail: np.ndarray,
-    envp: np.ndarray,
-    M_RB: np.ndarray,
-    M_A: np.ndarray,
-    M_inv: np.ndarray,
-    p: np.ndarray,
-    f_grid: np.ndarray,
-    t_grid: np.ndarray,
-    dt: float,
-    n_sub: int,
-    scratch: np.ndarray,
-    R: np.ndarray,
-) -> None:
-    """One control step of vehicle ``e``: actuation, physics, current, sensors, reward.
-
-    ``cur`` holds per vehicle [speed, episode mean, cos dir, sin dir, vertical] (m/s).
-    """
+def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
+    """Vehicle ``e``'s actuation for this step: fin frequencies, neutral angle, current; effort terms."""
     fmax = cfg[C_FMAX]
-    # actuation: action in [-1, 1] -> 0..fmax Hz; neutral angle from the trim
+    # action in [-1, 1] -> 0..fmax Hz; the neutral angle follows the trim
     f0 = 0.5 * (action[e, 0] + 1.0) * fmax
     f1 = 0.5 * (action[e, 1] + 1.0) * fmax if cfg[C_INDEP] != 0.0 else f0
     df0 = abs(f0 - freq[e, 0])
@@ -248,25 +208,30 @@ def _step_env(
     vc[e, 0] = V * cur[e, 2]
     vc[e, 1] = V * cur[e, 3]
     vc[e, 2] = cur[e, 4]
-    fin_z[e] = K.integrate_one(
-        state[e], phase[e], freq[e], delta[e], tail, vc[e], envp[e], M_RB, M_A[e], M_inv[e],
-        p, f_grid, t_grid, dt, n_sub, scratch, R,
-    )  # fmt: skip
+    terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((f0 / fmax) ** 2 + (f1 / fmax) ** 2)
+    terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
+
+
+@njit(cache=True)
+def _sense(e, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc, noise, noise_idx, cfg,
+           obs, low, high, meas, terms, term, info, dt):  # fmt: skip
+    """After the physics: current update, sensors, observation, reward and episode end of vehicle ``e``.
+
+    ``cur`` holds per vehicle [speed, episode mean, cos dir, sin dir, vertical] (m/s).
+    """
     t[e] += dt
     row = noise[e, noise_idx[e]]
     noise_idx[e] += 1
     # first-order Gauss-Markov current speed around its episode mean, bounded
+    V = cur[e, 0]
     V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
     cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
-
     m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
     m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
     finite = math.isfinite(m0) and math.isfinite(m1)
     for i in range(12):
         if not math.isfinite(state[e, i]):
             finite = False
-    terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((f0 / fmax) ** 2 + (f1 / fmax) ** 2)
-    terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
     if not finite:
         # keep the last finite observation; the episode ends here
         term[e] = 3
@@ -297,36 +262,51 @@ def _step_env(
 
 
 @njit(cache=True)
-def task_step(active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur,
-              vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A, M_inv, p,
-              f_grid, t_grid, dt, n_sub):  # fmt: skip
-    """One control step of every ``active`` vehicle, on one thread (see :func:`_step_env`)."""
-    scratch = np.empty((8, 12))
-    R = np.empty((3, 3))
-    for e in range(state.shape[0]):
+def _step_range(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
+                cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A0,
+                M_inv, p, f_grid, t_grid, dt, n_sub, block):  # fmt: skip
+    """One control step of the active vehicles lo..hi-1: actuation, physics in blocks, sensing."""
+    for e in range(lo, hi):
         if active[e]:
-            _step_env(e, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur,
-                      vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A,
-                      M_inv, p, f_grid, t_grid, dt, n_sub, scratch, R)  # fmt: skip
+            _actuate(e, action, state, freq, delta, cur, vc, cfg, terms)
+    K.step_batch(active, state, phase, freq, delta, tail, vc, envp, M_RB, M_A0, M_inv, p, f_grid, t_grid, dt, n_sub,
+                 fin_z, lo, hi, block)  # fmt: skip
+    for e in range(lo, hi):
+        if active[e]:
+            _sense(e, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc, noise,
+                   noise_idx, cfg, obs, low, high, meas, terms, term, info, dt)  # fmt: skip
+
+
+@njit(cache=True)
+def task_step(active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur,
+              vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A0, M_inv, p,
+              f_grid, t_grid, dt, n_sub):  # fmt: skip
+    """One control step of every ``active`` vehicle, on one thread."""
+    block = np.empty(K.BLOCK_SIZE)
+    _step_range(0, state.shape[0], active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths,
+                sp_count, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail,
+                envp, M_RB, M_A0, M_inv, p, f_grid, t_grid, dt, n_sub, block)  # fmt: skip
 
 
 @njit(cache=True, parallel=True)
 def task_step_parallel(active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count,
                        integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp,
-                       M_RB, M_A, M_inv, p, f_grid, t_grid, dt, n_sub, n_chunks):  # fmt: skip
+                       M_RB, M_A0, M_inv, p, f_grid, t_grid, dt, n_sub, n_chunks):  # fmt: skip
     """:func:`task_step` with the vehicles split into ``n_chunks`` chunks over numba's threads.
 
-    Each vehicle's arithmetic is the same as on one thread, so results are identical.
+    Chunks start at multiples of the block width; each vehicle's arithmetic is the same
+    as on one thread, so the results are identical.
     """
     n = state.shape[0]
+    n_blocks = (n + K.LANES - 1) // K.LANES
     for c in prange(n_chunks):
-        scratch = np.empty((8, 12))
-        R = np.empty((3, 3))
-        for e in range(c * n // n_chunks, (c + 1) * n // n_chunks):
-            if active[e]:
-                _step_env(e, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
-                          cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB,
-                          M_A, M_inv, p, f_grid, t_grid, dt, n_sub, scratch, R)  # fmt: skip
+        block = np.empty(K.BLOCK_SIZE)
+        lo = min(n, (c * n_blocks // n_chunks) * K.LANES)
+        hi = min(n, ((c + 1) * n_blocks // n_chunks) * K.LANES)
+        if hi > lo:
+            _step_range(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count,
+                        integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail,
+                        envp, M_RB, M_A0, M_inv, p, f_grid, t_grid, dt, n_sub, block)  # fmt: skip
 
 
 class DepthTask:
@@ -484,7 +464,7 @@ class DepthTask:
             a, sim.state, sim.phase, self.freq, self.delta, self.fin_z, self.t, self.sp_times,
             self.sp_depths, self.sp_count, self.integral, self.cur, self.vc, self.noise, self.noise_idx,
             self.packed, self.obs, self._low64, self._high64, self.meas, self.terms, self.term, self.info,
-            sim.tail, sim.envp, sim.M_RB, sim.M_A, sim.M_inv, sim.p, sim.f_grid, sim.t_grid, sim.dt,
+            sim.tail, sim.envp, sim.M_RB, sim.M_A0, sim.M_inv, sim.p, sim.f_grid, sim.t_grid, sim.dt,
             sim.n_substeps,
         )  # fmt: skip
         if self.n >= PARALLEL_MIN_ENVS:
