@@ -131,19 +131,32 @@ def skew(a: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def rotation_from_trig(
+    cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """R = Rz(psi) Ry(theta) Rx(phi) (body to NED), row by row, from the angles' cosines and sines."""
+    return (
+        cpsi * cth,
+        -spsi * cphi + cpsi * sth * sphi,
+        spsi * sphi + cpsi * cphi * sth,
+        spsi * cth,
+        cpsi * cphi + sphi * sth * spsi,
+        -cpsi * sphi + sth * spsi * cphi,
+        -sth,
+        cth * sphi,
+        cth * cphi,
+    )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def rotation_from_trig_into(
     cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, out: np.ndarray
 ) -> None:
-    """Fill ``out`` (3x3) with R = Rz(psi) Ry(theta) Rx(phi) from the angles' cosines and sines."""
-    out[0, 0] = cpsi * cth
-    out[0, 1] = -spsi * cphi + cpsi * sth * sphi
-    out[0, 2] = spsi * sphi + cpsi * cphi * sth
-    out[1, 0] = spsi * cth
-    out[1, 1] = cpsi * cphi + sphi * sth * spsi
-    out[1, 2] = -cpsi * sphi + sth * spsi * cphi
-    out[2, 0] = -sth
-    out[2, 1] = cth * sphi
-    out[2, 2] = cth * cphi
+    """Fill ``out`` (3x3) with :func:`rotation_from_trig`."""
+    r = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = r[3 * i + j]
 
 
 @njit(cache=True)

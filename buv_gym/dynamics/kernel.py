@@ -43,7 +43,7 @@ import math
 import numpy as np
 from numba import njit
 
-from buv_gym.dynamics.fossen import coriolis_times_nu, euler_rates, restoring_from_trig, sincos
+from buv_gym.dynamics.fossen import coriolis_times_nu, euler_rates, restoring_from_trig, rotation_from_trig, sincos
 
 # Layout of the packed constant vector ``p`` (see ``pack_constants``).
 P_RHO = 0
@@ -154,7 +154,8 @@ def rhs_block(
     for l in range(L):
         sphi, cphi = sincos(S[(R_XS + 3) * LANES + l])
         sth, cth = sincos(S[(R_XS + 4) * LANES + l])
-        S[R_DCB * LANES + l] = S[(R_XS + 2) * LANES + l] - sth * xb + cth * sphi * yb + cth * cphi * zb
+        R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, 1.0, 0.0)[6:]
+        S[R_DCB * LANES + l] = S[(R_XS + 2) * LANES + l] + R20 * xb + R21 * yb + R22 * zb
     for l in range(L):
         S[R_FRAC * LANES + l] = submerged_fraction(S[R_DCB * LANES + l], radius) if surface else 1.0
 
@@ -173,16 +174,7 @@ def rhs_block(
         sphi, cphi = sincos(S[(R_XS + 3) * LANES + l])
         sth, cth = sincos(S[(R_XS + 4) * LANES + l])
         spsi, cpsi = sincos(S[(R_XS + 5) * LANES + l])
-        # R = Rz(psi) Ry(theta) Rx(phi), as fossen.rotation_from_trig_into
-        R00 = cpsi * cth
-        R01 = -spsi * cphi + cpsi * sth * sphi
-        R02 = spsi * sphi + cpsi * cphi * sth
-        R10 = spsi * cth
-        R11 = cpsi * cphi + sphi * sth * spsi
-        R12 = -cpsi * sphi + sth * spsi * cphi
-        R20 = -sth
-        R21 = cth * sphi
-        R22 = cth * cphi
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
         u = S[(R_XS + 6) * LANES + l]
         v = S[(R_XS + 7) * LANES + l]
         w = S[(R_XS + 8) * LANES + l]
