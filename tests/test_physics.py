@@ -29,7 +29,8 @@ def deep_state(depth: float = 3.0, nu: np.ndarray | None = None) -> np.ndarray:
 def test_mass_matrix_symmetric_positive_definite(scale):
     sim = Simulator()
     sim.reset_params(added_mass_scale=scale)
-    M = sim.M_RB + sim.M_A[0]
+    M = sim.M_RB + sim.M_A0 * sim.envp[0, K.E_ADDED]
+    assert sim.envp[0, K.E_ADDED] == scale
     np.testing.assert_allclose(M, M.T, atol=1e-12)
     assert np.linalg.eigvalsh(M).min() > 0.1
     np.testing.assert_allclose(sim.M_inv[0] @ M, np.eye(6), atol=1e-10)

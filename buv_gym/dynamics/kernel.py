@@ -190,33 +190,24 @@ def rhs_block(
         wcb = R02 * vcx + R12 * vcy + R22 * vcz
         ur, vr, wr = u - ucb, v - vcb, w - wcb
 
-        # propulsion: tail fin (cycle-averaged) and the two side fins (rippling thrust)
-        t0 = tfx
-        t1 = tfy
-        t2 = 0.0
-        t3 = -tz * tfy
-        t4 = tz * tfx
-        t5 = tx * tfy - ty * tfx
+        # propulsion: the two side fins (rippling thrust) and the tail fin
         _, c_l = sincos(2.0 * (S[R_PH * LANES + l] + TWO_PI * S[R_FR * LANES + l] * t_off))
-        fx, fz, mx, my, mz = _side_fin_wrench(
+        wl = _side_fin_wrench(
             lx, ly, lz, S[R_TB * LANES + l] * (1.0 + ripple * c_l), S[R_CD * LANES + l], S[R_SD * LANES + l],
             ur, wr, pr, qr, rr, half_rho_cd_s,
         )  # fmt: skip
-        t0 += fx
-        t2 += fz
-        t3 += mx
-        t4 += my
-        t5 += mz
         _, c_r = sincos(2.0 * (S[(R_PH + 1) * LANES + l] + TWO_PI * S[(R_FR + 1) * LANES + l] * t_off))
-        fx, fz, mx, my, mz = _side_fin_wrench(
+        wrt = _side_fin_wrench(
             rx, ry, rz, S[(R_TB + 1) * LANES + l] * (1.0 + ripple * c_r), S[(R_CD + 1) * LANES + l],
             S[(R_SD + 1) * LANES + l], ur, wr, pr, qr, rr, half_rho_cd_s,
         )  # fmt: skip
-        t0 += fx
-        t2 += fz
-        t3 += mx
-        t4 += my
-        t5 += mz
+        # tail fin (cycle-averaged) + left + right side fin: (X, Y, Z, K, M, N); side fins have no Y
+        t0 = tfx + wl[0] + wrt[0]
+        t1 = tfy
+        t2 = wl[1] + wrt[1]
+        t3 = -tz * tfy + wl[2] + wrt[2]
+        t4 = tz * tfx + wl[3] + wrt[3]
+        t5 = tx * tfy - ty * tfx + wl[4] + wrt[4]
 
         # restoring with the free surface, Coriolis, damping, and M_A nu_c_dot
         B = S[R_B * LANES + l] * S[R_FRAC * LANES + l]

@@ -61,9 +61,8 @@ class Simulator:
 
     Attributes: ``state`` (N, 12) = [eta, nu] in m, rad, m/s, rad/s; ``phase`` (N, 2)
     side-fin phases (rad); ``envp`` (N, 4) per-vehicle [W N, B N, thrust scale,
-    added-mass scale]; ``M_A`` and ``M_inv`` (N, 6, 6) per-vehicle added mass and
-    inverse mass matrix (so domain randomisation can vary them per vehicle; the kernel
-    uses the nominal ``M_A0`` times the scale, which is the same matrix).
+    added-mass scale]; ``M_inv`` (N, 6, 6) per-vehicle inverse mass matrix. A vehicle's
+    added mass is the nominal ``M_A0`` times its scale (domain randomisation).
     """
 
     def __init__(
@@ -98,7 +97,6 @@ class Simulator:
         self.state = np.zeros((self.n, 12))
         self.phase = np.zeros((self.n, 2))
         self.envp = np.zeros((self.n, K.N_ENVP))
-        self.M_A = np.zeros((self.n, 6, 6))
         self.M_inv = np.zeros((self.n, 6, 6))
         self.tail = np.zeros(3)
         self.fin_force_z = np.zeros(self.n)
@@ -123,9 +121,7 @@ class Simulator:
         self.envp[index, K.E_B] = W + margin
         self.envp[index, K.E_THRUST] = thrust_scale
         self.envp[index, K.E_ADDED] = added_mass_scale
-        M_A = m.M_A * added_mass_scale
-        self.M_A[index] = M_A
-        self.M_inv[index] = np.linalg.inv(m.M_RB + M_A)
+        self.M_inv[index] = np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
 
     def set_tail(self, frequency: float, angle: float) -> None:
         """Tail fin frequency (Hz) and angle beta (rad); off (0 Hz) by default."""
