@@ -269,6 +269,37 @@ def test_submerged_fraction_is_monotone_and_bounded():
     assert K.submerged_fraction(0.0, r) == pytest.approx(0.5)
 
 
+def test_polynomial_acos_matches_libm():
+    """The branch-free acos of the free surface is within a few ulp of libm on all of [-1, 1]."""
+    cs = np.concatenate([np.linspace(-1.0, 1.0, 40_001), [-1.0, -0.5, 0.5, 1.0, np.nextafter(0.5, 1.0), -0.0]])
+    err = max(abs(K.acos_poly(c) - math.acos(c)) for c in cs)
+    assert err <= 4.5e-16
+    assert K.acos_poly(1.0) == 0.0 and K.acos_poly(-1.0) == math.pi
+
+
+def test_submerged_fraction_matches_the_circular_segment_formula():
+    r = MODEL.hull_radius
+    for z in np.linspace(-1.2 * r, 1.2 * r, 2001):
+        c = min(max(-z / r, -1.0), 1.0)
+        exact = (math.acos(c) - c * math.sqrt(1.0 - c * c)) / math.pi
+        assert abs(K.submerged_fraction(z, r) - exact) <= 1e-15
+    assert K.submerged_fraction(5.0, r) == 1.0 and K.submerged_fraction(-5.0, r) == 0.0
+
+
+def test_mass_inverse_block_layout_per_vehicle():
+    """Each vehicle's M^-1 (nominal or added-mass randomised) sits in its own lane of M_lanes."""
+    sim = Simulator(n=11)
+    sim.reset_params(index=9, added_mass_scale=1.3)
+    nominal = np.linalg.inv(MODEL.M_RB + MODEL.M_A)
+    scaled = np.linalg.inv(MODEL.M_RB + 1.3 * MODEL.M_A)
+    M_inv = sim.M_inv
+    assert M_inv.shape == (11, 6, 6)
+    for e in range(11):
+        np.testing.assert_allclose(M_inv[e], scaled if e == 9 else nominal, rtol=1e-14)
+        lane = sim.M_lanes.reshape(-1, 36, K.LANES)[e // K.LANES, :, e % K.LANES]
+        np.testing.assert_array_equal(lane, M_inv[e].reshape(36))
+
+
 def test_bad_vehicle_parameters_raise():
     with pytest.raises(ValueError, match="mass"):
         VehicleParams(mass=-1.0)

@@ -19,7 +19,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 from buv_gym import MAX_EPISODE_STEPS
 from buv_gym.envs.config import TaskConfig
-from buv_gym.envs.task import TERMINATION_REASONS, DepthTask
+from buv_gym.envs.task import T_TOTAL, TERMINATION_REASONS, DepthTask
 
 
 class NativeVecEnv(VecEnv):
@@ -59,7 +59,7 @@ class NativeVecEnv(VecEnv):
         task = self.task
         task.step(self._actions)
         self._elapsed += 1
-        rewards = task.terms.sum(axis=1).astype(np.float32)
+        rewards = task.terms[:, T_TOTAL].astype(np.float32)
         terminated = task.term != 0
         truncated = (self._elapsed >= self.max_episode_steps) & ~terminated
         dones = terminated | truncated

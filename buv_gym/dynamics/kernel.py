@@ -3,8 +3,8 @@
 ``step_batch`` advances N vehicles by one control period with fixed-step RK4
 substeps, in blocks of ``LANES`` vehicles whose right-hand side (``rhs_block``) is
 evaluated lane by lane in one loop that LLVM vectorises (SIMD across vehicles; the
-trigonometry is polynomial, ``fossen.sincos``, so nothing in the loop is a library
-call). The single env calls it with N = 1 and the vector env with N; there is no
+trigonometry and the free surface's acos are polynomial and branch-free, ``fossen.sincos``
+and ``acos_poly``, so nothing in the loop is a library call or a branch). The single env calls it with N = 1 and the vector env with N; there is no
 other implementation of these equations.
 
 Equation of motion (Fossen, eq. (1) of the paper, with Coriolis and current)::
@@ -71,18 +71,53 @@ N_ENVP = 4
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
-def submerged_fraction(depth_axis: float, radius: float) -> float:
-    """Submerged area fraction of a horizontal circular section (0..1).
+# asin(x) = x + x z P(z), z = x^2, on 0 <= x <= 1/2: least-squares polynomial of degree 11,
+# within 1.2e-16 of libm (scripts/fit_asin_poly.py prints these and the error).
+ASIN_COEFFS = (
+    0.16666666666666652,
+    0.07500000000022487,
+    0.0446428571006785,
+    0.03038194754112152,
+    0.02237204193242911,
+    0.017355369071821173,
+    0.013928350208165505,
+    0.011885477718711299,
+    0.007753837308990206,
+    0.016185412866592933,
+    -0.011007385356740739,
+    0.02836132099932338,
+)
+HALF_PI = 0.5 * math.pi
 
-    ``depth_axis`` is the depth of the section's centre (m, positive down).
+
+@njit(cache=True, inline="always", error_model="numpy")
+def acos_poly(c: float) -> float:
+    """acos(c) for -1 <= c <= 1 from a polynomial, branch-free (so loops over vehicles vectorise).
+
+    |c| <= 1/2: acos = pi/2 - asin(c); beyond: asin|c| = pi/2 - 2 asin(sqrt((1 - |c|)/2)).
+    Within 4.5e-16 of libm (tested).
     """
-    c = -depth_axis / radius
-    if c <= -1.0:
-        return 1.0
-    if c >= 1.0:
-        return 0.0
-    return (math.acos(c) - c * math.sqrt(1.0 - c * c)) / math.pi
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11 = ASIN_COEFFS
+    a = abs(c)
+    big = a > 0.5
+    x = math.sqrt(0.5 * (1.0 - a)) if big else a
+    z = x * x
+    pz = a0 + z * (a1 + z * (a2 + z * (a3 + z * (a4 + z * (a5 + z * (a6 + z * (a7 + z * (a8 + z * (a9 + z * (
+        a10 + z * a11))))))))))  # fmt: skip
+    s = x + x * z * pz
+    asin_a = HALF_PI - 2.0 * s if big else s
+    return HALF_PI - (asin_a if c >= 0.0 else -asin_a)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def submerged_fraction(depth_axis: float, radius: float) -> float:
+    """Submerged area fraction of a horizontal circular section (0..1), branch-free.
+
+    ``depth_axis`` is the depth of the section's centre (m, positive down):
+    (acos c - c sqrt(1 - c^2)) / pi with c = -depth / radius clipped to [-1, 1].
+    """
+    c = min(max(-depth_axis / radius, -1.0), 1.0)
+    return (acos_poly(c) - c * math.sqrt(1.0 - c * c)) / math.pi
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -131,9 +166,7 @@ R_W = 61
 R_B = 62
 R_AS = 63  # added-mass scale
 R_MI = 64  # 36: M^-1, row-major
-R_DCB = 100  # depth of the CB
-R_FRAC = 101  # submerged fraction
-N_ROWS = 102
+N_ROWS = 100
 BLOCK_SIZE = N_ROWS * LANES
 
 
@@ -150,15 +183,6 @@ def rhs_block(
     xb, yb, zb = p[P_RB], p[P_RB + 1], p[P_RB + 2]
     surface = p[P_SURFACE] != 0.0
     radius = p[P_HULL_R]
-    # depth of the CB (vectorised), then the submerged fraction (scalar: it needs acos)
-    for l in range(L):
-        sphi, cphi = sincos(S[(R_XS + 3) * LANES + l])
-        sth, cth = sincos(S[(R_XS + 4) * LANES + l])
-        R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, 1.0, 0.0)[6:]
-        S[R_DCB * LANES + l] = S[(R_XS + 2) * LANES + l] + R20 * xb + R21 * yb + R22 * zb
-    for l in range(L):
-        S[R_FRAC * LANES + l] = submerged_fraction(S[R_DCB * LANES + l], radius) if surface else 1.0
-
     half_rho_cd_s = 0.5 * p[P_RHO] * p[P_FIN_CD] * p[P_FIN_AREA]
     ripple = p[P_RIPPLE]
     xg, yg, zg = p[P_RG], p[P_RG + 1], p[P_RG + 2]
@@ -175,6 +199,9 @@ def rhs_block(
         sth, cth = sincos(S[(R_XS + 4) * LANES + l])
         spsi, cpsi = sincos(S[(R_XS + 5) * LANES + l])
         R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
+        # buoyancy scales with the submerged fraction of the section through the CB
+        frac = submerged_fraction(S[(R_XS + 2) * LANES + l] + R20 * xb + R21 * yb + R22 * zb, radius)
+        B = S[R_B * LANES + l] * (frac if surface else 1.0)
         u = S[(R_XS + 6) * LANES + l]
         v = S[(R_XS + 7) * LANES + l]
         w = S[(R_XS + 8) * LANES + l]
@@ -210,7 +237,6 @@ def rhs_block(
         t5 = tx * tfy - ty * tfx + wl[4] + wrt[4]
 
         # restoring with the free surface, Coriolis, damping, and M_A nu_c_dot
-        B = S[R_B * LANES + l] * S[R_FRAC * LANES + l]
         g = restoring_from_trig(S[R_W * LANES + l], B, cphi, sphi, cth, sth, xg, yg, zg, xb, yb, zb)
         crb = coriolis_times_nu(M_RB, u, v, w, pr, qr, rr)
         ca = coriolis_times_nu(M_A0, ur, vr, wr, pr, qr, rr)
@@ -261,10 +287,10 @@ def rhs_block(
         S[(R_DX + 5) * LANES + l] = e2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def side_fin_thrust_now(tbar: float, phase: float, ripple: float) -> float:
     """Instantaneous side-fin thrust (N) for mean ``tbar`` at fin phase ``phase``."""
-    return tbar * (1.0 + ripple * math.cos(2.0 * phase))
+    return tbar * (1.0 + ripple * sincos(2.0 * phase)[1])
 
 
 @njit(cache=True)
@@ -284,7 +310,7 @@ def trim_compensated_angle(theta: float, compensate: bool, step: float) -> float
     return half_pi + theta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
     """Linear interpolation in a table with increasing ``xs``, held constant outside it.
 
@@ -305,7 +331,7 @@ def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
     return ys[lo] + (ys[hi] - ys[lo]) / (xs[hi] - xs[lo]) * (x - xs[lo])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def load_block(
     S: np.ndarray,
     lo: int,
@@ -316,11 +342,15 @@ def load_block(
     delta: np.ndarray,
     vc_n: np.ndarray,
     envp: np.ndarray,
-    M_inv: np.ndarray,
+    M_lanes: np.ndarray,
     f_grid: np.ndarray,
     t_grid: np.ndarray,
 ) -> None:
-    """Copy vehicles lo..hi-1 (at most LANES) into the block buffer's lanes."""
+    """Copy vehicles lo..hi-1 (at most LANES, ``lo`` a multiple of LANES) into the block buffer.
+
+    ``M_lanes`` holds M^-1 of every vehicle already in block layout (see
+    ``Simulator.M_lanes``): row ``lo // LANES`` is copied as it is.
+    """
     for l in range(hi - lo):
         e = lo + l
         for i in range(12):
@@ -329,26 +359,30 @@ def load_block(
             S[(R_PH + k) * LANES + l] = phase[e, k]
             S[(R_FR + k) * LANES + l] = freq[e, k]
             S[(R_TB + k) * LANES + l] = envp[e, E_THRUST] * table_lookup(freq[e, k], f_grid, t_grid)
-            S[(R_CD + k) * LANES + l] = math.cos(delta[e, k])
-            S[(R_SD + k) * LANES + l] = math.sin(delta[e, k])
+            sd, cd = sincos(delta[e, k])
+            S[(R_CD + k) * LANES + l] = cd
+            S[(R_SD + k) * LANES + l] = sd
         for i in range(3):
             S[(R_VC + i) * LANES + l] = vc_n[e, i]
         S[R_W * LANES + l] = envp[e, E_W]
         S[R_B * LANES + l] = envp[e, E_B]
         S[R_AS * LANES + l] = envp[e, E_ADDED]
-        for i in range(6):
-            for j in range(6):
-                S[(R_MI + 6 * i + j) * LANES + l] = M_inv[e, i, j]
+    mb = lo // LANES
+    for j in range(36 * LANES):
+        S[R_MI * LANES + j] = M_lanes[mb, j]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def integrate_block(
     S: np.ndarray, L: int, tail: np.ndarray, M_RB: np.ndarray, M_A0: np.ndarray, p: np.ndarray, dt: float, n_sub: int
 ) -> None:
     """Advance the ``L`` lanes of a loaded block by ``dt`` s: ``n_sub`` classical RK4 substeps.
 
     The fin frequencies, neutral angles and the current are held over the period; the
-    fin phase advances exactly inside the right-hand side.
+    fin phase advances exactly inside the right-hand side. The four stages run in one
+    loop around a single copy of the right-hand side (inlined, so it is optimised and
+    vectorised in place): stage k reads x + c_k h k_{k-1} (c = 0, 1/2, 1/2, 1) at time
+    t + c_k h and adds w_k k_k (w = 1, 2, 2, 1) to the accumulator.
     """
     h = dt / n_sub
     for s in range(n_sub):
@@ -356,31 +390,28 @@ def integrate_block(
         for i in range(12):
             for l in range(L):
                 S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l]
-        rhs_block(S, L, t0, tail, M_RB, M_A0, p)
+                S[(R_ACC + i) * LANES + l] = 0.0
+        for k in range(4):
+            c_now = 0.0 if k == 0 else (1.0 if k == 3 else 0.5)
+            rhs_block(S, L, t0 + c_now * h, tail, M_RB, M_A0, p)
+            w = 2.0 if k == 1 or k == 2 else 1.0
+            c_next = 0.5 * h if k < 2 else h
+            if k < 3:
+                for i in range(12):
+                    for l in range(L):
+                        dx = S[(R_DX + i) * LANES + l]
+                        S[(R_ACC + i) * LANES + l] += w * dx
+                        S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + c_next * dx
+            else:
+                for i in range(12):
+                    for l in range(L):
+                        S[(R_ACC + i) * LANES + l] += S[(R_DX + i) * LANES + l]
         for i in range(12):
             for l in range(L):
-                k1 = S[(R_DX + i) * LANES + l]
-                S[(R_ACC + i) * LANES + l] = k1
-                S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + 0.5 * h * k1
-        rhs_block(S, L, t0 + 0.5 * h, tail, M_RB, M_A0, p)
-        for i in range(12):
-            for l in range(L):
-                k2 = S[(R_DX + i) * LANES + l]
-                S[(R_ACC + i) * LANES + l] += 2.0 * k2
-                S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + 0.5 * h * k2
-        rhs_block(S, L, t0 + 0.5 * h, tail, M_RB, M_A0, p)
-        for i in range(12):
-            for l in range(L):
-                k3 = S[(R_DX + i) * LANES + l]
-                S[(R_ACC + i) * LANES + l] += 2.0 * k3
-                S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + h * k3
-        rhs_block(S, L, t0 + h, tail, M_RB, M_A0, p)
-        for i in range(12):
-            for l in range(L):
-                S[(R_X + i) * LANES + l] += h / 6.0 * (S[(R_ACC + i) * LANES + l] + S[(R_DX + i) * LANES + l])
+                S[(R_X + i) * LANES + l] += h / 6.0 * S[(R_ACC + i) * LANES + l]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def store_block(
     S: np.ndarray, lo: int, hi: int, active: np.ndarray, state: np.ndarray, phase: np.ndarray, dt: float,
     ripple: float, fin_force_z: np.ndarray,
@@ -398,13 +429,14 @@ def store_block(
             state[e, i] = S[(R_X + i) * LANES + l]
         fz = 0.0
         for k in range(2):
-            ph = (S[(R_PH + k) * LANES + l] + TWO_PI * S[(R_FR + k) * LANES + l] * dt) % TWO_PI
+            ph = S[(R_PH + k) * LANES + l] + TWO_PI * S[(R_FR + k) * LANES + l] * dt
+            ph -= TWO_PI * math.floor(ph / TWO_PI)  # wrap to [0, 2 pi)
             phase[e, k] = ph
             fz += side_fin_thrust_now(S[(R_TB + k) * LANES + l], ph, ripple) * S[(R_SD + k) * LANES + l]
         fin_force_z[e] = fz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step_batch(
     active: np.ndarray,
     state: np.ndarray,
@@ -416,7 +448,7 @@ def step_batch(
     envp: np.ndarray,
     M_RB: np.ndarray,
     M_A0: np.ndarray,
-    M_inv: np.ndarray,
+    M_lanes: np.ndarray,
     p: np.ndarray,
     f_grid: np.ndarray,
     t_grid: np.ndarray,
@@ -430,13 +462,14 @@ def step_batch(
     """Advance vehicles lo..hi-1 (the ``active`` ones) by one control period, in blocks of LANES.
 
     Shapes: ``state`` (N, 12), ``phase``/``freq``/``delta`` (N, 2), ``vc_n`` (N, 3),
-    ``envp`` (N, N_ENVP), ``M_inv`` (N, 6, 6), ``fin_force_z`` (N,) output; ``S`` a
+    ``envp`` (N, N_ENVP), ``M_lanes`` (ceil(N / LANES), 36 LANES) M^-1 in block layout,
+    ``fin_force_z`` (N,) output; ``S`` a
     scratch buffer of BLOCK_SIZE. Each vehicle's arithmetic does not depend on which
     others share its block, so any partition gives the same result.
     """
     ripple = p[P_RIPPLE]
     for b in range(lo, hi, LANES):
         bh = min(b + LANES, hi)
-        load_block(S, b, bh, state, phase, freq, delta, vc_n, envp, M_inv, f_grid, t_grid)
+        load_block(S, b, bh, state, phase, freq, delta, vc_n, envp, M_lanes, f_grid, t_grid)
         integrate_block(S, bh - b, tail, M_RB, M_A0, p, dt, n_sub)
         store_block(S, b, bh, active, state, phase, dt, ripple, fin_force_z)

@@ -61,8 +61,9 @@ class Simulator:
 
     Attributes: ``state`` (N, 12) = [eta, nu] in m, rad, m/s, rad/s; ``phase`` (N, 2)
     side-fin phases (rad); ``envp`` (N, 4) per-vehicle [W N, B N, thrust scale,
-    added-mass scale]; ``M_inv`` (N, 6, 6) per-vehicle inverse mass matrix. A vehicle's
-    added mass is the nominal ``M_A0`` times its scale (domain randomisation).
+    added-mass scale]; ``M_lanes`` the per-vehicle inverse mass matrix in the kernel's
+    block layout (``M_inv`` gives it as (N, 6, 6) matrices). A vehicle's added mass is the
+    nominal ``M_A0`` times its scale (domain randomisation).
     """
 
     def __init__(
@@ -97,7 +98,8 @@ class Simulator:
         self.state = np.zeros((self.n, 12))
         self.phase = np.zeros((self.n, 2))
         self.envp = np.zeros((self.n, K.N_ENVP))
-        self.M_inv = np.zeros((self.n, 6, 6))
+        # M^-1 per vehicle in the kernel's block layout: row b, entry (6 i + j) * LANES + lane
+        self.M_lanes = np.zeros(((self.n + K.LANES - 1) // K.LANES, 36 * K.LANES))
         self.tail = np.zeros(3)
         self.fin_force_z = np.zeros(self.n)
         self.set_tail(0.0, 0.0)
@@ -121,7 +123,17 @@ class Simulator:
         self.envp[index, K.E_B] = W + margin
         self.envp[index, K.E_THRUST] = thrust_scale
         self.envp[index, K.E_ADDED] = added_mass_scale
-        self.M_inv[index] = np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
+        # the nominal inverse is computed once (and is the same number): no LAPACK call per reset
+        M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
+        e = np.atleast_1d(np.arange(self.n)[index])
+        lanes = self.M_lanes.reshape(-1, 36, K.LANES)
+        lanes[e // K.LANES, :, e % K.LANES] = M_inv.reshape(1, 36)
+
+    @property
+    def M_inv(self) -> np.ndarray:
+        """Per-vehicle inverse mass matrix (N, 6, 6), a copy (the kernel reads ``M_lanes``)."""
+        lanes = self.M_lanes.reshape(-1, 36, K.LANES)
+        return lanes.transpose(0, 2, 1).reshape(-1, 6, 6)[: self.n].copy()
 
     def set_tail(self, frequency: float, angle: float) -> None:
         """Tail fin frequency (Hz) and angle beta (rad); off (0 Hz) by default."""
@@ -187,10 +199,16 @@ class Simulator:
         current = np.ascontiguousarray(np.broadcast_to(current, (self.n, 3)), dtype=np.float64)
         K.step_batch(
             self._all, self.state, self.phase, np.ascontiguousarray(freq), delta, self.tail, current, self.envp,
-            self.M_RB, self.M_A0, self.M_inv, self.p, self.f_grid, self.t_grid, self.dt, self.n_substeps,
+            self.M_RB, self.M_A0, self.M_lanes, self.p, self.f_grid, self.t_grid, self.dt, self.n_substeps,
             self.fin_force_z, 0, self.n, self.block,
         )  # fmt: skip
         return self.fin_force_z.copy()
+
+    def _lanes_of(self, index: int) -> np.ndarray:
+        """Vehicle ``index``'s M^-1 alone in a one-block layout (lane 0)."""
+        out = np.zeros((1, 36 * K.LANES))
+        out.reshape(36, K.LANES)[:, 0] = self.M_inv[index].reshape(36)
+        return out
 
     def derivative(
         self,
@@ -209,7 +227,7 @@ class Simulator:
         K.load_block(
             S, 0, 1, np.asarray(x, dtype=np.float64).reshape(1, 12), np.asarray(phase, dtype=np.float64).reshape(1, 2),
             freq, delta, np.zeros((1, 3)) if current is None else np.asarray(current, dtype=np.float64).reshape(1, 3),
-            self.envp[index : index + 1], self.M_inv[index : index + 1], self.f_grid, self.t_grid,
+            self.envp[index : index + 1], self._lanes_of(index), self.f_grid, self.t_grid,
         )  # fmt: skip
         for i in range(12):
             S[(K.R_XS + i) * K.LANES] = S[(K.R_X + i) * K.LANES]

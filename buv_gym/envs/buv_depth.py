@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from buv_gym.envs.config import TaskConfig
-from buv_gym.envs.task import DepthTask
+from buv_gym.envs.task import T_TOTAL, DepthTask
 
 RENDER_FPS = 18
 
@@ -168,7 +168,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
         a = self.task.check_action(action)
         self.task.step(a)
         task = self.task
-        reward = float(task.terms[0].sum())
+        reward = float(task.terms[0, T_TOTAL])
         terminated = bool(task.term[0] != 0)
         if self.render_mode is not None:
             self._record()

@@ -20,7 +20,7 @@ from gymnasium.vector.utils import batch_space
 from buv_gym import MAX_EPISODE_STEPS as DEFAULT_MAX_EPISODE_STEPS
 from buv_gym.envs.buv_depth import BUVDepthEnv
 from buv_gym.envs.config import TaskConfig
-from buv_gym.envs.task import TERMINATION_REASONS, DepthTask
+from buv_gym.envs.task import T_TOTAL, TERMINATION_REASONS, DepthTask
 
 _REASONS = np.array(TERMINATION_REASONS, dtype=object)
 
@@ -63,6 +63,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._mask = np.ones(self.num_envs, dtype=bool)
+        self._no_reasons = np.full(self.num_envs, "", dtype=object)
         self._np_random_seed: int | None = None
         self._np_random: np.random.Generator | None = None
 
@@ -89,7 +90,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         done_before = np.flatnonzero(self._autoreset)
         task.step(a, None if done_before.size == 0 else ~self._autoreset)
         self._elapsed += 1
-        rewards = task.terms.sum(axis=1)
+        rewards = task.terms[:, T_TOTAL].copy()
         terminations = task.term != 0
         if self.max_episode_steps is not None:
             truncations = (self._elapsed >= self.max_episode_steps) & ~terminations
@@ -111,7 +112,8 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         for k, v in self.task.info_arrays().items():
             infos[k] = v
             infos[f"_{k}"] = mask
-        infos["termination_reason"] = _REASONS[self.task.term]
+        term = self.task.term
+        infos["termination_reason"] = _REASONS[term] if term.any() else self._no_reasons.copy()
         infos["_termination_reason"] = mask
         return infos
 

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit, prange
 
 from buv_gym.dynamics import kernel as K
+from buv_gym.dynamics.fossen import sincos
 from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
 from buv_gym.envs.config import (
     CURRENT_SPEED_BOUND,
@@ -49,6 +50,7 @@ OBS_NAMES = (
 )
 OBS_DIM = len(OBS_NAMES)
 REWARD_TERMS = ("reward_tracking", "reward_effort", "reward_smoothness", "reward_termination")
+T_TOTAL = len(REWARD_TERMS)  # column of ``terms`` holding the reward, the terms' sum
 TERMINATION_REASONS = ("", "depth_envelope", "trim_limit", "nonfinite_state")
 
 # packed config layout for the compiled step
@@ -67,7 +69,7 @@ def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
     return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _setpoint(t: float, times: np.ndarray, depths: np.ndarray, count: int) -> float:
     sp = depths[0]
     for k in range(1, count):
@@ -76,7 +78,7 @@ def _setpoint(t: float, times: np.ndarray, depths: np.ndarray, count: int) -> fl
     return sp
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _observe(
     e: int,
     state: np.ndarray,
@@ -94,8 +96,8 @@ def _observe(
     x = state[e]
     sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
     # depth rate in NED: third row of R times the body velocity
-    cphi, sphi = math.cos(x[3]), math.sin(x[3])
-    cth, sth = math.cos(x[4]), math.sin(x[4])
+    sphi, cphi = sincos(x[3])
+    sth, cth = sincos(x[4])
     zdot = -sth * x[6] + cth * sphi * x[7] + cth * cphi * x[8]
     vals = (
         meas[e, 0],
@@ -168,29 +170,29 @@ N_INFO = len(INFO_KEYS)
 PARALLEL_MIN_ENVS = 256  # below this, one thread steps all vehicles (no threading overhead)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms):
     """Row ``e`` of the info array, in the order of INFO_KEYS."""
     x = state[e]
-    info[e, 0] = t[e]
-    info[e, 1] = x[2]
-    info[e, 2] = obs[e, 2]
-    info[e, 3] = obs[e, 2] - x[2]
-    info[e, 4] = x[4]
-    info[e, 5] = freq[e, 0]
-    info[e, 6] = freq[e, 1]
-    info[e, 7] = delta[e, 0]
-    info[e, 8] = fin_z[e]
-    info[e, 9] = vc[e, 0]
-    info[e, 10] = vc[e, 1]
-    info[e, 11] = vc[e, 2]
-    info[e, 12] = x[0]
-    info[e, 13] = x[1]
+    info[0, e] = t[e]
+    info[1, e] = x[2]
+    info[2, e] = obs[e, 2]
+    info[3, e] = obs[e, 2] - x[2]
+    info[4, e] = x[4]
+    info[5, e] = freq[e, 0]
+    info[6, e] = freq[e, 1]
+    info[7, e] = delta[e, 0]
+    info[8, e] = fin_z[e]
+    info[9, e] = vc[e, 0]
+    info[10, e] = vc[e, 1]
+    info[11, e] = vc[e, 2]
+    info[12, e] = x[0]
+    info[13, e] = x[1]
     for k in range(4):
-        info[e, 14 + k] = terms[e, k]
+        info[14 + k, e] = terms[e, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
     """Vehicle ``e``'s actuation for this step: fin frequencies, neutral angle, current; effort terms."""
     fmax = cfg[C_FMAX]
@@ -212,86 +214,83 @@ def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
     terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
 
 
-@njit(cache=True)
-def _sense(e, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc, noise, noise_idx, cfg,
-           obs, low, high, meas, terms, term, info, dt):  # fmt: skip
-    """After the physics: current update, sensors, observation, reward and episode end of vehicle ``e``.
+@njit(cache=True, error_model="numpy")
+def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc,
+                 noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, dt):  # fmt: skip
+    """After the physics: current update, sensors, observation, reward and episode end of the
+    active vehicles lo..hi-1.
 
     ``cur`` holds per vehicle [speed, episode mean, cos dir, sin dir, vertical] (m/s).
     """
-    t[e] += dt
-    row = noise[e, noise_idx[e]]
-    noise_idx[e] += 1
-    # first-order Gauss-Markov current speed around its episode mean, bounded
-    V = cur[e, 0]
-    V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
-    cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
-    m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
-    m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
-    finite = math.isfinite(m0) and math.isfinite(m1)
-    for i in range(12):
-        if not math.isfinite(state[e, i]):
-            finite = False
-    if not finite:
-        # keep the last finite observation; the episode ends here
-        term[e] = 3
-        terms[e, 0] = 0.0
-        terms[e, 3] = -cfg[C_TPEN]
-        info[e, 0] = t[e]
-        for k in range(4):
-            info[e, 14 + k] = terms[e, k]
-        return
-    meas[e, 0] = m0
-    meas[e, 1] = m1
-    sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
-    err_meas = sp - meas[e, 0]
-    lim = cfg[C_ILIM]
-    integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
-    _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
-    err = abs(sp - state[e, 2])
-    scale = cfg[C_ESCALE]
-    terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
-    if state[e, 2] > cfg[C_MAXDEPTH]:
-        term[e] = 1
-    elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
-        term[e] = 2
-    else:
-        term[e] = 0
-    terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
-    _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms)
+    for e in range(lo, hi):
+        if not active[e]:
+            continue
+        t[e] += dt
+        row = noise[e, noise_idx[e]]
+        noise_idx[e] += 1
+        # first-order Gauss-Markov current speed around its episode mean, bounded
+        V = cur[e, 0]
+        V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
+        cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
+        m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
+        m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
+        finite = math.isfinite(m0) and math.isfinite(m1)
+        for i in range(12):
+            if not math.isfinite(state[e, i]):
+                finite = False
+        if finite:
+            meas[e, 0] = m0
+            meas[e, 1] = m1
+            sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
+            err_meas = sp - meas[e, 0]
+            lim = cfg[C_ILIM]
+            integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
+            _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
+            err = abs(sp - state[e, 2])
+            scale = cfg[C_ESCALE]
+            terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
+            if state[e, 2] > cfg[C_MAXDEPTH]:
+                term[e] = 1
+            elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
+                term[e] = 2
+            else:
+                term[e] = 0
+            terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
+        else:
+            # keep the last finite observation and info; the episode ends here
+            term[e] = 3
+            terms[e, 0] = 0.0
+            terms[e, 3] = -cfg[C_TPEN]
+        terms[e, T_TOTAL] = ((terms[e, 0] + terms[e, 1]) + terms[e, 2]) + terms[e, 3]
+        if finite:
+            _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms)
+        else:
+            info[0, e] = t[e]
+            for k in range(4):
+                info[14 + k, e] = terms[e, k]
 
 
-@njit(cache=True)
-def _step_range(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
-                cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A0,
-                M_inv, p, f_grid, t_grid, dt, n_sub, block):  # fmt: skip
-    """One control step of the active vehicles lo..hi-1: actuation, physics in blocks, sensing."""
+@njit(cache=True, nogil=True, error_model="numpy")
+def task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
+              cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A0,
+              M_lanes, p, f_grid, t_grid, dt, n_sub, block):  # fmt: skip
+    """One control step of the active vehicles lo..hi-1: actuation, physics in blocks, sensing.
+
+    ``block`` is a scratch buffer of ``kernel.BLOCK_SIZE`` (one per thread).
+    """
     for e in range(lo, hi):
         if active[e]:
             _actuate(e, action, state, freq, delta, cur, vc, cfg, terms)
-    K.step_batch(active, state, phase, freq, delta, tail, vc, envp, M_RB, M_A0, M_inv, p, f_grid, t_grid, dt, n_sub,
+    K.step_batch(active, state, phase, freq, delta, tail, vc, envp, M_RB, M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub,
                  fin_z, lo, hi, block)  # fmt: skip
-    for e in range(lo, hi):
-        if active[e]:
-            _sense(e, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc, noise,
-                   noise_idx, cfg, obs, low, high, meas, terms, term, info, dt)  # fmt: skip
+    _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc, noise,
+                 noise_idx, cfg, obs, low, high, meas, terms, term, info, dt)  # fmt: skip
 
 
-@njit(cache=True)
-def task_step(active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur,
-              vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A0, M_inv, p,
-              f_grid, t_grid, dt, n_sub):  # fmt: skip
-    """One control step of every ``active`` vehicle, on one thread."""
-    block = np.empty(K.BLOCK_SIZE)
-    _step_range(0, state.shape[0], active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths,
-                sp_count, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail,
-                envp, M_RB, M_A0, M_inv, p, f_grid, t_grid, dt, n_sub, block)  # fmt: skip
-
-
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def task_step_parallel(active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count,
                        integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp,
-                       M_RB, M_A0, M_inv, p, f_grid, t_grid, dt, n_sub, n_chunks):  # fmt: skip
+                       M_RB, M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub, n_chunks):  # fmt: skip
     """:func:`task_step` with the vehicles split into ``n_chunks`` chunks over numba's threads.
 
     Chunks start at multiples of the block width; each vehicle's arithmetic is the same
@@ -304,9 +303,9 @@ def task_step_parallel(active, action, state, phase, freq, delta, fin_z, t, sp_t
         lo = min(n, (c * n_blocks // n_chunks) * K.LANES)
         hi = min(n, ((c + 1) * n_blocks // n_chunks) * K.LANES)
         if hi > lo:
-            _step_range(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count,
+            task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count,
                         integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail,
-                        envp, M_RB, M_A0, M_inv, p, f_grid, t_grid, dt, n_sub, block)  # fmt: skip
+                        envp, M_RB, M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub, block)  # fmt: skip
 
 
 class DepthTask:
@@ -345,13 +344,16 @@ class DepthTask:
         # current per vehicle: [speed, episode mean speed, cos dir, sin dir, vertical]
         self.cur = np.zeros((n, 5))
         self.cur[:, 2] = 1.0
-        self.info = np.zeros((n, N_INFO))
+        # quantity-major: each quantity's N values contiguous. Rows are padded so that their stride
+        # is not a multiple of 4 KiB (18 rows at such a stride share cache sets: 6x slower writes)
+        row = -(-n // 64) * 64 + 8
+        self.info = np.zeros((N_INFO, row))[:, :n]
         self.vc = np.zeros((n, 3))
         self.noise = np.zeros((n, NOISE_BLOCK, N_NOISE))
         self.noise_idx = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, OBS_DIM))
         self.meas = np.zeros((n, 2))
-        self.terms = np.zeros((n, len(REWARD_TERMS)))
+        self.terms = np.zeros((n, len(REWARD_TERMS) + 1))  # the terms, then their sum
         self.term = np.zeros(n, dtype=np.int64)
         self._action = np.zeros((n, 2))
         self._all_active = np.ones(n, dtype=np.bool_)
@@ -464,13 +466,13 @@ class DepthTask:
             a, sim.state, sim.phase, self.freq, self.delta, self.fin_z, self.t, self.sp_times,
             self.sp_depths, self.sp_count, self.integral, self.cur, self.vc, self.noise, self.noise_idx,
             self.packed, self.obs, self._low64, self._high64, self.meas, self.terms, self.term, self.info,
-            sim.tail, sim.envp, sim.M_RB, sim.M_A0, sim.M_inv, sim.p, sim.f_grid, sim.t_grid, sim.dt,
+            sim.tail, sim.envp, sim.M_RB, sim.M_A0, sim.M_lanes, sim.p, sim.f_grid, sim.t_grid, sim.dt,
             sim.n_substeps,
         )  # fmt: skip
         if self.n >= PARALLEL_MIN_ENVS:
             task_step_parallel(*args, self._n_chunks)
         else:
-            task_step(*args)
+            task_step(0, self.n, *args, sim.block)
         if self.n == 1:
             used_up = [0] if self.noise_idx[0] >= NOISE_BLOCK else []
         else:
@@ -481,14 +483,13 @@ class DepthTask:
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Physical quantities for analysis (N,) each, keyed as INFO_KEYS; SI units, angles in rad."""
-        cols = self.info.T.copy()  # one copy; each quantity is then a contiguous row
-        out = dict(zip(INFO_KEYS, cols, strict=True))
+        out = dict(zip(INFO_KEYS, self.info.copy(), strict=True))  # one contiguous copy
         out["nonfinite"] = self.term == 3
         return out
 
     def info_dict(self, e: int) -> dict[str, Any]:
         """Vehicle ``e``'s info as Python scalars (the single env's ``info``)."""
-        out: dict[str, Any] = dict(zip(INFO_KEYS, self.info[e].tolist(), strict=True))
+        out: dict[str, Any] = dict(zip(INFO_KEYS, self.info[:, e].tolist(), strict=True))
         code = int(self.term[e])
         out["nonfinite"] = code == 3
         out["termination_reason"] = TERMINATION_REASONS[code]
