@@ -114,7 +114,9 @@ def first_use_seconds() -> dict[str, float]:
     """Compile-and-run time of the first single-env step and of the first threaded vector step.
 
     Measured in a fresh process with an empty numba cache (``NUMBA_CACHE_DIR`` set to a
-    temporary folder), then again with that cache filled.
+    temporary folder), then again with that cache filled; and in a third fresh process with
+    another empty cache that only builds and steps the threaded vector env (N = 512), which
+    compiles the serial kernel as part of the threaded one.
     """
     import os
     import tempfile
@@ -136,6 +138,17 @@ def first_use_seconds() -> dict[str, float]:
             single, vector = (float(x) for x in res.stdout.split())
             out[f"{label} single env"] = single
             out[f"{label} vector env"] = vector
+    vector_only = (
+        "import time; t0 = time.perf_counter()\n"
+        "import numpy as np, gymnasium as gym, buv_gym\n"
+        f"v = gym.make_vec('{ENV_ID}', num_envs=512, vectorization_mode='vector_entry_point')\n"
+        "v.reset(seed=0); v.step(np.zeros((512, 1), dtype=np.float32))\n"
+        "print(time.perf_counter() - t0)\n"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        res = subprocess.run([sys.executable, "-c", vector_only], capture_output=True, text=True, check=True, env=env)
+        out["cold vector env alone"] = float(res.stdout)
     return out
 
 
@@ -274,6 +287,8 @@ def format_report(res: dict[str, Any]) -> str:
         f"single env {res['first_use_s']['cold single env']:.1f} / {res['first_use_s']['cached single env']:.1f} | "
         f"+ threaded vector env {res['first_use_s']['cold vector env']:.1f} / "
         f"{res['first_use_s']['cached vector env']:.1f} | |",
+        "| first use of the threaded vector env alone (N=512, empty cache), s | "
+        f"{res['first_use_s']['cold vector env alone']:.1f} | | |",
         f"| PPO training, frames/s | native x32: {p['native x32']:,.0f} | DummyVecEnv x8: {p['DummyVecEnv x8']:,.0f} | "
         f"{p['native x32'] / p['DummyVecEnv x8']:.2f} |",
         f"| PPO training, frames/s, other setups | SubprocVecEnv x8: {p['SubprocVecEnv x8']:,.0f} | "
