@@ -25,7 +25,7 @@ def test_report_ratios_and_first_use_rows():
             "DummyVecEnv x8": 5_000.0,
             "SubprocVecEnv x8": 3_000.0,
             "DummyVecEnv x32": 9_000.0,
-        },  # fmt: skip
+        },
         "profile": {"gym.make step": 19.0},
     }
     text = format_report(res)

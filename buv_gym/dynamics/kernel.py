@@ -4,8 +4,9 @@
 substeps, in blocks of ``LANES`` vehicles whose right-hand side (``rhs_block``) is
 evaluated lane by lane in one loop that LLVM vectorises (SIMD across vehicles; the
 trigonometry and the free surface's acos are polynomial and branch-free, ``fossen.sincos``
-and ``acos_poly``, so nothing in the loop is a library call or a branch). The single env calls it with N = 1 and the vector env with N; there is no
-other implementation of these equations.
+and ``acos_poly``, so nothing in the loop is a library call or a branch). The single env
+calls it with N = 1 and the vector env with N; there is no other implementation of these
+equations.
 
 Equation of motion (Fossen, eq. (1) of the paper, with Coriolis and current)::
 
