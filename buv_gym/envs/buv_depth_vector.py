@@ -20,7 +20,7 @@ from gymnasium.vector.utils import batch_space
 from buv_gym import MAX_EPISODE_STEPS as DEFAULT_MAX_EPISODE_STEPS
 from buv_gym.envs.buv_depth import BUVDepthEnv
 from buv_gym.envs.config import TaskConfig
-from buv_gym.envs.task import T_TOTAL, TERMINATION_REASONS, DepthTask
+from buv_gym.envs.task import INFO_KEYS, T_TOTAL, TERMINATION_REASONS, DepthTask
 
 _REASONS = np.array(TERMINATION_REASONS, dtype=object)
 
@@ -64,6 +64,8 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._mask = np.ones(self.num_envs, dtype=bool)
         self._no_reasons = np.full(self.num_envs, "", dtype=object)
+        keys = (*INFO_KEYS, "nonfinite", "termination_reason")
+        self._masks = {f"_{k}": self._mask for k in keys}
         self._np_random_seed: int | None = None
         self._np_random: np.random.Generator | None = None
 
@@ -107,14 +109,10 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         return task.obs.astype(np.float32), rewards, terminations, truncations, self._infos()
 
     def _infos(self) -> dict[str, Any]:
-        infos: dict[str, Any] = {}
-        mask = self._mask
-        for k, v in self.task.info_arrays().items():
-            infos[k] = v
-            infos[f"_{k}"] = mask
+        infos = self.task.info_arrays()
         term = self.task.term
         infos["termination_reason"] = _REASONS[term] if term.any() else self._no_reasons.copy()
-        infos["_termination_reason"] = mask
+        infos.update(self._masks)  # Gymnasium's "_name" masks: every sub-env has every key
         return infos
 
     def close_extras(self, **kwargs: Any) -> None:

@@ -14,12 +14,14 @@ current, domain randomisation, sensor and current noise) from its own generator
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+import queue
+import threading
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.fossen import sincos
@@ -167,7 +169,7 @@ INFO_KEYS = (
     *REWARD_TERMS,
 )
 N_INFO = len(INFO_KEYS)
-PARALLEL_MIN_ENVS = 256  # below this, one thread steps all vehicles (no threading overhead)
+PARALLEL_MIN_ENVS = 512  # below this, one thread steps all vehicles (threads cost ~50-100 us a step)
 
 
 @njit(cache=True, inline="always")
@@ -287,25 +289,71 @@ def task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_ti
                  noise_idx, cfg, obs, low, high, meas, terms, term, info, dt)  # fmt: skip
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def task_step_parallel(active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count,
-                       integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp,
-                       M_RB, M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub, n_chunks):  # fmt: skip
-    """:func:`task_step` with the vehicles split into ``n_chunks`` chunks over numba's threads.
+def _step_chunk(lo: int, hi: int, args: tuple[Any, ...], block: np.ndarray) -> None:
+    """``task_step`` on vehicles lo..hi-1 (looked up at call time, so tests can replace it)."""
+    step: Callable[..., None] = task_step
+    step(lo, hi, *args, block)
 
-    Chunks start at multiples of the block width; each vehicle's arithmetic is the same
-    as on one thread, so the results are identical.
+
+class _StepThreads:
+    """Worker threads that run chunks of a control step next to the calling thread.
+
+    ``task_step`` releases the GIL (``nogil``), so chunks of vehicles run truly in
+    parallel on Python threads. This costs no compilation beyond the serial kernel's
+    (numba's parallel loop compiled the whole kernel a second time, 5-9 s), and an idle
+    worker blocks on its queue instead of spinning. One pool serves every task in the
+    process; each call waits for its own chunks only.
     """
-    n = state.shape[0]
-    n_blocks = (n + K.LANES - 1) // K.LANES
-    for c in prange(n_chunks):
-        block = np.empty(K.BLOCK_SIZE)
-        lo = min(n, (c * n_blocks // n_chunks) * K.LANES)
-        hi = min(n, ((c + 1) * n_blocks // n_chunks) * K.LANES)
-        if hi > lo:
-            task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count,
-                        integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail,
-                        envp, M_RB, M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub, block)  # fmt: skip
+
+    def __init__(self) -> None:
+        self._inboxes: list[queue.SimpleQueue] = []
+        self._lock = threading.Lock()
+
+    def _ensure(self, n_workers: int) -> None:
+        with self._lock:
+            while len(self._inboxes) < n_workers:
+                inbox: queue.SimpleQueue = queue.SimpleQueue()
+                threading.Thread(target=self._work, args=(inbox,), name="buv-gym-step", daemon=True).start()
+                self._inboxes.append(inbox)
+
+    @staticmethod
+    def _work(inbox: queue.SimpleQueue) -> None:
+        while True:
+            lo, hi, args, block, done = inbox.get()
+            try:
+                _step_chunk(lo, hi, args, block)
+                done.put(None)
+            except BaseException as exc:  # handed to the caller, which raises it
+                done.put(exc)
+
+    def run(self, n: int, args: tuple[Any, ...], blocks: list[np.ndarray]) -> None:
+        """Step vehicles 0..n-1 in ``len(blocks)`` chunks of whole blocks, one per thread."""
+        n_chunks = len(blocks)
+        self._ensure(n_chunks - 1)
+        n_blocks = (n + K.LANES - 1) // K.LANES
+        bounds = [min(n, (c * n_blocks // n_chunks) * K.LANES) for c in range(n_chunks + 1)]
+        done: queue.SimpleQueue = queue.SimpleQueue()
+        for c in range(1, n_chunks):
+            self._inboxes[c - 1].put((bounds[c], bounds[c + 1], args, blocks[c], done))
+        error: BaseException | None = None
+        try:
+            _step_chunk(bounds[0], bounds[1], args, blocks[0])
+        except BaseException as exc:
+            error = exc
+        for _ in range(1, n_chunks):
+            result = done.get()
+            if error is None and result is not None:
+                error = result
+        if error is not None:
+            raise error
+
+
+_THREADS = _StepThreads()
+
+
+def step_threads() -> int:
+    """Threads a large batch is stepped on: numba's thread count (``NUMBA_NUM_THREADS``)."""
+    return max(1, numba.get_num_threads())
 
 
 class DepthTask:
@@ -357,7 +405,7 @@ class DepthTask:
         self.term = np.zeros(n, dtype=np.int64)
         self._action = np.zeros((n, 2))
         self._all_active = np.ones(n, dtype=np.bool_)
-        self._n_chunks = 4 * numba.get_num_threads()
+        self._blocks: list[np.ndarray] = []  # scratch buffers, one per stepping thread
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
 
     # -- reset ----------------------------------------------------------------------
@@ -469,8 +517,11 @@ class DepthTask:
             sim.tail, sim.envp, sim.M_RB, sim.M_A0, sim.M_lanes, sim.p, sim.f_grid, sim.t_grid, sim.dt,
             sim.n_substeps,
         )  # fmt: skip
-        if self.n >= PARALLEL_MIN_ENVS:
-            task_step_parallel(*args, self._n_chunks)
+        threads = step_threads() if self.n >= PARALLEL_MIN_ENVS else 1
+        if threads > 1:
+            while len(self._blocks) < threads:
+                self._blocks.append(np.empty(K.BLOCK_SIZE))
+            _THREADS.run(self.n, args, self._blocks[:threads])
         else:
             task_step(0, self.n, *args, sim.block)
         if self.n == 1:

@@ -1,0 +1,44 @@
+"""The threaded step of large vector envs: same numbers as one thread, errors reach the caller."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import buv_gym  # noqa: F401  (registers BUVDepth-v0)
+from buv_gym.envs import task as task_module
+
+
+def test_threaded_step_equals_one_thread(monkeypatch):
+    """A batch large enough to be stepped on several threads gives bit-identical results to one thread."""
+    kw = dict(current_speed=None, depth_noise_std=0.01, buoyancy_margin_range=(10.0, 14.0), scenario="random_steps")
+    n = task_module.PARALLEL_MIN_ENVS + 37  # not a multiple of the block width
+    runs = []
+    for threads in (1, 3):
+        monkeypatch.setattr(task_module, "step_threads", lambda threads=threads: threads)
+        venv = gym.make_vec("BUVDepth-v0", num_envs=n, vectorization_mode="vector_entry_point", **kw)
+        obs, _ = venv.reset(seed=11)
+        rng = np.random.default_rng(5)
+        out = [obs]
+        for _ in range(60):
+            obs, rew, term, trunc, info = venv.step(rng.uniform(-1, 1, (n, 1)).astype(np.float32))
+            out += [term[:, None], trunc[:, None]]
+            out += [obs, rew[:, None], info["depth"][:, None], info["fin_force_z"][:, None]]
+        runs.append(np.concatenate(out, axis=1))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_an_error_on_a_worker_thread_reaches_the_caller(monkeypatch):
+    calls = []
+
+    def failing_step(lo, hi, *args):
+        calls.append(lo)
+        if lo > 0:
+            raise RuntimeError("worker failed")
+
+    monkeypatch.setattr(task_module, "task_step", failing_step)
+    blocks = [np.empty(1) for _ in range(2)]
+    with pytest.raises(RuntimeError, match="worker failed"):
+        task_module._THREADS.run(64, (), blocks)
+    assert sorted(calls) == [0, 32]
