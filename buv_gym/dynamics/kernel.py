@@ -167,7 +167,9 @@ R_W = 61
 R_B = 62
 R_AS = 63  # added-mass scale
 R_MI = 64  # 36: M^-1, row-major
-N_ROWS = 100
+R_PHN = 100  # 2: fin phases at the end of the period, rad
+R_FZ = 102  # side fins' Z force at the end of the period, N
+N_ROWS = 103
 BLOCK_SIZE = N_ROWS * LANES
 
 
@@ -322,13 +324,14 @@ def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
         return ys[0]
     if x >= xs[n - 1]:
         return ys[n - 1]
-    lo, hi = 0, n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if xs[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
+    # guess the interval from the mean spacing, then step to the one with xs[lo] <= x < xs[lo + 1]
+    # (the interval a bisection finds; one or no step on a uniform grid)
+    lo = min(max(int((x - xs[0]) * ((n - 1) / (xs[n - 1] - xs[0]))), 0), n - 2)
+    while xs[lo] > x:
+        lo -= 1
+    while xs[lo + 1] <= x:
+        lo += 1
+    hi = lo + 1
     return ys[lo] + (ys[hi] - ys[lo]) / (xs[hi] - xs[lo]) * (x - xs[lo])
 
 
@@ -352,22 +355,26 @@ def load_block(
     ``M_lanes`` holds M^-1 of every vehicle already in block layout (see
     ``Simulator.M_lanes``): row ``lo // LANES`` is copied as it is.
     """
-    for l in range(hi - lo):
-        e = lo + l
-        for i in range(12):
-            S[(R_X + i) * LANES + l] = state[e, i]
-        for k in range(2):
-            S[(R_PH + k) * LANES + l] = phase[e, k]
-            S[(R_FR + k) * LANES + l] = freq[e, k]
-            S[(R_TB + k) * LANES + l] = envp[e, E_THRUST] * table_lookup(freq[e, k], f_grid, t_grid)
-            sd, cd = sincos(delta[e, k])
+    for i in range(12):  # rows outer, lanes inner: a transposing copy the compiler vectorises
+        for l in range(hi - lo):
+            S[(R_X + i) * LANES + l] = state[lo + l, i]
+    for k in range(2):
+        for l in range(hi - lo):
+            S[(R_PH + k) * LANES + l] = phase[lo + l, k]
+            S[(R_FR + k) * LANES + l] = freq[lo + l, k]
+        for l in range(hi - lo):  # polynomial sin/cos: vectorised across the lanes
+            sd, cd = sincos(delta[lo + l, k])
             S[(R_CD + k) * LANES + l] = cd
             S[(R_SD + k) * LANES + l] = sd
-        for i in range(3):
-            S[(R_VC + i) * LANES + l] = vc_n[e, i]
-        S[R_W * LANES + l] = envp[e, E_W]
-        S[R_B * LANES + l] = envp[e, E_B]
-        S[R_AS * LANES + l] = envp[e, E_ADDED]
+        for l in range(hi - lo):
+            S[(R_TB + k) * LANES + l] = envp[lo + l, E_THRUST] * table_lookup(freq[lo + l, k], f_grid, t_grid)
+    for i in range(3):
+        for l in range(hi - lo):
+            S[(R_VC + i) * LANES + l] = vc_n[lo + l, i]
+    for l in range(hi - lo):
+        S[R_W * LANES + l] = envp[lo + l, E_W]
+        S[R_B * LANES + l] = envp[lo + l, E_B]
+        S[R_AS * LANES + l] = envp[lo + l, E_ADDED]
     mb = lo // LANES
     for j in range(36 * LANES):
         S[R_MI * LANES + j] = M_lanes[mb, j]
@@ -422,19 +429,24 @@ def store_block(
     ``fin_force_z`` receives the body-axis Z force of both side fins' thrust at the end
     of the period (eq. 5), N.
     """
+    # phases at the end of the period and the fins' Z force, vectorised across the lanes
+    for l in range(hi - lo):
+        fz = 0.0
+        for k in range(2):
+            ph = S[(R_PH + k) * LANES + l] + TWO_PI * S[(R_FR + k) * LANES + l] * dt
+            ph -= TWO_PI * math.floor(ph / TWO_PI)  # wrap to [0, 2 pi)
+            S[(R_PHN + k) * LANES + l] = ph
+            fz += side_fin_thrust_now(S[(R_TB + k) * LANES + l], ph, ripple) * S[(R_SD + k) * LANES + l]
+        S[R_FZ * LANES + l] = fz
     for l in range(hi - lo):
         e = lo + l
         if not active[e]:
             continue
         for i in range(12):
             state[e, i] = S[(R_X + i) * LANES + l]
-        fz = 0.0
-        for k in range(2):
-            ph = S[(R_PH + k) * LANES + l] + TWO_PI * S[(R_FR + k) * LANES + l] * dt
-            ph -= TWO_PI * math.floor(ph / TWO_PI)  # wrap to [0, 2 pi)
-            phase[e, k] = ph
-            fz += side_fin_thrust_now(S[(R_TB + k) * LANES + l], ph, ripple) * S[(R_SD + k) * LANES + l]
-        fin_force_z[e] = fz
+        phase[e, 0] = S[R_PHN * LANES + l]
+        phase[e, 1] = S[(R_PHN + 1) * LANES + l]
+        fin_force_z[e] = S[R_FZ * LANES + l]
 
 
 @njit(cache=True, inline="always")
