@@ -300,3 +300,16 @@ def test_docstring_kwargs_table_matches_the_signature():
     documented.discard("argument")
     fields = {f.name for f in dataclasses.fields(TaskConfig)} | {"render_mode"}
     assert documented == fields
+
+
+def test_only_noise_sources_in_use_are_drawn():
+    """A zero std draws nothing for that source; the sources in use get standard normals."""
+    env = gym.make("BUVDepth-v0", depth_noise_std=0.0, trim_noise_std=0.01)
+    env.reset(seed=0)
+    noise = env.unwrapped.task.noise[0]
+    assert np.all(noise[:, 1] == 0.0)  # depth sensor: off
+    for col in (0, 2):  # current speed (Gauss-Markov) and trim sensor
+        assert abs(noise[:, col].mean()) < 0.3 and 0.7 < noise[:, col].std() < 1.3
+    quiet = gym.make("BUVDepth-v0", current_gm_sigma=0.0)
+    quiet.reset(seed=0)
+    assert np.all(quiet.unwrapped.task.noise[0] == 0.0)

@@ -125,9 +125,12 @@ class Simulator:
         self.envp[index, K.E_ADDED] = added_mass_scale
         # the nominal inverse is computed once (and is the same number): no LAPACK call per reset
         M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
-        e = np.atleast_1d(np.arange(self.n)[index])
         lanes = self.M_lanes.reshape(-1, 36, K.LANES)
-        lanes[e // K.LANES, :, e % K.LANES] = M_inv.reshape(1, 36)
+        if isinstance(index, (int, np.integer)):
+            lanes[index // K.LANES, :, index % K.LANES] = M_inv.reshape(36)
+        else:
+            e = np.arange(self.n)[index]
+            lanes[e // K.LANES, :, e % K.LANES] = M_inv.reshape(1, 36)
 
     @property
     def M_inv(self) -> np.ndarray:

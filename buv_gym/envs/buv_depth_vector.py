@@ -64,6 +64,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._mask = np.ones(self.num_envs, dtype=bool)
         self._no_reasons = np.full(self.num_envs, "", dtype=object)
+        self._no_reasons.setflags(write=False)  # shared by every step without a termination
         keys = (*INFO_KEYS, "nonfinite", "termination_reason")
         self._masks = {f"_{k}": self._mask for k in keys}
         self._np_random_seed: int | None = None
@@ -111,7 +112,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     def _infos(self) -> dict[str, Any]:
         infos = self.task.info_arrays()
         term = self.task.term
-        infos["termination_reason"] = _REASONS[term] if term.any() else self._no_reasons.copy()
+        infos["termination_reason"] = _REASONS[term] if np.count_nonzero(term) else self._no_reasons
         infos.update(self._masks)  # Gymnasium's "_name" masks: every sub-env has every key
         return infos
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import queue
 import threading
+import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -35,7 +36,7 @@ from buv_gym.envs.config import (
 )
 
 NOISE_BLOCK = 256
-N_NOISE = 3  # per step: current speed, depth sensor, trim sensor
+N_NOISE = 3  # per step: current speed, depth sensor, trim sensor (a source with zero std is not drawn)
 
 # observation layout
 OBS_NAMES = (
@@ -308,6 +309,10 @@ class _StepThreads:
     def __init__(self) -> None:
         self._inboxes: list[queue.SimpleQueue] = []
         self._lock = threading.Lock()
+        # the calling thread's share of the blocks relative to one worker's, per (n, threads):
+        # a worker starts some 20-50 us late (wake-up, GIL, argument unboxing), so the caller
+        # takes a little more, adapted so that all chunks finish together
+        self._caller_weight: dict[tuple[int, int], float] = {}
 
     def _ensure(self, n_workers: int) -> None:
         with self._lock:
@@ -322,17 +327,26 @@ class _StepThreads:
             lo, hi, args, block, done = inbox.get()
             try:
                 _step_chunk(lo, hi, args, block)
-                done.put(None)
+                done.put(time.perf_counter())
             except BaseException as exc:  # handed to the caller, which raises it
                 done.put(exc)
 
     def run(self, n: int, args: tuple[Any, ...], blocks: list[np.ndarray]) -> None:
-        """Step vehicles 0..n-1 in ``len(blocks)`` chunks of whole blocks, one per thread."""
+        """Step vehicles 0..n-1 in ``len(blocks)`` chunks of whole blocks, one per thread.
+
+        Any partition gives the same numbers (each vehicle's arithmetic is independent of
+        its chunk), so adapting the chunk sizes does not change results.
+        """
         n_chunks = len(blocks)
         self._ensure(n_chunks - 1)
         n_blocks = (n + K.LANES - 1) // K.LANES
-        bounds = [min(n, (c * n_blocks // n_chunks) * K.LANES) for c in range(n_chunks + 1)]
+        key = (n, n_chunks)
+        w = self._caller_weight.get(key, 1.0)
+        first = min(n_blocks, round(n_blocks * w / (w + n_chunks - 1)))
+        rest = n_blocks - first
+        bounds = [0] + [min(n, (first + c * rest // (n_chunks - 1)) * K.LANES) for c in range(n_chunks)]
         done: queue.SimpleQueue = queue.SimpleQueue()
+        t0 = time.perf_counter()
         for c in range(1, n_chunks):
             self._inboxes[c - 1].put((bounds[c], bounds[c + 1], args, blocks[c], done))
         error: BaseException | None = None
@@ -340,12 +354,19 @@ class _StepThreads:
             _step_chunk(bounds[0], bounds[1], args, blocks[0])
         except BaseException as exc:
             error = exc
+        t_caller = time.perf_counter() - t0
+        t_workers = 0.0
         for _ in range(1, n_chunks):
             result = done.get()
-            if error is None and result is not None:
-                error = result
+            if isinstance(result, BaseException):
+                error = error or result
+            else:
+                t_workers = max(t_workers, result - t0)
         if error is not None:
             raise error
+        if first > 0 and rest > 0 and t_caller > 0.0:
+            # damped multiplicative step towards equal finishing times
+            self._caller_weight[key] = min(2.0, max(0.5, w * math.sqrt(t_workers / t_caller)))
 
 
 _THREADS = _StepThreads()
@@ -398,6 +419,8 @@ class DepthTask:
         self.info = np.zeros((N_INFO, row))[:, :n]
         self.vc = np.zeros((n, 3))
         self.noise = np.zeros((n, NOISE_BLOCK, N_NOISE))
+        stds = (cfg.current_gm_sigma, cfg.depth_noise_std, cfg.trim_noise_std)
+        self._noise_cols = [k for k, std in enumerate(stds) if std > 0.0]  # sources drawn; the others stay 0
         self.noise_idx = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, OBS_DIM))
         self.meas = np.zeros((n, 2))
@@ -454,7 +477,7 @@ class DepthTask:
             thrust = rng.uniform(*cfg.thrust_scale_range) if cfg.thrust_scale_range is not None else 1.0
             added = rng.uniform(*cfg.added_mass_scale_range) if cfg.added_mass_scale_range is not None else 1.0
             sim.reset_params(int(e), buoyancy_margin=margin, thrust_scale=thrust, added_mass_scale=added)
-            self.noise[e] = rng.standard_normal((NOISE_BLOCK, N_NOISE))
+            self._draw_noise(e)
             self.noise_idx[e] = 0
             self.t[e] = 0.0
             self.integral[e] = 0.0
@@ -490,14 +513,17 @@ class DepthTask:
             if all(math.isfinite(v) for v in vals):
                 return action.reshape(1, self.act_dim)
             raise ValueError(f"action must be finite, got {vals}")
-        a = np.asarray(action, dtype=np.float64)
+        # a float32 or float64 array is used as it is (step() clips it into its float64 buffer)
+        is_float = type(action) is np.ndarray and action.dtype.kind == "f"
+        a = action if is_float else np.asarray(action, dtype=np.float64)
         expected = (self.n, self.act_dim)
         if a.shape != expected:
             if self.n == 1 and a.shape in ((self.act_dim,), ()) and a.size == self.act_dim:
                 a = a.reshape(expected)
             else:
                 raise ValueError(f"action has shape {a.shape}, expected {expected[1:] if self.n == 1 else expected}")
-        if not np.all(np.isfinite(a)):
+        # a NaN or inf anywhere makes the sum non-finite; only then (or on overflow) check each value
+        if not math.isfinite(float(a.sum())) and not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a.tolist()}")
         return a
 
@@ -507,7 +533,7 @@ class DepthTask:
         Actions are clipped to [-1, 1]. Inactive vehicles are left untouched.
         """
         a = self._action
-        a[:, : self.act_dim] = np.clip(action, -1.0, 1.0)
+        np.clip(action, -1.0, 1.0, out=a[:, : self.act_dim])
         sim = self.sim
         args = (
             self._all_active if active is None else active,
@@ -529,8 +555,20 @@ class DepthTask:
         else:
             used_up = np.flatnonzero(self.noise_idx >= NOISE_BLOCK).tolist()
         for e in used_up:
+            self._draw_noise(e)
+
+    def _draw_noise(self, e: int) -> None:
+        """A new block of standard normals for vehicle ``e``, for the noise sources in use."""
+        cols = self._noise_cols
+        if len(cols) == N_NOISE:
             self.noise[e] = self.rngs[e].standard_normal((NOISE_BLOCK, N_NOISE))
-            self.noise_idx[e] = 0
+        elif len(cols) == 1:
+            self.noise[e, :, cols[0]] = self.rngs[e].standard_normal(NOISE_BLOCK)
+        elif cols:
+            block = self.rngs[e].standard_normal((NOISE_BLOCK, len(cols)))
+            for j, c in enumerate(cols):
+                self.noise[e, :, c] = block[:, j]
+        self.noise_idx[e] = 0
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Physical quantities for analysis (N,) each, keyed as INFO_KEYS; SI units, angles in rad."""
