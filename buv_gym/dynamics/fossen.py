@@ -205,22 +205,40 @@ def euler_rate_zyx(phi: float, theta: float) -> np.ndarray:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def coriolis_times_nu(
-    M: np.ndarray, u: float, v: float, w: float, p: float, q: float, r: float
-) -> tuple[float, float, float, float, float, float]:
-    """C(nu) nu (6-tuple) for nu = (u, v, w, p, q, r), C from the mass matrix M (6x6).
+def mat6_entries(M: np.ndarray) -> tuple[float, ...]:
+    """The 36 entries of a 6x6 matrix, row-major, as a tuple of values.
 
-    Fossen's velocity-independent parametrisation
-    C = [[0, -S(a1)], [-S(a1), -S(a2)]] with [a1; a2] = M nu gives
+    A hot loop that reads a matrix through this tuple loads each entry once: values in
+    registers, where entries read from an array inside the loop are reloaded in every
+    iteration (the compiler cannot rule out that the loop's stores change them).
+    """
+    return (
+        M[0, 0], M[0, 1], M[0, 2], M[0, 3], M[0, 4], M[0, 5],
+        M[1, 0], M[1, 1], M[1, 2], M[1, 3], M[1, 4], M[1, 5],
+        M[2, 0], M[2, 1], M[2, 2], M[2, 3], M[2, 4], M[2, 5],
+        M[3, 0], M[3, 1], M[3, 2], M[3, 3], M[3, 4], M[3, 5],
+        M[4, 0], M[4, 1], M[4, 2], M[4, 3], M[4, 4], M[4, 5],
+        M[5, 0], M[5, 1], M[5, 2], M[5, 3], M[5, 4], M[5, 5],
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def coriolis_times_nu(
+    m: tuple[float, ...], u: float, v: float, w: float, p: float, q: float, r: float
+) -> tuple[float, float, float, float, float, float]:
+    """C(nu) nu (6-tuple) for nu = (u, v, w, p, q, r), C from the mass matrix M.
+
+    ``m`` is M's 36 entries, row-major (:func:`mat6_entries`). Fossen's velocity-independent
+    parametrisation C = [[0, -S(a1)], [-S(a1), -S(a2)]] with [a1; a2] = M nu gives
     C nu = [nu2 x a1; nu1 x a1 + nu2 x a2], computed here without forming C.
     It is skew-symmetric, so nu^T C(nu) nu = 0 (C does no work).
     """
-    a0 = M[0, 0] * u + M[0, 1] * v + M[0, 2] * w + M[0, 3] * p + M[0, 4] * q + M[0, 5] * r
-    a1 = M[1, 0] * u + M[1, 1] * v + M[1, 2] * w + M[1, 3] * p + M[1, 4] * q + M[1, 5] * r
-    a2 = M[2, 0] * u + M[2, 1] * v + M[2, 2] * w + M[2, 3] * p + M[2, 4] * q + M[2, 5] * r
-    b0 = M[3, 0] * u + M[3, 1] * v + M[3, 2] * w + M[3, 3] * p + M[3, 4] * q + M[3, 5] * r
-    b1 = M[4, 0] * u + M[4, 1] * v + M[4, 2] * w + M[4, 3] * p + M[4, 4] * q + M[4, 5] * r
-    b2 = M[5, 0] * u + M[5, 1] * v + M[5, 2] * w + M[5, 3] * p + M[5, 4] * q + M[5, 5] * r
+    a0 = m[0] * u + m[1] * v + m[2] * w + m[3] * p + m[4] * q + m[5] * r
+    a1 = m[6] * u + m[7] * v + m[8] * w + m[9] * p + m[10] * q + m[11] * r
+    a2 = m[12] * u + m[13] * v + m[14] * w + m[15] * p + m[16] * q + m[17] * r
+    b0 = m[18] * u + m[19] * v + m[20] * w + m[21] * p + m[22] * q + m[23] * r
+    b1 = m[24] * u + m[25] * v + m[26] * w + m[27] * p + m[28] * q + m[29] * r
+    b2 = m[30] * u + m[31] * v + m[32] * w + m[33] * p + m[34] * q + m[35] * r
     return (
         q * a2 - r * a1,
         r * a0 - p * a2,
@@ -234,7 +252,7 @@ def coriolis_times_nu(
 @njit(cache=True)
 def coriolis_times_nu_into(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
     """Fill ``out`` (6) with C(nu) nu (see :func:`coriolis_times_nu`)."""
-    c = coriolis_times_nu(M, nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
+    c = coriolis_times_nu(mat6_entries(M), nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
     for i in range(6):
         out[i] = c[i]
 

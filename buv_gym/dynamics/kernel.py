@@ -44,7 +44,14 @@ import math
 import numpy as np
 from numba import njit
 
-from buv_gym.dynamics.fossen import coriolis_times_nu, euler_rates, restoring_from_trig, rotation_from_trig, sincos
+from buv_gym.dynamics.fossen import (
+    coriolis_times_nu,
+    euler_rates,
+    mat6_entries,
+    restoring_from_trig,
+    rotation_from_trig,
+    sincos,
+)
 
 # Layout of the packed constant vector ``p`` (see ``pack_constants``).
 P_RHO = 0
@@ -197,6 +204,8 @@ def rhs_block(
     dq3, dq4, dq5 = p[P_DQUAD + 3], p[P_DQUAD + 4], p[P_DQUAD + 5]
     tfx = tail[0] * tail[1]
     tfy = tail[0] * tail[2]
+    mrb = mat6_entries(M_RB)
+    ma = mat6_entries(M_A0)
     for l in range(L):
         sphi, cphi = sincos(S[(R_XS + 3) * LANES + l])
         sth, cth = sincos(S[(R_XS + 4) * LANES + l])
@@ -241,19 +250,19 @@ def rhs_block(
 
         # restoring with the free surface, Coriolis, damping, and M_A nu_c_dot
         g = restoring_from_trig(S[R_W * LANES + l], B, cphi, sphi, cth, sth, xg, yg, zg, xb, yb, zb)
-        crb = coriolis_times_nu(M_RB, u, v, w, pr, qr, rr)
-        ca = coriolis_times_nu(M_A0, ur, vr, wr, pr, qr, rr)
+        crb = coriolis_times_nu(mrb, u, v, w, pr, qr, rr)
+        ca = coriolis_times_nu(ma, ur, vr, wr, pr, qr, rr)
         a_s = S[R_AS * LANES + l]
         # nu_c_dot = -omega x nu_c (the current is constant in NED over the period)
         ax = -(qr * wcb - rr * vcb)
         ay = -(rr * ucb - pr * wcb)
         az = -(pr * vcb - qr * ucb)
-        f0 = t0 - crb[0] - a_s * (ca[0] - (M_A0[0, 0] * ax + M_A0[0, 1] * ay + M_A0[0, 2] * az))
-        f1 = t1 - crb[1] - a_s * (ca[1] - (M_A0[1, 0] * ax + M_A0[1, 1] * ay + M_A0[1, 2] * az))
-        f2 = t2 - crb[2] - a_s * (ca[2] - (M_A0[2, 0] * ax + M_A0[2, 1] * ay + M_A0[2, 2] * az))
-        f3 = t3 - crb[3] - a_s * (ca[3] - (M_A0[3, 0] * ax + M_A0[3, 1] * ay + M_A0[3, 2] * az))
-        f4 = t4 - crb[4] - a_s * (ca[4] - (M_A0[4, 0] * ax + M_A0[4, 1] * ay + M_A0[4, 2] * az))
-        f5 = t5 - crb[5] - a_s * (ca[5] - (M_A0[5, 0] * ax + M_A0[5, 1] * ay + M_A0[5, 2] * az))
+        f0 = t0 - crb[0] - a_s * (ca[0] - (ma[0] * ax + ma[1] * ay + ma[2] * az))
+        f1 = t1 - crb[1] - a_s * (ca[1] - (ma[6] * ax + ma[7] * ay + ma[8] * az))
+        f2 = t2 - crb[2] - a_s * (ca[2] - (ma[12] * ax + ma[13] * ay + ma[14] * az))
+        f3 = t3 - crb[3] - a_s * (ca[3] - (ma[18] * ax + ma[19] * ay + ma[20] * az))
+        f4 = t4 - crb[4] - a_s * (ca[4] - (ma[24] * ax + ma[25] * ay + ma[26] * az))
+        f5 = t5 - crb[5] - a_s * (ca[5] - (ma[30] * ax + ma[31] * ay + ma[32] * az))
         f0 -= (dl0 + dq0 * abs(ur)) * ur + g[0]
         f1 -= (dl1 + dq1 * abs(vr)) * vr + g[1]
         f2 -= (dl2 + dq2 * abs(wr)) * wr + g[2]
