@@ -199,9 +199,9 @@ def _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms):
 def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
     """Vehicle ``e``'s actuation for this step: fin frequencies, neutral angle, current; effort terms."""
     fmax = cfg[C_FMAX]
-    # action in [-1, 1] -> 0..fmax Hz; the neutral angle follows the trim
-    f0 = 0.5 * (action[e, 0] + 1.0) * fmax
-    f1 = 0.5 * (action[e, 1] + 1.0) * fmax if cfg[C_INDEP] != 0.0 else f0
+    # action clipped to [-1, 1] -> 0..fmax Hz; the neutral angle follows the trim
+    f0 = 0.5 * (min(max(action[e, 0], -1.0), 1.0) + 1.0) * fmax
+    f1 = 0.5 * (min(max(action[e, 1], -1.0), 1.0) + 1.0) * fmax if cfg[C_INDEP] != 0.0 else f0
     df0 = abs(f0 - freq[e, 0])
     df1 = abs(f1 - freq[e, 1])
     freq[e, 0] = f0
@@ -373,8 +373,8 @@ _THREADS = _StepThreads()
 
 
 def step_threads() -> int:
-    """Threads a large batch is stepped on: numba's thread count (``NUMBA_NUM_THREADS``)."""
-    return max(1, numba.get_num_threads())
+    """Threads a large batch is stepped on: ``NUMBA_NUM_THREADS`` (default: the CPUs numba sees)."""
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))
 
 
 class DepthTask:
@@ -426,7 +426,7 @@ class DepthTask:
         self.meas = np.zeros((n, 2))
         self.terms = np.zeros((n, len(REWARD_TERMS) + 1))  # the terms, then their sum
         self.term = np.zeros(n, dtype=np.int64)
-        self._action = np.zeros((n, 2))
+        self._action = np.zeros((n, self.act_dim))  # float64 copy of the actions; the kernel clips
         self._all_active = np.ones(n, dtype=np.bool_)
         self._blocks: list[np.ndarray] = []  # scratch buffers, one per stepping thread
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
@@ -533,7 +533,7 @@ class DepthTask:
         Actions are clipped to [-1, 1]. Inactive vehicles are left untouched.
         """
         a = self._action
-        np.clip(action, -1.0, 1.0, out=a[:, : self.act_dim])
+        a[...] = action
         sim = self.sim
         args = (
             self._all_active if active is None else active,
