@@ -374,7 +374,7 @@ _THREADS = _StepThreads()
 
 def step_threads() -> int:
     """Threads a large batch is stepped on: ``NUMBA_NUM_THREADS`` (default: the CPUs numba sees)."""
-    return max(1, int(numba.config.NUMBA_NUM_THREADS))
+    return max(1, int(getattr(numba.config, "NUMBA_NUM_THREADS", 1)))
 
 
 class DepthTask:
