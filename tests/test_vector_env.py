@@ -42,3 +42,27 @@ def test_an_error_on_a_worker_thread_reaches_the_caller(monkeypatch):
     with pytest.raises(RuntimeError, match="worker failed"):
         task_module._THREADS.run(64, (), blocks)
     assert sorted(calls) == [0, 32]
+
+
+def _step_threaded_in_child(conn):
+    venv = gym.make_vec("BUVDepth-v0", num_envs=task_module.PARALLEL_MIN_ENVS, vectorization_mode="vector_entry_point")
+    venv.reset(seed=3)
+    obs, *_ = venv.step(np.zeros((task_module.PARALLEL_MIN_ENVS, 1), dtype=np.float32))
+    conn.send(float(obs.sum()))
+
+
+def test_threaded_step_works_in_a_forked_child():
+    """A child forked after the parent stepped on worker threads starts its own (no deadlock)."""
+    import multiprocessing as mp
+
+    n = task_module.PARALLEL_MIN_ENVS
+    venv = gym.make_vec("BUVDepth-v0", num_envs=n, vectorization_mode="vector_entry_point")
+    venv.reset(seed=3)
+    expected = float(venv.step(np.zeros((n, 1), dtype=np.float32))[0].sum())
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe()
+    proc = ctx.Process(target=_step_threaded_in_child, args=(child,))
+    proc.start()
+    assert parent.poll(120), "the forked child did not finish its threaded step"
+    assert parent.recv() == expected
+    proc.join(10)

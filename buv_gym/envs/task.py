@@ -14,6 +14,7 @@ current, domain randomisation, sensor and current noise) from its own generator
 from __future__ import annotations
 
 import math
+import os
 import queue
 import threading
 import time
@@ -370,6 +371,15 @@ class _StepThreads:
 
 
 _THREADS = _StepThreads()
+
+
+def _forget_threads_after_fork() -> None:
+    # a forked child has none of the parent's worker threads: start its own when needed
+    global _THREADS
+    _THREADS = _StepThreads()
+
+
+os.register_at_fork(after_in_child=_forget_threads_after_fork)
 
 
 def step_threads() -> int:
