@@ -66,3 +66,15 @@ def test_threaded_step_works_in_a_forked_child():
     assert parent.poll(120), "the forked child did not finish its threaded step"
     assert parent.recv() == expected
     proc.join(10)
+
+
+def test_infos_handed_out_are_not_overwritten_later():
+    venv = gym.make_vec("BUVDepth-v0", num_envs=5, vectorization_mode="vector_entry_point", max_episode_steps=3)
+    venv.reset(seed=1)
+    _, _, _, _, info = venv.step(np.ones((5, 1), dtype=np.float32))
+    kept = {k: np.array(v, copy=True) for k, v in info.items() if isinstance(v, np.ndarray) and v.dtype != object}
+    for _ in range(4):  # steps, a truncation and its autoreset
+        venv.step(-np.ones((5, 1), dtype=np.float32))
+    venv.reset(seed=2)
+    for k, v in kept.items():
+        np.testing.assert_array_equal(info[k], v, err_msg=k)

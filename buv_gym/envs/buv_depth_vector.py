@@ -101,7 +101,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             truncations = np.zeros(self.num_envs, dtype=bool)
         if done_before.size:
             # NEXT_STEP autoreset: these sub-envs ended last step; start them afresh
-            task.reset_envs(done_before)
+            task.reset_envs(done_before, new_info=False)
             self._elapsed[done_before] = 0
             rewards[done_before] = 0.0
             terminations[done_before] = False

@@ -220,14 +220,18 @@ def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
 
 @njit(cache=True, error_model="numpy")
 def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc,
-                 noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, dt):  # fmt: skip
+                 noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt):  # fmt: skip
     """After the physics: current update, sensors, observation, reward and episode end of the
     active vehicles lo..hi-1.
 
     ``cur`` holds per vehicle [speed, episode mean, cos dir, sin dir, vertical] (m/s).
+    ``info`` is a new array every step; a vehicle that does not step (inactive) or ends on a
+    non-finite state keeps its values from ``info_prev``.
     """
     for e in range(lo, hi):
         if not active[e]:
+            for k in range(N_INFO):
+                info[k, e] = info_prev[k, e]
             continue
         t[e] += dt
         row = noise[e, noise_idx[e]]
@@ -269,6 +273,8 @@ def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_dept
         if finite:
             _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms)
         else:
+            for k in range(N_INFO):
+                info[k, e] = info_prev[k, e]
             info[0, e] = t[e]
             for k in range(4):
                 info[14 + k, e] = terms[e, k]
@@ -276,8 +282,8 @@ def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_dept
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
-              cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, tail, envp, M_RB, M_A0,
-              M_lanes, p, f_grid, t_grid, dt, n_sub, block):  # fmt: skip
+              cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, tail, envp, M_RB,
+              M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub, block):  # fmt: skip
     """One control step of the active vehicles lo..hi-1: actuation, physics in blocks, sensing.
 
     ``block`` is a scratch buffer of ``kernel.BLOCK_SIZE`` (one per thread).
@@ -288,7 +294,7 @@ def task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_ti
     K.step_batch(active, state, phase, freq, delta, tail, vc, envp, M_RB, M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub,
                  fin_z, lo, hi, block)  # fmt: skip
     _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc, noise,
-                 noise_idx, cfg, obs, low, high, meas, terms, term, info, dt)  # fmt: skip
+                 noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt)  # fmt: skip
 
 
 def _step_chunk(lo: int, hi: int, args: tuple[Any, ...], block: np.ndarray) -> None:
@@ -425,8 +431,9 @@ class DepthTask:
         self.cur[:, 2] = 1.0
         # quantity-major: each quantity's N values contiguous. Rows are padded so that their stride
         # is not a multiple of 4 KiB (18 rows at such a stride share cache sets: 6x slower writes)
-        row = -(-n // 64) * 64 + 8
-        self.info = np.zeros((N_INFO, row))[:, :n]
+        self._info_row = -(-n // 64) * 64 + 8
+        self.info = self._new_info()
+        self.info[...] = 0.0
         self.vc = np.zeros((n, 3))
         self.noise = np.zeros((n, NOISE_BLOCK, N_NOISE))
         stds = (cfg.current_gm_sigma, cfg.depth_noise_std, cfg.trim_noise_std)
@@ -442,8 +449,14 @@ class DepthTask:
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
 
     # -- reset ----------------------------------------------------------------------
-    def reset_envs(self, idx: Sequence[int] | np.ndarray, options: Mapping[str, Any] | None = None) -> None:
-        """Start new episodes for vehicles ``idx``, each drawing from its own generator."""
+    def reset_envs(
+        self, idx: Sequence[int] | np.ndarray, options: Mapping[str, Any] | None = None, *, new_info: bool = True
+    ) -> None:
+        """Start new episodes for vehicles ``idx``, each drawing from its own generator.
+
+        The info goes into a new array (the other vehicles' values copied) unless
+        ``new_info=False``: an autoreset right after :meth:`step`, whose array is not handed out yet.
+        """
         cfg = self.cfg
         opts = dict(options or {})
         unknown = set(opts) - {"scenario", "setpoints", "target_depth", "current_speed", "current_direction"}
@@ -497,6 +510,10 @@ class DepthTask:
             self.vc[e] = (speed * math.cos(direction), speed * math.sin(direction), vert)
             self.terms[e] = 0.0
             self.term[e] = 0
+        if new_info:
+            prev, self.info = self.info, self._new_info()
+            if len(idx) < self.n:
+                self.info[...] = prev
         observe_batch(
             idx, sim.state, self.t, self.sp_times, self.sp_depths, self.sp_count, self.integral,
             self.freq, self.meas, self.noise, self.noise_idx, self.packed, self.obs, self._low64,
@@ -545,11 +562,13 @@ class DepthTask:
         a = self._action
         a[...] = action
         sim = self.sim
+        # a new info array every step: the arrays handed out for the last step stay as they were
+        prev, self.info = self.info, self._new_info()
         args = (
             self._all_active if active is None else active,
             a, sim.state, sim.phase, self.freq, self.delta, self.fin_z, self.t, self.sp_times,
             self.sp_depths, self.sp_count, self.integral, self.cur, self.vc, self.noise, self.noise_idx,
-            self.packed, self.obs, self._low64, self._high64, self.meas, self.terms, self.term, self.info,
+            self.packed, self.obs, self._low64, self._high64, self.meas, self.terms, self.term, self.info, prev,
             sim.tail, sim.envp, sim.M_RB, sim.M_A0, sim.M_lanes, sim.p, sim.f_grid, sim.t_grid, sim.dt,
             sim.n_substeps,
         )  # fmt: skip
@@ -580,9 +599,17 @@ class DepthTask:
                 self.noise[e, :, c] = block[:, j]
         self.noise_idx[e] = 0
 
+    def _new_info(self) -> np.ndarray:
+        """An (N_INFO, N) array, quantity-major. Rows are padded so that their stride is not a
+        multiple of 4 KiB (18 rows at such a stride share cache sets: 6x slower writes)."""
+        return np.empty((N_INFO, self._info_row))[:, : self.n]
+
     def info_arrays(self) -> dict[str, np.ndarray]:
-        """Physical quantities for analysis (N,) each, keyed as INFO_KEYS; SI units, angles in rad."""
-        out = dict(zip(INFO_KEYS, self.info.copy(), strict=True))  # one contiguous copy
+        """Physical quantities for analysis (N,) each, keyed as INFO_KEYS; SI units, angles in rad.
+
+        Views of this step's info array, which no later step writes to.
+        """
+        out = dict(zip(INFO_KEYS, self.info, strict=True))
         out["nonfinite"] = self.term == 3
         return out
 
