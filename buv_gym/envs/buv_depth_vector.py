@@ -31,7 +31,11 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     Arguments are those of :class:`BUVDepthEnv`, plus ``num_envs`` and
     ``max_episode_steps`` (truncation, default 1080 = 60 s). ``infos`` holds the
     same physical quantities as the single env's ``info``, as arrays of length N
-    (with Gymnasium's ``_name`` masks), and ``termination_reason`` as an object array.
+    (with Gymnasium's ``_name`` masks), and ``termination_reason`` as an object array;
+    they are new arrays every step (later steps do not write to them).
+
+    From N = 512 (``task.PARALLEL_MIN_ENVS``) a step runs on ``NUMBA_NUM_THREADS`` threads
+    (default: all cores), with results identical to one thread.
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
