@@ -399,13 +399,16 @@ def integrate_block(
     fin phase advances exactly inside the right-hand side. The four stages run in one
     loop around a single copy of the right-hand side (inlined, so it is optimised and
     vectorised in place): stage k reads x + c_k h k_{k-1} (c = 0, 1/2, 1/2, 1) at time
-    t + c_k h and adds w_k k_k (w = 1, 2, 2, 1) to the accumulator.
+    t + c_k h and adds w_k k_k (w = 1, 2, 2, 1) to the accumulator. The stage arithmetic runs
+    over all LANES lanes (a constant trip count the compiler unrolls; lanes past ``L`` hold
+    finite leftovers of the zero-initialised buffer and are never stored), the right-hand side
+    over the ``L`` vehicles.
     """
     h = dt / n_sub
     for s in range(n_sub):
         t0 = s * h
         for i in range(12):
-            for l in range(L):
+            for l in range(LANES):
                 S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l]
                 S[(R_ACC + i) * LANES + l] = 0.0
         for k in range(4):
@@ -415,16 +418,16 @@ def integrate_block(
             c_next = 0.5 * h if k < 2 else h
             if k < 3:
                 for i in range(12):
-                    for l in range(L):
+                    for l in range(LANES):
                         dx = S[(R_DX + i) * LANES + l]
                         S[(R_ACC + i) * LANES + l] += w * dx
                         S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + c_next * dx
             else:
                 for i in range(12):
-                    for l in range(L):
+                    for l in range(LANES):
                         S[(R_ACC + i) * LANES + l] += S[(R_DX + i) * LANES + l]
         for i in range(12):
-            for l in range(L):
+            for l in range(LANES):
                 S[(R_X + i) * LANES + l] += h / 6.0 * S[(R_ACC + i) * LANES + l]
 
 

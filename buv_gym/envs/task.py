@@ -575,7 +575,7 @@ class DepthTask:
         threads = step_threads() if self.n >= PARALLEL_MIN_ENVS else 1
         if threads > 1:
             while len(self._blocks) < threads:
-                self._blocks.append(np.empty(K.BLOCK_SIZE))
+                self._blocks.append(np.zeros(K.BLOCK_SIZE))
             _THREADS.run(self.n, args, self._blocks[:threads])
         else:
             task_step(0, self.n, *args, sim.block)
