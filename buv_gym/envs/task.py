@@ -2,7 +2,8 @@
 
 Both ``BUVDepthEnv`` (N = 1) and ``BUVDepthVectorEnv`` (N) drive a :class:`DepthTask`,
 so they share every line of task logic as well as the physics kernel. One control
-step of all N vehicles is one call of the compiled :func:`task_step`.
+step of all N vehicles is one call of the compiled :func:`task_step` (from
+``PARALLEL_MIN_ENVS`` vehicles: one call per thread, each on a chunk of whole blocks).
 
 Randomness: vehicle ``i`` draws everything (initial perturbation, random setpoints,
 current, domain randomisation, sensor and current noise) from its own generator
@@ -286,7 +287,8 @@ def task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_ti
               M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub, block):  # fmt: skip
     """One control step of the active vehicles lo..hi-1: actuation, physics in blocks, sensing.
 
-    ``block`` is a scratch buffer of ``kernel.BLOCK_SIZE`` (one per thread).
+    ``block`` is a zero-initialised scratch buffer of ``kernel.BLOCK_SIZE`` (one per thread);
+    ``info`` this step's new info array and ``info_prev`` the last step's.
     """
     for e in range(lo, hi):
         if active[e]:
