@@ -204,7 +204,12 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
         "DepthTask.step": per_step(lambda: task.step(a2)),
         "info dict": per_step(lambda: task.info_dict(0)),
     }
+    from buv_gym.envs.task import _step_chunk
+
     sim = task.sim
+    none_active = task.kernel_args(np.zeros(1, dtype=np.bool_), task.info)
+    # a compiled step of no vehicle: numba's dispatch of the arguments alone
+    out["compiled step call, no vehicle (dispatch)"] = per_step(lambda: _step_chunk(0, 0, none_active, sim.block))
     block = np.zeros(K.BLOCK_SIZE)
     vehicles = np.zeros((K.LANES, 12))
     vehicles[:, 2] = 3.0  # submerged
@@ -235,6 +240,51 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
     return out
 
 
+def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[str, float]:
+    """Where a native vector-env step's time goes at ``n`` vehicles (median microseconds per step).
+
+    The full ``step`` (random actions, autoresets included), then the compiled kernel alone on
+    the worker threads and on one thread, called directly with the env's arrays. The rest of
+    the full step is Python: action check, bookkeeping, observation cast, infos, noise refills.
+    """
+    from buv_gym.dynamics import kernel as K
+    from buv_gym.envs import task as T
+
+    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    venv.action_space.seed(0)
+    actions = [venv.action_space.sample() for _ in range(64)]
+    task = venv.unwrapped.task  # type: ignore[attr-defined]
+    args = task.kernel_args(np.ones(n, dtype=np.bool_), task.info)
+    threads = max(2, T.step_threads())
+    blocks = [np.zeros(K.BLOCK_SIZE) for _ in range(threads)]
+
+    def per_step(f: Callable[[int], Any]) -> float:
+        for k in range(5):
+            f(k)
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for k in range(steps):
+                f(k)
+            times.append((time.perf_counter() - t0) / steps * 1e6)
+        return statistics.median(times)
+
+    def kernel(k: int, n_threads: int) -> None:
+        task.noise_idx[:] = 0  # the kernel alone does not refill the noise blocks
+        if n_threads > 1:
+            T._THREADS.run(n, args, blocks[:n_threads])
+        else:
+            T._step_chunk(0, n, args, blocks[0])
+
+    out = {"vector env step": per_step(lambda k: venv.step(actions[k % len(actions)]))}
+    out[f"kernel on {threads} threads"] = per_step(lambda k: kernel(k, threads))
+    out["kernel on one thread"] = per_step(lambda k: kernel(k, 1))
+    out["kernel on one thread, per vehicle (ns)"] = out["kernel on one thread"] * 1e3 / n
+    venv.close()
+    return out
+
+
 def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
     steps = 5_000 if quick else 20_000
     res: dict[str, Any] = {"repeats": repeats}
@@ -261,6 +311,7 @@ def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
         "DummyVecEnv x32": ppo_fps("dummy", 32, ppo_steps),
     }
     res["profile"] = step_profile(repeats, steps)
+    res["vector_profile_n1024"] = vector_profile(1024, repeats, 50 if quick else 200)
     return res
 
 
@@ -300,6 +351,15 @@ def format_report(res: dict[str, Any]) -> str:
         "|---|---|",
     ]
     lines += [f"| {k} | {v:.2f} |" for k, v in res["profile"].items()]
+    if "vector_profile_n1024" in res:
+        lines += [
+            "",
+            "native vector env step at N=1024 (median microseconds per step)",
+            "",
+            "| part | time |",
+            "|---|---|",
+        ]
+        lines += [f"| {k} | {v:.1f} |" for k, v in res["vector_profile_n1024"].items()]
     return "\n".join(lines)
 
 

@@ -27,6 +27,7 @@ def test_report_ratios_and_first_use_rows():
             "DummyVecEnv x32": 9_000.0,
         },
         "profile": {"gym.make step": 19.0},
+        "vector_profile_n1024": {"vector env step": 490.0, "kernel on 2 threads": 400.0},
     }
     text = format_report(res)
     assert "| 50,000 | Pendulum-v1 40,000 | 1.25 |" in text
@@ -34,3 +35,4 @@ def test_report_ratios_and_first_use_rows():
     assert "single env 7.9 / 0.6" in text and "+ threaded vector env 4.6 / 0.0" in text
     assert "(N=512, empty cache), s | 12.1 |" in text
     assert "| native x32: 20,000 | DummyVecEnv x8: 5,000 | 4.00 |" in text
+    assert "| vector env step | 490.0 |" in text and "| kernel on 2 threads | 400.0 |" in text

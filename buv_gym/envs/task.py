@@ -566,27 +566,31 @@ class DepthTask:
         sim = self.sim
         # a new info array every step: the arrays handed out for the last step stay as they were
         prev, self.info = self.info, self._new_info()
-        args = (
-            self._all_active if active is None else active,
-            a, sim.state, sim.phase, self.freq, self.delta, self.fin_z, self.t, self.sp_times,
-            self.sp_depths, self.sp_count, self.integral, self.cur, self.vc, self.noise, self.noise_idx,
-            self.packed, self.obs, self._low64, self._high64, self.meas, self.terms, self.term, self.info, prev,
-            sim.tail, sim.envp, sim.M_RB, sim.M_A0, sim.M_lanes, sim.p, sim.f_grid, sim.t_grid, sim.dt,
-            sim.n_substeps,
-        )  # fmt: skip
+        args = self.kernel_args(self._all_active if active is None else active, prev)
         threads = step_threads() if self.n >= PARALLEL_MIN_ENVS else 1
         if threads > 1:
             while len(self._blocks) < threads:
                 self._blocks.append(np.zeros(K.BLOCK_SIZE))
             _THREADS.run(self.n, args, self._blocks[:threads])
         else:
-            task_step(0, self.n, *args, sim.block)
+            _step_chunk(0, self.n, args, sim.block)
         if self.n == 1:
             used_up = [0] if self.noise_idx[0] >= NOISE_BLOCK else []
         else:
             used_up = np.flatnonzero(self.noise_idx >= NOISE_BLOCK).tolist()
         for e in used_up:
             self._draw_noise(e)
+
+    def kernel_args(self, active: np.ndarray, info_prev: np.ndarray) -> tuple[Any, ...]:
+        """The arguments of :func:`task_step` after (lo, hi) and before the scratch block."""
+        sim = self.sim
+        return (
+            active, self._action, sim.state, sim.phase, self.freq, self.delta, self.fin_z, self.t, self.sp_times,
+            self.sp_depths, self.sp_count, self.integral, self.cur, self.vc, self.noise, self.noise_idx,
+            self.packed, self.obs, self._low64, self._high64, self.meas, self.terms, self.term, self.info,
+            info_prev, sim.tail, sim.envp, sim.M_RB, sim.M_A0, sim.M_lanes, sim.p, sim.f_grid, sim.t_grid,
+            sim.dt, sim.n_substeps,
+        )  # fmt: skip
 
     def _draw_noise(self, e: int) -> None:
         """A new block of standard normals for vehicle ``e``, for the noise sources in use."""
