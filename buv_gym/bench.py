@@ -363,7 +363,32 @@ def format_report(res: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def vector_only(sizes: tuple[int, ...], repeats: int) -> str:
+    """The native vector env against CartPole-v1's at ``sizes``, alone in this process."""
+    lines = [f"medians over {repeats} repetitions", "", "| N | BUVDepth-v0, env-steps/s | CartPole-v1 | ratio |",
+             "|---|---|---|---|"]  # fmt: skip
+    for n in sizes:
+        steps = max(20, 1_000_000 // (n * 4))
+        ours = vector_env_rate(ENV_ID, n, steps, repeats)
+        theirs = vector_env_rate("CartPole-v1", n, steps, repeats)
+        lines.append(f"| {n} | {ours:,.0f} | {theirs:,.0f} | {ours / theirs:.3f} |")
+    return "\n".join(lines)
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
+    from buv_gym.errors import UserError
+
+    if args.repeats < 1:
+        raise UserError(f"--repeats must be at least 1, got {args.repeats}")
+    if args.vector_only is not None:
+        try:
+            sizes = tuple(int(x) for x in args.vector_only.split(","))
+        except ValueError:
+            raise UserError(f"--vector-only takes sizes like 1024 or 64,1024, got {args.vector_only!r}") from None
+        if not sizes or min(sizes) < 1:
+            raise UserError(f"--vector-only sizes must be positive, got {args.vector_only!r}")
+        print(vector_only(sizes, args.repeats))
+        return 0
     res = run(quick=args.quick, repeats=args.repeats)
     print(format_report(res))
     if args.json:
@@ -376,4 +401,10 @@ def register_cli(sub: Any) -> None:
     p.add_argument("--quick", action="store_true", help="fewer steps (about a minute)")
     p.add_argument("--repeats", type=int, default=5, help="repetitions per figure (median reported)")
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    p.add_argument(
+        "--vector-only",
+        default=None,
+        metavar="N[,N...]",
+        help="only the native vector env against CartPole-v1's, at these sizes, in a process of its own",
+    )
     p.set_defaults(func=_cmd_bench)

@@ -78,6 +78,9 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (["train", "--timesteps", "10", "--env-kwargs", "warp=1"], "unknown argument(s) 'warp'"),
         (["train", "--timesteps", "10", "--env-kwargs", "current_speed=0.9"], "current_speed must be in"),
         (["train", "--resume", "/nonexistent/run"], "is not a run directory"),
+        (["bench", "--repeats", "0"], "--repeats must be at least 1, got 0"),
+        (["bench", "--vector-only", "10x"], "--vector-only takes sizes like 1024"),
+        (["bench", "--vector-only", "0,64"], "--vector-only sizes must be positive"),
     ],
 )
 def test_bad_input_gives_one_line_error(args, message):
