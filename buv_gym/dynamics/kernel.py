@@ -489,7 +489,7 @@ def step_batch(
     Shapes: ``state`` (N, 12), ``phase``/``freq``/``delta`` (N, 2), ``vc_n`` (N, 3),
     ``envp`` (N, N_ENVP), ``M_lanes`` (ceil(N / LANES), 36 LANES) M^-1 in block layout,
     ``fin_force_z`` (N,) output; ``S`` a
-    scratch buffer of BLOCK_SIZE. Each vehicle's arithmetic does not depend on which
+    zero-initialised scratch buffer of BLOCK_SIZE. Each vehicle's arithmetic does not depend on which
     others share its block, so any partition gives the same result.
     """
     ripple = p[P_RIPPLE]

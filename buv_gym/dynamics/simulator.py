@@ -125,12 +125,8 @@ class Simulator:
         self.envp[index, K.E_ADDED] = added_mass_scale
         # the nominal inverse is computed once (and is the same number): no LAPACK call per reset
         M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
-        lanes = self.M_lanes.reshape(-1, 36, K.LANES)
-        if isinstance(index, (int, np.integer)):
-            lanes[index // K.LANES, :, index % K.LANES] = M_inv.reshape(36)
-        else:
-            e = np.arange(self.n)[index]
-            lanes[e // K.LANES, :, e % K.LANES] = M_inv.reshape(1, 36)
+        e = index if isinstance(index, (int, np.integer)) else np.arange(self.n)[index]
+        self.M_lanes.reshape(-1, 36, K.LANES)[e // K.LANES, :, e % K.LANES] = M_inv.reshape(36)
 
     @property
     def M_inv(self) -> np.ndarray:
@@ -210,7 +206,7 @@ class Simulator:
     def _lanes_of(self, index: int) -> np.ndarray:
         """Vehicle ``index``'s M^-1 alone in a one-block layout (lane 0)."""
         out = np.zeros((1, 36 * K.LANES))
-        out.reshape(36, K.LANES)[:, 0] = self.M_inv[index].reshape(36)
+        out.reshape(36, K.LANES)[:, 0] = self.M_lanes.reshape(-1, 36, K.LANES)[index // K.LANES, :, index % K.LANES]
         return out
 
     def derivative(

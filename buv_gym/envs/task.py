@@ -447,7 +447,7 @@ class DepthTask:
         self.term = np.zeros(n, dtype=np.int64)
         self._action = np.zeros((n, self.act_dim))  # float64 copy of the actions; the kernel clips
         self._all_active = np.ones(n, dtype=np.bool_)
-        self._blocks: list[np.ndarray] = []  # scratch buffers, one per stepping thread
+        self._blocks: list[np.ndarray] = [self.sim.block]  # zeroed scratch buffers, one per stepping thread
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
 
     # -- reset ----------------------------------------------------------------------
@@ -535,7 +535,10 @@ class DepthTask:
 
     # -- step -----------------------------------------------------------------------
     def check_action(self, action: Any) -> np.ndarray:
-        """Validate an action batch (N, act_dim); NaN/inf or a wrong shape raise ValueError."""
+        """Validate an action batch (N, act_dim); NaN/inf or a wrong shape raise ValueError.
+
+        A float array of the right shape is returned as it is (no copy); :meth:`step` copies it.
+        """
         if self.n == 1 and type(action) is np.ndarray and action.shape == (self.act_dim,):
             # the single env's common case, without the general checks' overhead
             vals = action.tolist()
@@ -561,9 +564,7 @@ class DepthTask:
 
         Actions are clipped to [-1, 1]. Inactive vehicles are left untouched.
         """
-        a = self._action
-        a[...] = action
-        sim = self.sim
+        self._action[...] = action
         # a new info array every step: the arrays handed out for the last step stay as they were
         prev, self.info = self.info, self._new_info()
         args = self.kernel_args(self._all_active if active is None else active, prev)
@@ -573,7 +574,7 @@ class DepthTask:
                 self._blocks.append(np.zeros(K.BLOCK_SIZE))
             _THREADS.run(self.n, args, self._blocks[:threads])
         else:
-            _step_chunk(0, self.n, args, sim.block)
+            _step_chunk(0, self.n, args, self._blocks[0])
         if self.n == 1:
             used_up = [0] if self.noise_idx[0] >= NOISE_BLOCK else []
         else:
