@@ -22,7 +22,7 @@ MAX_EPISODE_STEPS = 1080  # 60 s at the paper's 18 Hz control rate
 if ENV_ID not in registry:
     register(
         id=ENV_ID,
-        entry_point="buv_gym.envs.buv_depth:BUVDepthEnv",
+        entry_point="buv_gym.envs.buv_depth:make_env",
         vector_entry_point="buv_gym.envs.buv_depth_vector:BUVDepthVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )

@@ -53,11 +53,11 @@ def test_out_of_range_action_is_clipped():
 @pytest.mark.parametrize(
     ("kwargs", "error", "message"),
     [
-        ({"vehicle": {"mass": -3.0}}, ValueError, "mass must be a finite number > 0"),
+        ({"vehicle": {"mass": -3.0}}, ValueError, r"vehicle.mass must be in \[0.1, 10000\]"),
         ({"vehicle": {"wingspan": 2.0}}, TypeError, "unknown vehicle parameter"),
         ({"dt": 0.0}, ValueError, "dt must be in"),
         ({"dt": -0.1}, ValueError, "dt must be in"),
-        ({"current_speed": 0.7}, ValueError, r"current_speed must be in \[0.0, 0.5\]"),
+        ({"current_speed": 0.7}, ValueError, r"current_speed must be in \[0, 0.5\]"),
         ({"current_vertical": 0.6}, ValueError, "current_vertical"),
         ({"scenario": "zigzag"}, ValueError, "unknown scenario 'zigzag'"),
         ({"max_depth": 1.0}, ValueError, "beyond max_depth"),

@@ -199,7 +199,7 @@ def test_thrust_table_interpolation():
 def test_thrust_table_rejects_bad_files(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("frequency_hz,thrust_n\n0,0\n1,-2\n")
-    with pytest.raises(ValueError, match="thrust must be >= 0"):
+    with pytest.raises(ValueError, match=r"thrust must be in \[0, 5000\] N"):
         load_thrust_table(bad)
     bad.write_text("0,0\n2,1\n1,3\n")
     with pytest.raises(ValueError, match="strictly increasing"):

@@ -22,11 +22,37 @@ from pathlib import Path
 import numpy as np
 
 from buv_gym.dynamics.thrust import ThrustTable, load_thrust_table
+from buv_gym.validation import number
 
 GRAVITY = 9.81  # m/s^2
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 SIDE_FIN_TABLE = DATA_DIR / "side_fin_thrust.csv"
 TAIL_FIN_TABLE = DATA_DIR / "tail_fin_thrust.csv"
+
+# Accepted range of each scalar field: (low, high, low end open). Wide around the ABPP2-like
+# values, so that a user can model another vehicle of the class, but refusing values that make
+# the physics meaningless (a massless hull, negative drag, a fin larger than the hull).
+_RANGES: dict[str, tuple[float, float, bool]] = {
+    "length": (0.2, 20.0, False),
+    "diameter": (0.01, 5.0, False),
+    "mass": (0.1, 10_000.0, False),
+    "buoyancy_margin": (-10_000.0, 10_000.0, False),
+    "cb_above_cg": (0.0, 2.5, False),
+    "rho": (500.0, 2000.0, False),
+    "inertia_factor_roll": (0.05, 5.0, False),
+    "inertia_factor_pitch": (0.05, 5.0, False),
+    "cd_axial": (0.0, 10.0, False),
+    "cd_cross": (0.0, 10.0, False),
+    "cd_roll": (0.0, 10.0, False),
+    "r3": (-10.0, 10.0, False),
+    "r4": (0.0, 5.0, False),
+    "fin_height": (-1.0, 1.0, False),
+    "fin_area": (0.0, 1.0, True),
+    "fin_chord": (0.0, 1.0, True),
+    "fin_plate_cd": (0.0, 10.0, False),
+    "r1": (0.0, 20.0, False),
+    "r2": (0.0, 20.0, False),
+}
 
 
 @dataclass(frozen=True)
@@ -61,18 +87,19 @@ class VehicleParams:
             0.5, 2, 2 N m s]; they dominate only below a few cm/s.
     Side fins (eqs. 12-16)
         r3: 0.07 m, side-fin pivots ahead of the CG (fin module forward of the
-            batteries, DESIGN.md); sets how strongly fin work pitches the vehicle.
+            batteries, docs/design.md); sets how strongly fin work pitches the vehicle.
         r4: 0.13 m, pivot distance from the hull axis (hull radius + fin root).
         fin_area: 0.015 m^2 per side fin (0.15 m x 0.10 m membrane).
         fin_plate_cd: 1.2, drag coefficient of the fin plate facing the flow
             (the paper's X_d "fin as a brake"; flat plate normal to flow ~1.2).
-    Calibration against the paper (issue 3, ``scripts/calibration_sweep.py``)
+    Calibration against the paper
         The first set (margin 10 N, cd_cross 1.1, heave linear damping 8 kg/s,
         side-fin C_T 1.2) gave SMC settling of 8.6 s / 6.9 s but a PID first
         overshoot of only 11 % and a weak fin margin. A sweep over mass, damping,
-        thrust scale and margin against the DESIGN.md targets chose margin 12 N,
-        cd_cross 0.8, heave/sway linear damping 10 kg/s and C_T 1.44 (thrust x 1.2).
-        All stay within the physical ranges stated above.
+        thrust scale and margin against the reproduction targets (docs/design.md)
+        chose margin 12 N, cd_cross 0.8, heave/sway linear damping 10 kg/s and
+        C_T 1.44 (thrust x 1.2). All stay within the physical ranges stated above.
+        The sweep's script was not kept; ``buv-gym reproduce`` checks the outcome.
     Tail (eqs. 9-11)
         r1: 0.55 m, CG to tail-module pivot; r2: 0.25 m pivot to tail-fin rotation
         centre; r5 = r1 + r2 with a straight tail module (lambda = 0).
@@ -114,33 +141,30 @@ class VehicleParams:
     tail_fin_table: str = field(default=str(TAIL_FIN_TABLE))
 
     def __post_init__(self) -> None:
-        positive = (
-            "length",
-            "diameter",
-            "mass",
-            "rho",
-            "inertia_factor_roll",
-            "inertia_factor_pitch",
-            "fin_area",
-            "fin_chord",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"VehicleParams.{name} must be a finite number > 0, got {value!r}")
-        non_negative = ("cb_above_cg", "cd_axial", "cd_cross", "cd_roll", "r1", "r2", "r4", "fin_plate_cd")
-        for name in non_negative:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"VehicleParams.{name} must be a finite number >= 0, got {value!r}")
-        for name in ("buoyancy_margin", "r3", "fin_height"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value)):
-                raise ValueError(f"VehicleParams.{name} must be a finite number, got {value!r}")
-        if len(self.linear_damping) != 6 or any(not math.isfinite(d) or d < 0 for d in self.linear_damping):
-            raise ValueError(f"VehicleParams.linear_damping must be 6 finite numbers >= 0, got {self.linear_damping!r}")
+        # Each field is checked against a physical range (a vehicle of this class, with a wide
+        # margin), converted to a plain float, and named in the error as ``vehicle.<field>``.
+        for name, (lo, hi, lo_open) in _RANGES.items():
+            object.__setattr__(self, name, number(f"vehicle.{name}", getattr(self, name), lo, hi, lo_open=lo_open))
+        lin = self.linear_damping
+        if isinstance(lin, (str, bytes)) or not hasattr(lin, "__len__") or len(lin) != 6:
+            raise ValueError(f"vehicle.linear_damping must be 6 numbers (N s/m, N m s), got {lin!r}")
+        lin = tuple(number(f"vehicle.linear_damping[{i}]", d, 0.0, 1e4) for i, d in enumerate(lin))
+        object.__setattr__(self, "linear_damping", lin)
         if self.diameter >= self.length:
-            raise ValueError("VehicleParams.diameter must be smaller than length (a slender hull)")
+            raise ValueError(
+                f"vehicle.diameter ({self.diameter} m) must be smaller than vehicle.length ({self.length} m): a slender hull"
+            )
+        if self.cb_above_cg >= 0.5 * self.diameter:
+            raise ValueError(
+                f"vehicle.cb_above_cg ({self.cb_above_cg} m) must be below the hull radius ({0.5 * self.diameter} m)"
+            )
+        if abs(self.r3) > 0.5 * self.length:
+            raise ValueError(f"vehicle.r3 ({self.r3} m) must lie on the hull: |r3| <= length / 2 = {0.5 * self.length} m")
+        for name in ("side_fin_table", "tail_fin_table"):
+            value = getattr(self, name)
+            if not isinstance(value, (str, Path)) or not str(value):
+                raise ValueError(f"vehicle.{name} must be the path of a CSV file, got {value!r}")
+            object.__setattr__(self, name, str(value))
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -197,6 +221,8 @@ class VehicleModel:
     def from_params(cls, p: VehicleParams) -> VehicleModel:
         W = p.mass * GRAVITY
         B = W + p.buoyancy_margin
+        if B <= 0.0:
+            raise ValueError(f"vehicle.buoyancy_margin ({p.buoyancy_margin} N) leaves no buoyancy (weight {W:.1f} N)")
         a = p.length / 2
         # The hull's displaced volume is B / (rho g); its radius is set by that volume
         # for a spheroid of the given length, so geometry and buoyancy agree.
@@ -204,8 +230,9 @@ class VehicleModel:
         b = math.sqrt(volume / (4.0 / 3.0 * math.pi * a))
         if abs(2 * b - p.diameter) > 0.25 * p.diameter:
             raise ValueError(
-                f"buoyancy {B:.1f} N implies a hull diameter of {2 * b:.3f} m, "
-                f"far from VehicleParams.diameter = {p.diameter} m: mass, margin and size disagree"
+                f"vehicle.mass ({p.mass} kg) and vehicle.buoyancy_margin ({p.buoyancy_margin} N) give a buoyancy of "
+                f"{B:.1f} N, which implies a hull diameter of {2 * b:.3f} m, more than 25 % from "
+                f"vehicle.diameter = {p.diameter} m: mass, margin and size disagree"
             )
         A11, A22, A55, _ = _spheroid_added_mass(a, b, p.rho)
         # Side fins: flat plates, added mass pi/4 rho c^2 s normal to the plate.
@@ -266,9 +293,34 @@ class VehicleModel:
             r_fin_left=r_fin_left,
             r_fin_right=r_fin_right,
             r_tail=r_tail,
-            side_thrust=load_thrust_table(p.side_fin_table),
-            tail_thrust=load_thrust_table(p.tail_fin_table),
+            side_thrust=_table("side_fin_table", p.side_fin_table),
+            tail_thrust=_table("tail_fin_table", p.tail_fin_table),
         )
+
+    def max_stable_substep(self, added_mass_scale: float = 1.0, buoyancy_margin: float | None = None) -> float:
+        """The largest RK4 substep (s) that resolves this vehicle's fastest linearised mode.
+
+        RK4 is stable for a decaying mode with rate ``lambda`` while ``lambda h < 2.78`` and for
+        an oscillation of angular frequency ``omega`` while ``omega h < 2.83``; this keeps 2.5.
+        The rates are those of each degree of freedom alone (the diagonal of ``M``): linear plus
+        linearised quadratic damping at 3 m/s or 3 rad/s (the observation's bounds), the roll and
+        pitch restoring moment ``B * BG`` and, at the surface, the waterplane's heave stiffness
+        ``rho g pi a b``. ``added_mass_scale`` and ``buoyancy_margin`` are the extremes that
+        domain randomisation may draw (less added mass and more buoyancy are faster).
+        """
+        M_diag = np.diag(self.M_RB) + added_mass_scale * np.diag(self.M_A)
+        rates = (self.d_lin + 2.0 * self.d_quad * 3.0) / M_diag
+        margin = self.buoyancy - self.weight if buoyancy_margin is None else buoyancy_margin
+        B = self.weight + max(margin, 0.0)
+        bg = self.params.cb_above_cg
+        a = 0.5 * self.params.length
+        omegas = [
+            math.sqrt(B * bg / M_diag[3]),
+            math.sqrt(B * bg / M_diag[4]),
+            math.sqrt(self.params.rho * GRAVITY * math.pi * a * self.hull_radius / M_diag[2]),
+        ]
+        fastest = max(float(np.max(rates)), max(omegas))
+        return 2.5 / fastest if fastest > 0 else math.inf
 
     def heave_terminal_speed(self, net_force: float) -> float:
         """Steady heave speed (m/s, >= 0) under a net vertical force (N) with fins off.
@@ -279,6 +331,13 @@ class VehicleModel:
         if a == 0:
             return abs(net_force) / b if b > 0 else math.inf
         return (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+
+def _table(name: str, path: str) -> ThrustTable:
+    try:
+        return load_thrust_table(path)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"vehicle.{name}: {exc}") from None
 
 
 def _transform_mass(M: np.ndarray, r: np.ndarray) -> np.ndarray:

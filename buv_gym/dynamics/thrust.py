@@ -14,6 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+MAX_THRUST = 5000.0  # N: a fin table beyond this is not a fin of a vehicle of this class
+MAX_TABLE_FREQUENCY = 100.0  # Hz
+
 
 @dataclass(frozen=True)
 class ThrustTable:
@@ -33,8 +36,10 @@ class ThrustTable:
             raise ValueError(f"{self.source}: the first row must be 0 Hz, 0 N (a fin at rest)")
         if np.any(np.diff(f) <= 0):
             raise ValueError(f"{self.source}: frequencies must be strictly increasing")
-        if np.any(t < 0):
-            raise ValueError(f"{self.source}: thrust must be >= 0")
+        if np.any(t < 0) or np.any(t > MAX_THRUST):
+            raise ValueError(f"{self.source}: thrust must be in [0, {MAX_THRUST:g}] N")
+        if f[-1] > MAX_TABLE_FREQUENCY:
+            raise ValueError(f"{self.source}: frequencies must be <= {MAX_TABLE_FREQUENCY:g} Hz")
 
     @property
     def max_frequency(self) -> float:
@@ -51,7 +56,11 @@ def load_thrust_table(path: str | Path) -> ThrustTable:
     if not path.is_file():
         raise FileNotFoundError(f"thrust table not found: {path}")
     rows = []
-    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text CSV file") from None
+    for lineno, line in enumerate(text.splitlines(), start=1):
         line = line.strip()
         if not line or line.startswith("#") or line.startswith("frequency"):
             continue

@@ -8,10 +8,36 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from buv_gym import validation as V
 from buv_gym.envs.config import TaskConfig
 from buv_gym.envs.task import T_TOTAL, DepthTask
 
 RENDER_FPS = 18
+
+
+def check_render_mode(render_mode: Any, modes: list[str]) -> None:
+    """ValueError unless ``render_mode`` is None or one of ``modes``."""
+    if render_mode is not None and (not isinstance(render_mode, str) or render_mode not in modes):
+        raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
+
+
+def validate_seed(seed: Any) -> int:
+    """A reset seed: an integer >= 0, Python or NumPy (TypeError for other kinds, ValueError if negative)."""
+    return V.seed("seed", seed)
+
+
+def make_env(render_mode: Any = None, **kwargs: Any) -> gym.Env:
+    """``BUVDepth-v0``'s entry point: checks ``render_mode`` itself, then builds :class:`BUVDepthEnv`.
+
+    (Registered as a function, not the class, so that Gymnasium's ``make`` hands any
+    ``render_mode`` to the env instead of failing on a non-string one in its own code.)
+    ``"rgb_array_list"`` is served by Gymnasium's ``RenderCollection`` around ``"rgb_array"``.
+    """
+    if isinstance(render_mode, str) and render_mode == "rgb_array_list":
+        from gymnasium.wrappers import RenderCollection
+
+        return RenderCollection(BUVDepthEnv(render_mode="rgb_array", **kwargs))
+    return BUVDepthEnv(render_mode=render_mode, **kwargs)
 
 
 class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -143,11 +169,10 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.config = TaskConfig.from_kwargs(**kwargs)
         self.render_mode = render_mode
-        self.task = DepthTask(self.config, 1)
+        self.task = DepthTask(self.config, 1, single=True)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.task.act_dim,), dtype=np.float32)
         self.observation_space = spaces.Box(self.task.obs_low, self.task.obs_high, dtype=np.float32)
         self._renderer: Any = None
@@ -156,9 +181,13 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        # everything is checked before anything changes: a rejected reset leaves the env as it was
+        if seed is not None:
+            seed = validate_seed(seed)
+        plan = self.task.reset_plan(options)
         super().reset(seed=seed)
         self.task.rngs[0] = self.np_random
-        self.task.reset_envs([0], options)
+        self.task.reset_envs([0], plan)
         if self.render_mode is not None:
             self._history = {k: [] for k in ("time", "depth", "setpoint", "freq", "x", "trim")}
             self._record()

@@ -18,11 +18,13 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from buv_gym import MAX_EPISODE_STEPS as DEFAULT_MAX_EPISODE_STEPS
-from buv_gym.envs.buv_depth import BUVDepthEnv
+from buv_gym import validation as V
+from buv_gym.envs.buv_depth import BUVDepthEnv, validate_seed
 from buv_gym.envs.config import TaskConfig
 from buv_gym.envs.task import INFO_KEYS, T_TOTAL, TERMINATION_REASONS, DepthTask
 
 _REASONS = np.array(TERMINATION_REASONS, dtype=object)
+MAX_NUM_ENVS = 2**24  # a hard bound; task.check_memory refuses far fewer on a machine without the memory
 
 
 class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
@@ -47,16 +49,16 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int) or max_episode_steps < 1
-        ):
-            raise ValueError(f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}")
+        num_envs = V.integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
+        if max_episode_steps is not None:
+            max_episode_steps = V.integer("max_episode_steps", max_episode_steps, 1, 2**62)
         if render_mode is not None:
-            raise ValueError("the native vector env does not render; render a single BUVDepth-v0 env instead")
+            raise ValueError(
+                f"render_mode must be None: the native vector env does not render (got {render_mode!r}); "
+                "render a single BUVDepth-v0 env instead"
+            )
         self.config = TaskConfig.from_kwargs(**kwargs)
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.max_episode_steps = max_episode_steps
         self.render_mode = None
         self.task = DepthTask(self.config, self.num_envs)
@@ -77,16 +79,32 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset all sub-envs; ``seed`` int seeds sub-env i with ``seed + i``."""
+        """Reset all sub-envs; ``seed`` int seeds sub-env i with ``seed + i``, a list one seed each.
+
+        Seeds and options are checked before anything changes: a rejected reset (TypeError or
+        ValueError) leaves every sub-env and generator as it was.
+        """
+        seeds: list[int | None] | None = None
         if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"reset got {len(seeds)} seeds for {self.num_envs} sub-envs")
+            if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+                first = validate_seed(seed)
+                seeds = [first + i for i in range(self.num_envs)]
+            elif isinstance(seed, (list, tuple, np.ndarray)):
+                if len(seed) != self.num_envs:
+                    raise ValueError(f"reset got {len(seed)} seeds for {self.num_envs} sub-envs")
+                seeds = [None if s is None else validate_seed(s) for s in seed]
+            else:
+                raise TypeError(
+                    f"seed must be an integer >= 0, a list of {self.num_envs} such seeds (or None), or None; "
+                    f"got {seed!r} ({type(seed).__name__})"
+                )
+        plan = self.task.reset_plan(options)
+        if seeds is not None:
             for i, s in enumerate(seeds):
                 if s is not None:
                     self.task.rngs[i], _ = seeding.np_random(s)
             self._np_random_seed = seeds[0]
-        self.task.reset_envs(np.arange(self.num_envs), options)
+        self.task.reset_envs(np.arange(self.num_envs), plan)
         self._elapsed[:] = 0
         self._autoreset[:] = False
         return self.task.obs.astype(np.float32), self._infos()

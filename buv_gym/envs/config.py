@@ -10,6 +10,7 @@ from typing import Any
 
 from buv_gym.dynamics.params import VehicleParams
 from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS
+from buv_gym.validation import flag, integer, number, number_pair
 
 SCENARIOS = ("paper", "random_steps", "constant")
 CURRENT_SPEED_BOUND = 0.5  # m/s, the paper's maximal sea current
@@ -17,48 +18,35 @@ PAPER_SETPOINTS = ((0.0, 2.0), (30.0, 1.0))  # (time s, depth m): 0 -> 2 m, then
 MAX_SETPOINTS = 16
 
 
-def _finite(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf, strict_lo: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if (strict_lo and v <= lo) or (not strict_lo and v < lo) or v > hi:
-        bounds = f"{'(' if strict_lo else '['}{lo}, {hi}]"
-        raise ValueError(f"{name} must be in {bounds}, got {value!r}")
-    return v
-
-
-def _range(name: str, value: Any, lo: float, hi: float) -> tuple[float, float] | None:
-    if value is None:
-        return None
-    try:
-        a, b = value
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be None or a (low, high) pair, got {value!r}") from None
-    a = _finite(f"{name}[0]", a, lo, hi)
-    b = _finite(f"{name}[1]", b, lo, hi)
-    if a > b:
-        raise ValueError(f"{name} must have low <= high, got {value!r}")
-    return (a, b)
+# Bounds that keep the physics and the reward meaningful (and every output finite):
+MIN_DT, MAX_DT = 1e-3, 0.5  # s, control period
+MAX_SUBSTEPS = 1000
+MAX_SUBSTEP = CONTROL_DT  # s: the coarsest RK4 substep checked (1 substep at the paper's 18 Hz)
+MAX_WEIGHT = 1e6  # reward weights and the termination penalty: a step's reward stays far inside float32
+MAX_INTEGRAL_LIMIT = 1e6  # m s: the observation bound stays finite in float32
+MAX_DURATION = 1e6  # s, episode_duration and step_interval
 
 
 def validate_setpoints(value: Any, max_depth: float) -> tuple[tuple[float, float], ...]:
     """A setpoint schedule: (time s, depth m) pairs, first at t = 0, times increasing."""
-    try:
-        pairs = tuple((float(t), float(d)) for t, d in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"setpoints must be a list of (time_s, depth_m) pairs, got {value!r}") from None
-    if not pairs or len(pairs) > MAX_SETPOINTS:
-        raise ValueError(f"setpoints must hold 1..{MAX_SETPOINTS} pairs, got {len(pairs)}")
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
+        raise ValueError(f"setpoints must be a list of (time_s, depth_m) pairs, got {value!r}")
+    items = list(value)
+    if not items or len(items) > MAX_SETPOINTS:
+        raise ValueError(f"setpoints must hold 1..{MAX_SETPOINTS} pairs, got {len(items)}")
+    pairs = []
+    for i, item in enumerate(items):
+        if isinstance(item, (str, bytes)) or not hasattr(item, "__len__") or len(item) != 2:
+            raise ValueError(f"setpoints[{i}] must be a (time_s, depth_m) pair, got {item!r}")
+        t = number(f"setpoints[{i}] time", item[0], 0.0, MAX_DURATION)
+        d = number(f"setpoints[{i}] depth", item[1], 0.0, max_depth)
+        pairs.append((t, d))
     if pairs[0][0] != 0.0:
         raise ValueError(f"the first setpoint must be at time 0, got {pairs[0][0]}")
-    for i, (t, d) in enumerate(pairs):
-        _finite(f"setpoints[{i}] time", t, 0.0)
-        _finite(f"setpoints[{i}] depth", d, 0.0, max_depth)
-        if i and t <= pairs[i - 1][0]:
-            raise ValueError("setpoint times must be strictly increasing")
-    return pairs
+    for i in range(1, len(pairs)):
+        if pairs[i][0] <= pairs[i - 1][0]:
+            raise ValueError(f"setpoint times must be strictly increasing (setpoints[{i}])")
+    return tuple(pairs)
 
 
 @dataclass(frozen=True)
@@ -101,54 +89,80 @@ class TaskConfig:
     vehicle: VehicleParams = dataclasses.field(default_factory=VehicleParams)
 
     def __post_init__(self) -> None:
-        if self.scenario not in SCENARIOS:
+        # Every value is checked and stored as a plain Python value (NumPy scalars are accepted).
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        if not isinstance(self.scenario, str) or self.scenario not in SCENARIOS:
             raise ValueError(f"unknown scenario {self.scenario!r}; choose one of {', '.join(SCENARIOS)}")
-        _finite("max_depth", self.max_depth, 0.0, 1000.0, strict_lo=True)
-        _finite("target_depth", self.target_depth, 0.0)
+        put("scenario", str(self.scenario))
+        put("max_depth", number("max_depth", self.max_depth, 0.0, 1000.0, lo_open=True))
+        put("target_depth", number("target_depth", self.target_depth, 0.0, 1000.0))
         if self.setpoints is not None:
-            object.__setattr__(self, "setpoints", validate_setpoints(self.setpoints, self.max_depth))
+            put("setpoints", validate_setpoints(self.setpoints, self.max_depth))
+        if self.depth_range is None:
+            raise ValueError("depth_range must be a (low, high) pair of depths in m, got None")
+        # a random schedule draws its depths from depth_range: they must lie inside the envelope
         random_schedule = self.scenario == "random_steps" and self.setpoints is None
-        rng = _range("depth_range", self.depth_range, 0.0, self.max_depth if random_schedule else math.inf)
-        object.__setattr__(self, "depth_range", rng)
+        put("depth_range", number_pair("depth_range", self.depth_range, 0.0, self.max_depth if random_schedule else 1e3))
+        put("step_interval", number("step_interval", self.step_interval, 0.0, MAX_DURATION, lo_open=True))
+        put("episode_duration", number("episode_duration", self.episode_duration, 0.0, MAX_DURATION, lo_open=True))
+        if self.episode_duration / self.step_interval > MAX_SETPOINTS:
+            raise ValueError(
+                f"episode_duration / step_interval must be <= {MAX_SETPOINTS} (the random schedule's setpoints), "
+                f"got {self.episode_duration} / {self.step_interval}"
+            )
+        for name in ("independent_fins", "trim_compensation", "fin_ripple"):
+            put(name, flag(name, getattr(self, name)))
+        put("neutral_angle_step_deg", number("neutral_angle_step_deg", self.neutral_angle_step_deg, 0.0, 45.0))
+        if self.current_speed is not None:
+            put("current_speed", number("current_speed", self.current_speed, 0.0, CURRENT_SPEED_BOUND))
+        if self.current_direction is not None:
+            put("current_direction", number("current_direction", self.current_direction, -1e3, 1e3))
+        put("current_vertical", number("current_vertical", self.current_vertical, 0.0, CURRENT_SPEED_BOUND))
+        put("current_gm_mu", number("current_gm_mu", self.current_gm_mu, 0.0, 10.0))
+        put("current_gm_sigma", number("current_gm_sigma", self.current_gm_sigma, 0.0, 1.0))
+        for name, lo, hi in (
+            ("buoyancy_margin_range", 0.5, 50.0),
+            ("thrust_scale_range", 0.1, 10.0),
+            ("added_mass_scale_range", 0.1, 10.0),
+        ):
+            value = getattr(self, name)
+            if value is not None:
+                put(name, number_pair(name, value, lo, hi))
+        put("depth_noise_std", number("depth_noise_std", self.depth_noise_std, 0.0, 1.0))
+        put("trim_noise_std", number("trim_noise_std", self.trim_noise_std, 0.0, 0.5))
+        put("init_noise", number("init_noise", self.init_noise, 0.0, 0.5))
+        for name in ("w_track", "w_effort", "w_smooth", "termination_penalty"):
+            put(name, number(name, getattr(self, name), 0.0, MAX_WEIGHT))
+        put("depth_error_scale", number("depth_error_scale", self.depth_error_scale, 0.0, 1000.0, lo_open=True))
+        put("max_trim_deg", number("max_trim_deg", self.max_trim_deg, 0.0, 80.0, lo_open=True))
+        put("integral_limit", number("integral_limit", self.integral_limit, 0.0, MAX_INTEGRAL_LIMIT, lo_open=True))
+        put("dt", number("dt", self.dt, MIN_DT, MAX_DT))
+        put("n_substeps", integer("n_substeps", self.n_substeps, 1, MAX_SUBSTEPS))
+        h = self.dt / self.n_substeps
+        if h > MAX_SUBSTEP * (1 + 1e-12):
+            need = math.ceil(self.dt / MAX_SUBSTEP - 1e-12)
+            raise ValueError(
+                f"dt / n_substeps = {h:.4g} s is a coarser RK4 substep than {MAX_SUBSTEP:.4g} s (1/18 s), the coarsest "
+                f"checked for accuracy and stability: with dt = {self.dt:g} s use n_substeps >= {need}"
+            )
+        if h < 1e-4:
+            raise ValueError(f"dt / n_substeps = {h:.3g} s is finer than 1e-4 s: use fewer n_substeps")
+        if self.current_gm_mu * self.dt > 1.0:
+            raise ValueError(
+                f"current_gm_mu * dt must be <= 1 (the Gauss-Markov update), got {self.current_gm_mu} * {self.dt}"
+            )
+        put("tail_fin_frequency", number("tail_fin_frequency", self.tail_fin_frequency, 0.0, 3.0))
+        put("tail_fin_angle", number("tail_fin_angle", self.tail_fin_angle, -math.pi / 2, math.pi / 2))
+        if not isinstance(self.vehicle, VehicleParams):
+            raise ValueError(f"vehicle must be a VehicleParams or a dict of its fields, got {self.vehicle!r}")
         fixed = self.schedule()
         if fixed is not None and max(d for _, d in fixed) > self.max_depth:
             raise ValueError(
                 f"the {self.scenario!r} schedule goes to {max(d for _, d in fixed)} m, "
                 f"beyond max_depth = {self.max_depth} m"
             )
-        _finite("step_interval", self.step_interval, 0.0, strict_lo=True)
-        _finite("episode_duration", self.episode_duration, 0.0, strict_lo=True)
-        if self.scenario == "random_steps" and self.episode_duration / self.step_interval > MAX_SETPOINTS:
-            raise ValueError(f"episode_duration / step_interval must be <= {MAX_SETPOINTS}")
-        for name in ("independent_fins", "trim_compensation", "fin_ripple"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
-        _finite("neutral_angle_step_deg", self.neutral_angle_step_deg, 0.0, 45.0)
-        if self.current_speed is not None:
-            _finite("current_speed", self.current_speed, 0.0, CURRENT_SPEED_BOUND)
-        if self.current_direction is not None:
-            _finite("current_direction", self.current_direction)
-        _finite("current_vertical", self.current_vertical, 0.0, CURRENT_SPEED_BOUND)
-        _finite("current_gm_mu", self.current_gm_mu, 0.0)
-        _finite("current_gm_sigma", self.current_gm_sigma, 0.0, 1.0)
-        _range("buoyancy_margin_range", self.buoyancy_margin_range, 0.5, 50.0)
-        _range("thrust_scale_range", self.thrust_scale_range, 0.1, 10.0)
-        _range("added_mass_scale_range", self.added_mass_scale_range, 0.1, 10.0)
-        _finite("depth_noise_std", self.depth_noise_std, 0.0, 1.0)
-        _finite("trim_noise_std", self.trim_noise_std, 0.0, 0.5)
-        _finite("init_noise", self.init_noise, 0.0, 0.5)
-        for name in ("w_track", "w_effort", "w_smooth", "termination_penalty"):
-            _finite(name, getattr(self, name), 0.0)
-        _finite("depth_error_scale", self.depth_error_scale, 0.0, strict_lo=True)
-        _finite("max_trim_deg", self.max_trim_deg, 0.0, 80.0, strict_lo=True)
-        _finite("integral_limit", self.integral_limit, 0.0, strict_lo=True)
-        _finite("dt", self.dt, 0.0, 1.0, strict_lo=True)
-        if isinstance(self.n_substeps, bool) or not isinstance(self.n_substeps, int) or self.n_substeps < 1:
-            raise ValueError(f"n_substeps must be an integer >= 1, got {self.n_substeps!r}")
-        _finite("tail_fin_frequency", self.tail_fin_frequency, 0.0, 3.0)
-        _finite("tail_fin_angle", self.tail_fin_angle, -math.pi / 2, math.pi / 2)
-        if not isinstance(self.vehicle, VehicleParams):
-            raise ValueError(f"vehicle must be a VehicleParams or a dict of its fields, got {self.vehicle!r}")
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> TaskConfig:

@@ -14,6 +14,7 @@ current, domain randomisation, sensor and current noise) from its own generator
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import queue
@@ -29,13 +30,8 @@ from numba import njit
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.fossen import sincos
 from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
-from buv_gym.envs.config import (
-    CURRENT_SPEED_BOUND,
-    MAX_SETPOINTS,
-    TaskConfig,
-    _finite,
-    validate_setpoints,
-)
+from buv_gym.envs.config import CURRENT_SPEED_BOUND, MAX_SETPOINTS, TaskConfig
+from buv_gym.validation import number
 
 NOISE_BLOCK = 256
 N_NOISE = 3  # per step: current speed, depth sensor, trim sensor (a source with zero std is not drawn)
@@ -57,6 +53,9 @@ OBS_DIM = len(OBS_NAMES)
 REWARD_TERMS = ("reward_tracking", "reward_effort", "reward_smoothness", "reward_termination")
 T_TOTAL = len(REWARD_TERMS)  # column of ``terms`` holding the reward, the terms' sum
 TERMINATION_REASONS = ("", "depth_envelope", "trim_limit", "nonfinite_state")
+# m/s or rad/s: a body velocity beyond this is a diverged integration ("nonfinite_state"); the
+# vehicle's real speeds are below 3 m/s and 3 rad/s (the observation's bounds)
+DIVERGED_SPEED = 100.0
 
 # packed config layout for the compiled step
 C_COMP, C_QSTEP, C_MU, C_SIGMA, C_VMAX, C_DNOISE, C_TNOISE = 0, 1, 2, 3, 4, 5, 6
@@ -247,6 +246,10 @@ def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_dept
         for i in range(12):
             if not math.isfinite(state[e, i]):
                 finite = False
+        # a diverging integration ends the episode before its numbers overflow
+        for i in range(6, 12):
+            if abs(state[e, i]) > DIVERGED_SPEED:
+                finite = False
         if finite:
             meas[e, 0] = m0
             meas[e, 1] = m1
@@ -297,6 +300,32 @@ def task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_ti
                  fin_z, lo, hi, block)  # fmt: skip
     _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc, noise,
                  noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt)  # fmt: skip
+
+
+def _as_action_array(action: Any) -> np.ndarray:
+    """``action`` as a real-valued NumPy array, or a TypeError/ValueError that says what is wrong."""
+    if action is None or isinstance(action, (str, bytes, bytearray, Mapping, set, frozenset, complex)):
+        raise TypeError(f"action must be an array of real numbers, got {type(action).__name__}: {action!r}")
+    try:
+        a = np.asarray(action)
+    except (ValueError, TypeError) as exc:  # ragged nesting and the like
+        raise ValueError(f"action must be an array of real numbers: {exc}") from None
+    if a.dtype.kind == "O":
+        items = a.ravel().tolist()
+        if items and all(isinstance(v, int) and not isinstance(v, bool) for v in items):
+            # Python integers beyond int64: a number, but too large for the float the fins take
+            raise ValueError(f"action values must fit in a 64-bit float, got {a.tolist()}")
+        raise TypeError(f"action must be an array of real numbers, got an object array: {a.tolist()!r}")
+    if a.dtype.kind not in "fiu":
+        raise TypeError(f"action must be an array of real numbers, got dtype {a.dtype}")
+    return a
+
+
+def _to_float(a: np.ndarray) -> np.ndarray:
+    """Clip to [-1, 1] in the array's own dtype (no overflow), then convert to float64."""
+    if a.dtype.kind == "u":
+        return np.minimum(a, 1).astype(np.float64)
+    return np.clip(a, -1, 1).astype(np.float64)
 
 
 def _step_chunk(lo: int, hi: int, args: tuple[Any, ...], block: np.ndarray) -> None:
@@ -395,14 +424,70 @@ def step_threads() -> int:
     return max(1, int(getattr(numba.config, "NUMBA_NUM_THREADS", 1)))
 
 
+RESET_OPTIONS = ("scenario", "setpoints", "target_depth", "current_speed", "current_direction")
+
+
+@dataclasses.dataclass(frozen=True)
+class ResetPlan:
+    """A checked ``reset(options=...)``: the setpoint schedule (None: drawn per episode) and the
+    current's mean speed and direction (None: drawn per episode)."""
+
+    schedule: tuple[tuple[float, float], ...] | None
+    current_speed: float | None
+    current_direction: float | None
+
+
+# Memory a vehicle needs (bytes): the task's and the simulator's per-vehicle arrays (the noise
+# blocks dominate), the vector env's copies of observation and info, and a margin for the
+# autoreset and wrapper copies. Checked before allocating, so that an impossible ``num_envs`` fails
+# with a message instead of the machine swapping or the process being killed.
+BYTES_PER_VEHICLE = 2 * 8 * (NOISE_BLOCK * N_NOISE + 2 * MAX_SETPOINTS + 3 * N_INFO + 3 * OBS_DIM + 36 + 64)
+
+
+def check_memory(n: int) -> None:
+    """Raise ValueError naming ``num_envs`` if ``n`` vehicles cannot fit in the memory available now."""
+    need = n * BYTES_PER_VEHICLE
+    avail = _available_memory()
+    if need > avail:
+        raise ValueError(
+            f"num_envs = {n} needs about {need / 2**30:.1f} GiB, more than the {avail / 2**30:.1f} GiB of memory "
+            "available; use fewer environments"
+        )
+
+
+def _available_memory() -> int:
+    """Bytes of memory available to a new allocation (MemAvailable; physical memory elsewhere)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 2**62
+
+
 class DepthTask:
     """N depth-control episodes on one :class:`Simulator`; all arrays are (N, ...)."""
 
-    def __init__(self, cfg: TaskConfig, n: int) -> None:
+    def __init__(self, cfg: TaskConfig, n: int, *, single: bool = False) -> None:
+        """``single``: the task of one single env, whose actions have shape (act_dim,)."""
         self.cfg = cfg
         self.n = n
+        self._single = single and n == 1
+        if n > 1:
+            check_memory(n)
         self.sim = Simulator(cfg.vehicle, n=n, dt=cfg.dt, n_substeps=cfg.n_substeps, fin_ripple=cfg.fin_ripple)
+        self._check_stability()
         self.sim.set_tail(cfg.tail_fin_frequency, cfg.tail_fin_angle)
+        if self.sim.model.buoyancy <= self.sim.model.weight:
+            raise ValueError(
+                f"vehicle.buoyancy_margin must be > 0 N (the vehicle floats at the start of every episode), "
+                f"got {cfg.vehicle.buoyancy_margin}"
+            )
         self.float_depth = self.sim.float_depth()
         self.act_dim = 2 if cfg.independent_fins else 1
         self.obs_low, self.obs_high = observation_bounds(cfg)
@@ -449,28 +534,70 @@ class DepthTask:
         self._all_active = np.ones(n, dtype=np.bool_)
         self._blocks: list[np.ndarray] = [self.sim.block]  # zeroed scratch buffers, one per stepping thread
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
+        self._default_plan = ResetPlan(cfg.schedule(), cfg.current_speed, cfg.current_direction)
+
+    def _check_stability(self) -> None:
+        """Refuse an RK4 substep too coarse for this vehicle's fastest mode (it would blow up)."""
+        cfg = self.cfg
+        scale = cfg.added_mass_scale_range[0] if cfg.added_mass_scale_range is not None else 1.0
+        margin = cfg.buoyancy_margin_range[1] if cfg.buoyancy_margin_range is not None else None
+        h_max = self.sim.model.max_stable_substep(scale, margin)
+        h = cfg.dt / cfg.n_substeps
+        if h > h_max:
+            raise ValueError(
+                f"dt / n_substeps = {h:.4g} s is too coarse for this vehicle (its fastest mode needs an RK4 substep "
+                f"<= {h_max:.4g} s): raise n_substeps to at least {math.ceil(cfg.dt / h_max)} or change vehicle"
+            )
 
     # -- reset ----------------------------------------------------------------------
+    def reset_plan(self, options: Any = None) -> ResetPlan:
+        """Check ``reset(options=...)`` and resolve it, changing nothing (a rejected reset is a no-op).
+
+        Options: ``scenario``, ``target_depth`` (implies "constant" unless a scenario is given),
+        ``setpoints`` (overrides both), ``current_speed``, ``current_direction``; each validated
+        against this env's own configuration (its ``max_depth``, ``depth_range``, ...).
+        """
+        if options is None:
+            return ResetPlan(self.cfg.schedule(), self.cfg.current_speed, self.cfg.current_direction)
+        if not isinstance(options, Mapping):
+            raise TypeError(f"reset options must be a dict or None, got {type(options).__name__}: {options!r}")
+        opts = dict(options)
+        unknown = sorted(set(opts) - set(RESET_OPTIONS), key=repr)
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {', '.join(map(repr, unknown))}; valid options: {', '.join(RESET_OPTIONS)}"
+            )
+        cfg = self.cfg
+        if "setpoints" in opts:
+            schedule = dataclasses.replace(cfg, setpoints=opts["setpoints"]).schedule()
+        elif "scenario" in opts or "target_depth" in opts:
+            scenario = opts.get("scenario", "constant")
+            target = opts.get("target_depth", cfg.target_depth)
+            schedule = dataclasses.replace(cfg, scenario=scenario, target_depth=target, setpoints=None).schedule()
+        else:
+            schedule = cfg.schedule()
+        speed = opts.get("current_speed", cfg.current_speed)
+        if speed is not None:
+            speed = number("current_speed", speed, 0.0, CURRENT_SPEED_BOUND)
+        direction = opts.get("current_direction", cfg.current_direction)
+        if direction is not None:
+            direction = number("current_direction", direction, -1e3, 1e3)
+        return ResetPlan(schedule, speed, direction)
+
     def reset_envs(
-        self, idx: Sequence[int] | np.ndarray, options: Mapping[str, Any] | None = None, *, new_info: bool = True
+        self, idx: Sequence[int] | np.ndarray, plan: ResetPlan | None = None, *, new_info: bool = True
     ) -> None:
-        """Start new episodes for vehicles ``idx``, each drawing from its own generator.
+        """Start new episodes for vehicles ``idx`` following ``plan`` (:meth:`reset_plan`; default:
+        the config's), each vehicle drawing from its own generator.
 
         The info goes into a new array (the other vehicles' values copied) unless
         ``new_info=False``: an autoreset right after :meth:`step`, whose array is not handed out yet.
         """
         cfg = self.cfg
-        opts = dict(options or {})
-        unknown = set(opts) - {"scenario", "setpoints", "target_depth", "current_speed", "current_direction"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s): {', '.join(sorted(map(repr, unknown)))}")
-        schedule = self._schedule_from_options(opts)
-        cur_speed_opt = opts.get("current_speed", cfg.current_speed)
-        if "current_speed" in opts and cur_speed_opt is not None:
-            _finite("current_speed", cur_speed_opt, 0.0, CURRENT_SPEED_BOUND)
-        cur_dir_opt = opts.get("current_direction", cfg.current_direction)
-        if cur_dir_opt is not None:
-            _finite("current_direction", cur_dir_opt)
+        if plan is None:
+            plan = self._default_plan
+        schedule = plan.schedule
+        cur_speed_opt, cur_dir_opt = plan.current_speed, plan.current_direction
         idx = np.asarray(idx, dtype=np.int64)
         sim = self.sim
         for e in idx:
@@ -522,42 +649,38 @@ class DepthTask:
             self._high64, self.delta, self.fin_z, self.vc, self.terms, self.info,
         )  # fmt: skip
 
-    def _schedule_from_options(self, opts: Mapping[str, Any]) -> tuple[tuple[float, float], ...] | None:
-        cfg = self.cfg
-        if "setpoints" in opts:
-            return validate_setpoints(opts["setpoints"], cfg.max_depth)
-        scenario = opts.get("scenario", cfg.scenario if "target_depth" not in opts else "constant")
-        if "scenario" in opts or "target_depth" in opts:
-            target = opts.get("target_depth", cfg.target_depth)
-            sub = TaskConfig(scenario=scenario, target_depth=target, max_depth=cfg.max_depth, vehicle=cfg.vehicle)
-            return sub.schedule()
-        return cfg.schedule()
-
     # -- step -----------------------------------------------------------------------
     def check_action(self, action: Any) -> np.ndarray:
-        """Validate an action batch (N, act_dim); NaN/inf or a wrong shape raise ValueError.
+        """Validate an action batch; returns an (N, act_dim) float array.
 
-        A float array of the right shape is returned as it is (no copy); :meth:`step` copies it.
+        The single env (N = 1) takes shape ``(act_dim,)``, the vector env ``(N, act_dim)``;
+        any other shape raises ValueError. Real numbers only: strings, bytes, None, mappings,
+        bools, complex and object arrays raise TypeError; NaN or inf, and Python integers too
+        large for a float, raise ValueError. Every message starts with "action". A float32 or
+        float64 array of the right shape is returned as it is (no copy; :meth:`step` copies
+        and the kernel clips it), other numeric dtypes are clipped to [-1, 1] and converted.
         """
-        if self.n == 1 and type(action) is np.ndarray and action.shape == (self.act_dim,):
-            # the single env's common case, without the general checks' overhead
-            vals = action.tolist()
-            if all(math.isfinite(v) for v in vals):
-                return action.reshape(1, self.act_dim)
-            raise ValueError(f"action must be finite, got {vals}")
-        # a float32 or float64 array is used as it is (step() clips it into its float64 buffer)
-        is_float = type(action) is np.ndarray and action.dtype.kind == "f"
-        a = action if is_float else np.asarray(action, dtype=np.float64)
-        expected = (self.n, self.act_dim)
+        single = self._single
+        expected = (self.act_dim,) if single else (self.n, self.act_dim)
+        if type(action) is np.ndarray and action.shape == expected and action.dtype.kind == "f":
+            # the common case: a float array of the right shape
+            if single:
+                vals = action.tolist()
+                if not all(math.isfinite(v) for v in vals):
+                    raise ValueError(f"action must be finite, got {vals}")
+            elif not np.isfinite(action).all():
+                bad = np.argwhere(~np.isfinite(action)).tolist()
+                raise ValueError(f"action must be finite, got non-finite values at {bad}")
+            a = action if action.dtype.itemsize in (4, 8) else _to_float(action)
+            return a.reshape(self.n, self.act_dim)
+        a = _as_action_array(action)
         if a.shape != expected:
-            if self.n == 1 and a.shape in ((self.act_dim,), ()) and a.size == self.act_dim:
-                a = a.reshape(expected)
-            else:
-                raise ValueError(f"action has shape {a.shape}, expected {expected[1:] if self.n == 1 else expected}")
-        # a NaN or inf anywhere makes the sum non-finite; only then (or on overflow) check each value
-        if not math.isfinite(float(a.sum())) and not np.all(np.isfinite(a)):
+            raise ValueError(f"action has shape {a.shape}, expected {expected}")
+        if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a.tolist()}")
-        return a
+        if a.dtype != np.float64 and a.dtype != np.float32:
+            a = _to_float(a)
+        return a.reshape(self.n, self.act_dim)
 
     def step(self, action: np.ndarray, active: np.ndarray | None = None) -> None:
         """Advance the ``active`` vehicles (default all); ``action`` from :meth:`check_action`.
