@@ -13,7 +13,9 @@ ratios measured in the same run):
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -29,6 +31,18 @@ import buv_gym  # noqa: F401  (registers BUVDepth-v0)
 from buv_gym import ENV_ID
 
 VECTOR_SIZES = (1, 64, 1024, 4096)
+TRAIN_MODULES = ("torch", "stable_baselines3", "yaml", "tqdm")
+_TRAIN_NOTE = 'the PPO figures need the train extra (pip install -e ".[train]")'
+
+
+def has_train_extra() -> bool:
+    """Whether the train extra's packages import (the PPO figures need them)."""
+    for name in TRAIN_MODULES:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            return False
+    return True
 
 
 def _median_rate(run: Callable[[], int], repeats: int) -> float:
@@ -157,8 +171,9 @@ def ppo_fps(kind: str, n_envs: int, timesteps: int) -> float:
     import tempfile
 
     from training import train as T
+    from training.config import resolve_config
 
-    cfg = T.resolve_config("ppo", 0, timesteps, None, {}, n_envs=n_envs, vec_env=kind, eval_freq=10**9,
+    cfg = resolve_config("ppo", 0, timesteps, None, {}, n_envs=n_envs, vec_env=kind, eval_freq=10**9,
                            checkpoint_freq=10**9)  # fmt: skip
     hp = dict(cfg.hyperparams)
     # keep a rollout a fixed size in frames so the kinds do the same learning work
@@ -304,12 +319,13 @@ def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
     res["peak_rss_mb_n4096"] = peak_rss_mb()
     res["first_use_s"] = first_use_seconds()
     ppo_steps = 20_000 if quick else 100_000
-    res["ppo_fps"] = {
-        "native x32": ppo_fps("native", 32, ppo_steps),
-        "DummyVecEnv x8": ppo_fps("dummy", 8, ppo_steps),
-        "SubprocVecEnv x8": ppo_fps("subproc", 8, ppo_steps),
-        "DummyVecEnv x32": ppo_fps("dummy", 32, ppo_steps),
-    }
+    if has_train_extra():
+        res["ppo_fps"] = {
+            "native x32": ppo_fps("native", 32, ppo_steps),
+            "DummyVecEnv x8": ppo_fps("dummy", 8, ppo_steps),
+            "SubprocVecEnv x8": ppo_fps("subproc", 8, ppo_steps),
+            "DummyVecEnv x32": ppo_fps("dummy", 32, ppo_steps),
+        }
     res["profile"] = step_profile(repeats, steps)
     res["vector_profile_n1024"] = vector_profile(1024, repeats, 50 if quick else 200)
     return res
@@ -330,7 +346,6 @@ def format_report(res: dict[str, Any]) -> str:
             f"| native vector env N={n}, env-steps/s | {v['BUVDepth-v0']:,.0f} | CartPole-v1 {v['CartPole-v1']:,.0f} | "
             f"{v['BUVDepth-v0'] / v['CartPole-v1']:.3f} |"
         )
-    p = res["ppo_fps"]
     lines += [
         f"| PID + SMC benchmark suite ({res['suite_seeds']} seeds), s | {res['suite_seconds']:.1f} | | |",
         f"| peak RSS, vector env N=4096 (warm numba cache), MiB | {res['peak_rss_mb_n4096']:.0f} | | |",
@@ -340,10 +355,18 @@ def format_report(res: dict[str, Any]) -> str:
         f"{res['first_use_s']['cached vector env']:.1f} | |",
         "| first use of the threaded vector env alone (N=512, empty cache), s | "
         f"{res['first_use_s']['cold vector env alone']:.1f} | | |",
-        f"| PPO training, frames/s | native x32: {p['native x32']:,.0f} | DummyVecEnv x8: {p['DummyVecEnv x8']:,.0f} | "
-        f"{p['native x32'] / p['DummyVecEnv x8']:.2f} |",
-        f"| PPO training, frames/s, other setups | SubprocVecEnv x8: {p['SubprocVecEnv x8']:,.0f} | "
-        f"DummyVecEnv x32: {p['DummyVecEnv x32']:,.0f} | |",
+    ]
+    p = res.get("ppo_fps")
+    if p:
+        lines += [
+            f"| PPO training, frames/s | native x32: {p['native x32']:,.0f} | "
+            f"DummyVecEnv x8: {p['DummyVecEnv x8']:,.0f} | {p['native x32'] / p['DummyVecEnv x8']:.2f} |",
+            f"| PPO training, frames/s, other setups | SubprocVecEnv x8: {p['SubprocVecEnv x8']:,.0f} | "
+            f"DummyVecEnv x32: {p['DummyVecEnv x32']:,.0f} | |",
+        ]
+    else:
+        lines.append(f"| PPO training, frames/s | not measured: {_TRAIN_NOTE} | | |")
+    lines += [
         "",
         "single-env step profile (median microseconds per step; each layer includes the ones below it)",
         "",
@@ -376,10 +399,11 @@ def vector_only(sizes: tuple[int, ...], repeats: int) -> str:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    from buv_gym.cli import check_out_file
+    from buv_gym.envs.task import check_memory
     from buv_gym.errors import UserError
 
-    if args.repeats < 1:
-        raise UserError(f"--repeats must be at least 1, got {args.repeats}")
+    json_path = check_out_file(args.json, "--json") if args.json else None
     if args.vector_only is not None:
         try:
             sizes = tuple(int(x) for x in args.vector_only.split(","))
@@ -387,24 +411,36 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             raise UserError(f"--vector-only takes sizes like 1024 or 64,1024, got {args.vector_only!r}") from None
         if not sizes or min(sizes) < 1:
             raise UserError(f"--vector-only sizes must be positive, got {args.vector_only!r}")
+        for n in sizes:
+            try:
+                check_memory(n)
+            except ValueError as exc:
+                raise UserError(f"--vector-only {n}: {exc}") from None
         print(vector_only(sizes, args.repeats))
         return 0
     res = run(quick=args.quick, repeats=args.repeats)
     print(format_report(res))
-    if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=2, default=str) + "\n")
+    if json_path is not None:
+        tmp = json_path.with_name(json_path.name + ".tmp")
+        tmp.write_text(json.dumps(res, indent=2, default=str) + "\n")
+        os.replace(tmp, json_path)
     return 0
 
 
-def register_cli(sub: Any) -> None:
-    p = sub.add_parser("bench", help="throughput: steps/s, vector env, suite time, memory, PPO fps")
-    p.add_argument("--quick", action="store_true", help="fewer steps (about a minute)")
-    p.add_argument("--repeats", type=int, default=5, help="repetitions per figure (median reported)")
-    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+def register_cli(sub: Any, help_text: str) -> None:
+    from buv_gym.cli import whole_number
+
+    p = sub.add_parser("bench", help=help_text, description=help_text + " " + _TRAIN_NOTE)
+    p.add_argument("--quick", action="store_true", help="fewer steps, about a minute (default: off)")
+    p.add_argument(
+        "--repeats", type=whole_number(1, 1000), default=5, help="repetitions per figure, the median is reported (default: 5)"
+    )
+    p.add_argument("--json", default=None, help="also write the figures to this JSON file (default: none)")
     p.add_argument(
         "--vector-only",
         default=None,
         metavar="N[,N...]",
-        help="only the native vector env against CartPole-v1's, at these sizes, in a process of its own",
+        help="only the native vector env against CartPole-v1's, at these sizes, in a process of its own "
+        "(default: off, the full bench)",
     )
     p.set_defaults(func=_cmd_bench)

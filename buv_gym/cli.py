@@ -1,45 +1,176 @@
-"""``buv-gym`` command line: reproduce the paper, benchmark, train.
+"""The buv-gym command line: reproduce the paper, benchmark controllers, train, measure throughput.
 
-A user mistake (bad argument, missing file) ends with a one-line error and exit
-status 2, never a traceback.
+A user mistake (a bad option, file or number) ends with one line on stderr naming the
+problem and exit status 2, never a traceback, and leaves no output folder behind. The
+``reproduce`` and ``bench`` commands run on the plain install; ``train`` and ``benchmark``
+need the ``train`` extra and say so when it is missing.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import importlib
+import os
+import shutil
 import sys
+import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from buv_gym.errors import UserError
 
+MAX_SEED = 2**32 - 1
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (argparse prints the whole usage first)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def whole_number(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: an integer in [lo, hi]; ``1e6`` and ``1_000_000`` are accepted."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            try:
+                f = float(text)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+            if not (f == f and abs(f) != float("inf") and f.is_integer()):
+                raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+            value = int(f)
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be a whole number in [{lo}, {hi}], got {text}")
+        return value
+
+    parse.__name__ = "whole number"
+    return parse
+
+
+def require_extra(command: str, extra: str, modules: Sequence[str]) -> None:
+    """UserError naming the extra to install if any of ``modules`` cannot be imported."""
+    missing = []
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            missing.append(name)
+    if missing:
+        raise UserError(
+            f"'buv-gym {command}' needs the {extra} extra ({', '.join(missing)} not installed): "
+            f'pip install -e ".[{extra}]" in the buv-gym folder, or pip install "buv-gym[{extra}]"'
+        )
+
+
+def check_out_dir(path: str | Path, option: str = "--out") -> Path:
+    """Refuse an output folder that is a file, lies below a file or cannot be written (nothing is made)."""
+    p = Path(path)
+    if str(path).strip() == "":
+        raise UserError(f"{option} must not be empty")
+    if p.exists() and not p.is_dir():
+        raise UserError(f"{option} {p} is a file, not a folder")
+    ancestor = p.absolute()
+    while not ancestor.exists():
+        if ancestor.parent == ancestor:
+            break
+        ancestor = ancestor.parent
+    if ancestor.exists() and not ancestor.is_dir():
+        raise UserError(f"{option} {p} cannot be made: {ancestor} is a file")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise UserError(f"{option} {p} cannot be written: no permission to write in {ancestor}")
+    return p
+
+
+def check_out_file(path: str | Path, option: str) -> Path:
+    """Refuse an output file that is a folder or whose folder does not exist or cannot be written."""
+    p = Path(path)
+    if p.is_dir():
+        raise UserError(f"{option} {p} is a folder, not a file")
+    parent = p.absolute().parent
+    if not parent.is_dir():
+        raise UserError(f"{option} {p} cannot be written: its folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UserError(f"{option} {p} cannot be written: no permission to write in {parent}")
+    return p
+
+
+@contextlib.contextmanager
+def output_dir(path: Path, option: str = "--out") -> Iterator[Path]:
+    """Create ``path`` (and missing parents) for a command's output; if the command fails, remove
+    what this made, so that a rejected or failed command leaves no empty or partial folder."""
+    check_out_dir(path, option)
+    top = None  # the outermost folder this call creates
+    p = path.absolute()
+    while not p.exists():
+        top = p
+        p = p.parent
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        if top is not None:
+            shutil.rmtree(top, ignore_errors=True)
+        raise UserError(f"{option} {path} cannot be written: {exc.strerror or exc}") from None
+    try:
+        yield path
+    except BaseException:
+        if top is not None:
+            shutil.rmtree(top, ignore_errors=True)
+        raise
+
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    out = check_out_dir(args.out)
     from buv_gym.reproduce import reproduce
 
     t0 = time.perf_counter()
-    _, checks, figures = reproduce(Path(args.out), seed=args.seed)
+    with output_dir(out):
+        _, checks, figures = reproduce(out, seed=args.seed)
     for c in checks:
         print(f"[{'ok' if c.passed else 'NO'}] {c.target}: {c.measured} ({c.rule})")
-    print(
-        f"wrote {len(figures)} figures, metrics.json and metrics.md to {args.out} in {time.perf_counter() - t0:.1f} s"
-    )
+    print(f"wrote {len(figures)} figures, metrics.json and metrics.md to {out} in {time.perf_counter() - t0:.1f} s")
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="buv-gym", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("reproduce", help="run the paper scenario for PID, SMC and SMC-notC; write figures and metrics")
+COMMANDS = (
+    ("reproduce", "Run the paper's scenario with PID, SMC and SMC without trim correction; write its figures."),
+    ("benchmark", "Score PID, SMC and trained models on the seeded scenario suite (needs the train extra)."),
+    ("train", "Train a stable-baselines3 depth controller, or resume a run (needs the train extra)."),
+    ("bench", "Measure throughput: env steps per second, memory, first use, PPO frames per second."),
+)
+
+
+def build_parser() -> Parser:
+    parser = Parser(
+        prog="buv-gym",
+        description="Depth control of the ABPP2 biomimetic underwater vehicle: reproduce the paper, "
+        "benchmark controllers, train learned ones, measure throughput.",
+        epilog="Run 'buv-gym COMMAND --help' for the options of a command. reproduce and bench work on the "
+        "plain install; train and benchmark need the train extra (pip install -e \".[train]\").",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    helps = dict(COMMANDS)
+    p = sub.add_parser("reproduce", help=helps["reproduce"], description=helps["reproduce"])
     p.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
-    p.add_argument("--seed", type=int, default=0, help="env seed (the scenario has no randomness by default)")
+    p.add_argument(
+        "--seed",
+        type=whole_number(0, MAX_SEED),
+        default=0,
+        help="env seed, 0..2^32-1 (default: 0; the paper scenario has no randomness)",
+    )
     p.set_defaults(func=_cmd_reproduce)
     from buv_gym.bench import register_cli as register_bench
     from training.cli import register_cli as register_training
 
-    register_training(sub)
-    register_bench(sub)
+    register_training(sub, helps)
+    register_bench(sub, helps["bench"])
     return parser
 
 
@@ -51,7 +182,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except UserError as exc:
-        print(f"buv-gym {args.command}: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever the message holds
+        print(f"buv-gym {args.command}: error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"buv-gym {args.command}: interrupted", file=sys.stderr)

@@ -74,11 +74,11 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
     ("args", "message"),
     [
         (["benchmark", "--model", "x=/nonexistent/model.zip"], "model file not found: /nonexistent/model.zip"),
-        (["train", "--algo", "dqn", "--timesteps", "10"], "unknown algorithm 'dqn'"),
+        (["train", "--algo", "dqn", "--timesteps", "10"], "argument --algo: invalid choice: 'dqn'"),
         (["train", "--timesteps", "10", "--env-kwargs", "warp=1"], "unknown argument(s) 'warp'"),
         (["train", "--timesteps", "10", "--env-kwargs", "current_speed=0.9"], "current_speed must be in"),
         (["train", "--resume", "/nonexistent/run"], "is not a run directory"),
-        (["bench", "--repeats", "0"], "--repeats must be at least 1, got 0"),
+        (["bench", "--repeats", "0"], "argument --repeats: must be a whole number in [1, 1000], got 0"),
         (["bench", "--vector-only", "10x"], "--vector-only takes sizes like 1024"),
         (["bench", "--vector-only", "0,64"], "--vector-only sizes must be positive"),
     ],
@@ -100,7 +100,8 @@ def test_malformed_yaml_gives_one_line_error(tmp_path):
     wrong = tmp_path / "wrong.yml"
     wrong.write_text("BUVDepth-v0:\n  n_envs: 2\n  learning_rate: fast\n")
     out = _cli("train", "--hyperparams", str(wrong), "--timesteps", "10", "--out", str(tmp_path / "run"))
-    assert out.returncode == 2 and "Traceback" not in out.stderr and "bad hyperparameter for ppo" in out.stderr
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert "learning_rate must be a number > 0 or lin_<number > 0>, got 'fast'" in out.stderr
     assert not (tmp_path / "run" / "config.yaml").exists()  # nothing half-made
     other = tmp_path / "other.yml"
     other.write_text("CartPole-v1: {}\n")

@@ -12,9 +12,9 @@ randomisation, 5 seeds each: 270 episodes of 60 s per controller.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
-import zipfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -90,46 +90,24 @@ def scenario_suite(n_seeds: int = N_SEEDS, schedules: Iterable[str] | None = Non
     return out
 
 
-def _algo_of(path: Path) -> str:
-    """Which SB3 algorithm saved ``path``: from the run's config.yaml, else from the saved fields."""
-    import json
-
-    import yaml
-
-    for cfg in (path.parent / "config.yaml", path.parent.parent / "config.yaml", path.with_suffix(".yaml")):
-        if cfg.is_file():
-            algo = (yaml.safe_load(cfg.read_text()) or {}).get("algo")
-            if isinstance(algo, str):
-                return algo
-    try:
-        with zipfile.ZipFile(path) as z:
-            data = json.loads(z.read("data").decode())
-    except (zipfile.BadZipFile, KeyError, ValueError):
-        raise ValueError(f"{path} is not a stable-baselines3 model file") from None
-    if "n_epochs" in data:
-        return "ppo"
-    if "target_entropy" in data:
-        return "sac"
-    if "policy_delay" in data:
-        return "td3"
-    if "normalize_advantage" in data:
-        return "a2c"
-    raise ValueError(f"{path}: cannot tell which stable-baselines3 algorithm saved it")
-
-
 class SB3Policy:
-    """A saved SB3 model (and its VecNormalize statistics, if any) behind ``predict``."""
+    """A saved SB3 model (and its VecNormalize statistics, if any) behind ``predict``.
 
-    def __init__(self, path: str | Path) -> None:
-        import pickle
+    Raises :class:`training.models.ModelFileError` (a ValueError) naming the file for a
+    missing, corrupt or foreign model or statistics file, and for a model with two fin
+    actions (``independent_fins``), which the suite's env does not take.
+    """
 
-        import stable_baselines3 as sb3
+    def __init__(self, path: str | Path, act_dim: int = 1) -> None:
+        from training.models import ModelFileError, load_model, read_vecnormalize
 
         path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"model file not found: {path}")
-        algo = getattr(sb3, _algo_of(path).upper())
-        self.model = algo.load(path, device="cpu")
+        self.model = load_model(path)
+        if self.model.action_space.shape != (act_dim,):
+            raise ModelFileError(
+                f"{path}: the model takes {self.model.action_space.shape[0]} fin actions, this env {act_dim} "
+                "(trained with independent_fins?)"
+            )
         self.obs_rms = None
         self.clip_obs = 10.0
         self.epsilon = 1e-8
@@ -137,8 +115,7 @@ class SB3Policy:
         if not norm.is_file():
             norm = path.parent / "vecnormalize.pkl"
         if norm.is_file():
-            with open(norm, "rb") as fh:
-                vn = pickle.load(fh)
+            vn = read_vecnormalize(norm)
             if getattr(vn, "norm_obs", False):
                 self.obs_rms = vn.obs_rms
                 self.clip_obs = vn.clip_obs
@@ -186,12 +163,10 @@ def evaluate(
     keep_traces: Callable[[Scenario], bool] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str], list[dict[str, np.ndarray]]]]:
     """Run every policy on every scenario group; returns rows and the traces kept."""
-    from tqdm.auto import tqdm
-
     rows: list[dict[str, Any]] = []
     traces: dict[tuple[str, str], list[dict[str, np.ndarray]]] = {}
     total = len(policies) * len(suite)
-    with tqdm(total=total, desc="benchmark", unit="group", disable=not progress) as bar:
+    with _progress_bar(total, progress) as bar:
         for pname, factory in policies.items():
             policy = factory()
             for sc in suite:
@@ -207,6 +182,20 @@ def evaluate(
                     traces[(pname, sc.key)] = trajs
                 bar.update(1)
     return rows, traces
+
+
+class _NoBar:
+    def update(self, n: int = 1) -> None:
+        pass
+
+
+def _progress_bar(total: int, show: bool) -> Any:
+    """A tqdm bar, or (``show=False``: PID/SMC on the plain install, without tqdm) one that shows nothing."""
+    if not show:
+        return contextlib.nullcontext(_NoBar())
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc="benchmark", unit="group")
 
 
 def mean_ci(values: Sequence[float]) -> tuple[float, float, int]:
@@ -361,22 +350,23 @@ def _constant(policy: Any) -> Callable[[], Any]:
 
 def run_benchmark(
     out: Path,
-    models: Mapping[str, str | Path] | None = None,
+    models: Mapping[str, str | Path | Any] | None = None,
     include_baselines: bool = True,
     n_seeds: int = N_SEEDS,
     schedules: Iterable[str] | None = None,
     progress: bool = True,
     header: str = "",
 ) -> tuple[list[dict[str, Any]], str]:
-    """Evaluate PID, SMC and ``models`` (name -> SB3 model path); write results into ``out``."""
+    """Evaluate PID, SMC and ``models`` (name -> SB3 model path or loaded policy); write results into ``out``."""
     from baselines import PID, SMC
 
     policies: dict[str, Callable[[], Any]] = {}
     if include_baselines:
         policies["PID"] = PID
         policies["SMC"] = SMC
-    for name, path in (models or {}).items():
-        policies[name] = _constant(SB3Policy(path))  # loaded now: a bad path fails before any work
+    for name, model in (models or {}).items():
+        # loaded now: a bad file fails before any work
+        policies[name] = _constant(model if hasattr(model, "predict") else SB3Policy(model))
     if not policies:
         raise ValueError("nothing to evaluate: no baselines and no models")
     suite = scenario_suite(n_seeds, schedules)

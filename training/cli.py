@@ -1,4 +1,8 @@
-"""``buv-gym train`` and ``buv-gym benchmark`` sub-commands."""
+"""The ``buv-gym train`` and ``buv-gym benchmark`` commands.
+
+Registering them imports nothing of the train extra (so ``buv-gym --help`` works on the
+plain install); running them checks the extra first and names it if it is missing.
+"""
 
 from __future__ import annotations
 
@@ -6,66 +10,154 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from training.config import (
+    ALGOS,
+    MAX_N_ENVS,
+    MAX_SEED,
+    MAX_TIMESTEPS,
+    VEC_KINDS,
+)
+
+TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich")
+PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "ppo_buvdepth.zip"
+# what a resumed run keeps from its config.yaml (the option, its value in args)
+FIXED_BY_RUN = (
+    ("--algo", "algo"),
+    ("--seed", "seed"),
+    ("--env-kwargs", "env_kwargs"),
+    ("--hyperparams", "hyperparams"),
+    ("--n-envs", "n_envs"),
+    ("--vec-env", "vec_env"),
+    ("--eval-freq", "eval_freq"),
+    ("--eval-episodes", "eval_episodes"),
+    ("--checkpoint-freq", "checkpoint_freq"),
+    ("--out", "out"),
+)
+DEFAULT_EVAL_FREQ = 20_000
+DEFAULT_EVAL_EPISODES = 8
+DEFAULT_CHECKPOINT_FREQ = 50_000
+
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    from buv_gym.cli import check_out_dir, require_extra
     from buv_gym.errors import UserError
-    from training import train as T
 
+    require_extra("train", "train", TRAIN_MODULES)
+    from training import train as T
+    from training.config import ConfigError, load_run_config, parse_env_kwargs, resolve_config
+
+    run_dir: Path | None = None
     try:
         if args.resume:
+            fixed = [opt for opt, attr in FIXED_BY_RUN if getattr(args, attr) is not None]
+            if fixed:
+                raise UserError(
+                    f"--resume continues a run with the configuration it recorded: {', '.join(fixed)} cannot be "
+                    "given with it (start a new run to change them)"
+                )
             run_dir = Path(args.resume)
-            cfg = T.load_run_config(run_dir)
-            if args.timesteps is not None:  # continue up to a new total
+            if run_dir.exists() and not run_dir.is_dir():
+                raise UserError(f"--resume {run_dir} is a file, not a run directory")
+            cfg = load_run_config(run_dir)
+            done = T.checkpoint_steps(run_dir)
+            if args.timesteps is not None:
+                if done is not None and done >= 0 and args.timesteps <= done:
+                    raise UserError(
+                        f"--timesteps {args.timesteps} is not above the {done} steps the run has done; "
+                        f"give a larger total to train further"
+                    )
                 cfg.total_timesteps = args.timesteps
+            elif done is not None and done >= cfg.total_timesteps:
+                raise UserError(
+                    f"the run in {run_dir} is complete ({done} of {cfg.total_timesteps} steps); "
+                    f"give --timesteps above {done} to train further"
+                )
             resume = True
         else:
-            cfg = T.resolve_config(
-                args.algo, args.seed, args.timesteps, args.hyperparams, T.parse_env_kwargs(args.env_kwargs),
-                n_envs=args.n_envs, vec_env=args.vec_env, eval_freq=args.eval_freq,
-                eval_episodes=args.eval_episodes, checkpoint_freq=args.checkpoint_freq,
+            cfg = resolve_config(
+                args.algo or "ppo", args.seed if args.seed is not None else 0, args.timesteps, args.hyperparams,
+                parse_env_kwargs(args.env_kwargs), n_envs=args.n_envs, vec_env=args.vec_env,
+                eval_freq=args.eval_freq or DEFAULT_EVAL_FREQ,
+                eval_episodes=args.eval_episodes or DEFAULT_EVAL_EPISODES,
+                checkpoint_freq=args.checkpoint_freq or DEFAULT_CHECKPOINT_FREQ,
             )  # fmt: skip
-            run_dir = Path(args.out) if args.out else T.default_run_dir(args.algo, args.seed)
-            if (run_dir / "config.yaml").exists():
-                raise UserError(f"{run_dir} already holds a run; use --resume {run_dir} or another --out")
-            resume = False
-        summary = T.train(cfg, run_dir, argv=args.argv, progress_bar=not args.no_progress, resume=resume)
-    except T.TrainingError as exc:
+            run_dir = check_out_dir(Path(args.out) if args.out else T.default_run_dir(cfg.algo, cfg.seed))
+            resume = _restartable(run_dir, cfg)
+        summary = T.train(cfg, run_dir, argv=args.argv, progress_bar=not args.no_progress, resume=resume, log=print)
+    except ConfigError as exc:
         raise UserError(str(exc)) from None
     except KeyboardInterrupt:
-        print(f"interrupted: last checkpoint saved in {run_dir / 'checkpoints'}; continue with --resume {run_dir}")
+        where = f" in {run_dir / 'checkpoints'}; continue with: buv-gym train --resume {run_dir}" if run_dir else ""
+        print(f"interrupted: last checkpoint saved{where}")
         return 130
     print(
-        f"trained {summary['num_timesteps']} steps in {summary['wall_time_s']} s ({summary['fps']} steps/s): {run_dir}"
+        f"trained {summary['num_timesteps']} steps ({summary['requested_timesteps']} asked, whole rollouts of "
+        f"{summary['rollout_steps']}) in {summary['wall_time_s']} s ({summary['fps']} steps/s): {run_dir}"
     )
     return 0
 
 
-PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "ppo_buvdepth.zip"
+def _restartable(run_dir: Path, cfg: Any) -> bool:
+    """Whether a new run may go into ``run_dir``: True to restart a run there that stopped before its
+    first checkpoint with this same configuration, False for a new or empty folder; else UserError."""
+    from buv_gym.errors import UserError
+    from training import train as T
+    from training.config import ConfigError, load_run_config
+
+    if not run_dir.exists():
+        return False
+    if (run_dir / "config.yaml").exists():
+        if T.checkpoint_steps(run_dir) is not None:
+            raise UserError(f"{run_dir} already holds a run; continue it with --resume {run_dir}, or choose another --out")
+        try:
+            same = load_run_config(run_dir).to_dict() == cfg.to_dict()
+        except ConfigError:
+            same = False
+        if not same:
+            raise UserError(
+                f"{run_dir} holds a run that stopped before its first checkpoint, with another configuration: "
+                f"--resume {run_dir} restarts it as recorded; or choose another --out"
+            )
+        return True  # the same command again: start it over
+    if any(run_dir.iterdir()):
+        raise UserError(f"{run_dir} exists and is not a run directory; choose another --out")
+    return False
 
 
 def _cmd_benchmark(args: argparse.Namespace) -> int:
     import time
 
+    from buv_gym.cli import check_out_dir, output_dir, require_extra
     from buv_gym.errors import UserError
-    from training.benchmark import SCHEDULES, run_benchmark
 
-    models: dict[str, str] = {}
+    require_extra("benchmark", "train", TRAIN_MODULES)
+    from training.benchmark import SCHEDULES, SB3Policy, run_benchmark
+    from training.models import ModelFileError
+
+    out = check_out_dir(args.out)
+    paths: dict[str, str] = {}
     for item in args.model or []:
         name, sep, path = item.partition("=")
         if not sep:
             name, path = Path(item).stem, item
-        if not Path(path).is_file():
-            raise UserError(f"model file not found: {path}")
-        models[name] = path
+        if not name.strip() or not path.strip():
+            raise UserError(f"--model takes NAME=PATH or PATH, got {item!r}")
+        if name in paths:
+            raise UserError(f"--model names {name!r} twice; give each model its own NAME=")
+        paths[name] = path
     if not args.model and not args.no_pretrained:
         if not PRETRAINED.is_file():
             raise UserError(f"the shipped pretrained policy is missing: {PRETRAINED}")
-        models["PPO (pretrained)"] = str(PRETRAINED)
+        paths["PPO (pretrained)"] = str(PRETRAINED)
+    if args.no_baselines and not paths:
+        raise UserError("nothing to evaluate: --no-baselines without any --model (and no pretrained policy)")
     unknown = [s for s in (args.schedules or []) if s not in SCHEDULES]
     if unknown:
         raise UserError(f"unknown schedule(s) {', '.join(unknown)}; choose from {', '.join(SCHEDULES)}")
-    if args.seeds < 1:
-        raise UserError(f"--seeds must be >= 1, got {args.seeds}")
+    try:
+        models = {name: SB3Policy(path) for name, path in paths.items()}  # every file checked before any work
+    except ModelFileError as exc:
+        raise UserError(str(exc)) from None
     t0 = time.perf_counter()
     root = PRETRAINED.parent.parent.parent
 
@@ -74,53 +166,101 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         return str(p.relative_to(root)) if p.is_relative_to(root) else str(path)
 
     names = (["PID (paper gains)", "SMC (paper gains)"] if not args.no_baselines else []) + [
-        f"{name} ({shown(path)})" for name, path in models.items()
+        f"{name} ({shown(path)})" for name, path in paths.items()
     ]
     header = "Command: `buv-gym " + " ".join(args.argv) + "`. Controllers: " + ", ".join(names) + "."
-    try:
+    with output_dir(out):
         rows, md = run_benchmark(
-            Path(args.out), models, include_baselines=not args.no_baselines, n_seeds=args.seeds,
+            out, models, include_baselines=not args.no_baselines, n_seeds=args.seeds,
             schedules=args.schedules, progress=not args.no_progress, header=header,
         )  # fmt: skip
-    except (ValueError, FileNotFoundError) as exc:
-        raise UserError(str(exc)) from None
     print(md)
-    print(f"{len(rows)} episodes in {time.perf_counter() - t0:.1f} s; results.csv, report.md and plots in {args.out}")
+    print(f"{len(rows)} episodes in {time.perf_counter() - t0:.1f} s; results.csv, report.md and plots in {out}")
     return 0
 
 
-def register_cli(sub: Any) -> None:
-    from training.train import ALGOS, VEC_KINDS
+def register_cli(sub: Any, helps: dict[str, str]) -> None:
+    from buv_gym.cli import whole_number
 
-    p = sub.add_parser("train", help="train a stable-baselines3 depth controller")
-    p.add_argument("--algo", default="ppo", help=f"one of {', '.join(ALGOS)} (default ppo)")
-    p.add_argument("--timesteps", type=int, default=None, help="total env steps (default: from the YAML file)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--env-kwargs", nargs="*", default=None, metavar="K=V", help="BUVDepth-v0 kwargs, override the YAML")
+    p = sub.add_parser("train", help=helps["train"], description=helps["train"])
+    p.add_argument("--algo", choices=ALGOS, default=None, help=f"algorithm: {', '.join(ALGOS)} (default: ppo)")
     p.add_argument(
-        "--hyperparams", default=None, help="YAML file keyed by env id (default training/hyperparams/ALGO.yml)"
+        "--timesteps",
+        type=whole_number(1, MAX_TIMESTEPS),
+        default=None,
+        help="total env steps; with --resume the new total, above the steps done (default: n_timesteps of the YAML file)",
     )
-    p.add_argument("--n-envs", type=int, default=None)
-    p.add_argument("--vec-env", choices=VEC_KINDS, default=None)
-    p.add_argument("--eval-freq", type=int, default=20_000, help="env steps between evaluations on held-out seeds")
-    p.add_argument("--eval-episodes", type=int, default=8)
-    p.add_argument("--checkpoint-freq", type=int, default=50_000, help="env steps between checkpoints")
-    p.add_argument("--out", default=None, help="run directory (default runs/ALGO_seedS_TIME)")
+    p.add_argument(
+        "--seed", type=whole_number(0, MAX_SEED), default=None, help=f"training seed, 0..{MAX_SEED} (default: 0)"
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=None,
+        metavar="K=V",
+        help="BUVDepth-v0 arguments on top of the YAML file's env_kwargs, values in YAML (default: none)",
+    )
+    p.add_argument(
+        "--hyperparams",
+        default=None,
+        metavar="FILE",
+        help="YAML file keyed by env id (default: training/hyperparams/ALGO.yml)",
+    )
+    p.add_argument(
+        "--n-envs", type=whole_number(1, MAX_N_ENVS), default=None, help="parallel envs (default: n_envs of the YAML file)"
+    )
+    p.add_argument("--vec-env", choices=VEC_KINDS, default=None, help="vec-env kind (default: vec_env of the YAML file)")
+    p.add_argument(
+        "--eval-freq",
+        type=whole_number(1, MAX_TIMESTEPS),
+        default=None,
+        help=f"env steps between evaluations on held-out seeds (default: {DEFAULT_EVAL_FREQ})",
+    )
+    p.add_argument(
+        "--eval-episodes",
+        type=whole_number(1, 100_000),
+        default=None,
+        help=f"episodes per evaluation (default: {DEFAULT_EVAL_EPISODES})",
+    )
+    p.add_argument(
+        "--checkpoint-freq",
+        type=whole_number(1, MAX_TIMESTEPS),
+        default=None,
+        help=f"env steps between checkpoints (default: {DEFAULT_CHECKPOINT_FREQ})",
+    )
+    p.add_argument("--out", default=None, help="run directory (default: runs/ALGO_seedS_DATE-TIME)")
     p.add_argument(
         "--resume",
         default=None,
         metavar="RUN_DIR",
-        help="continue an interrupted run from its last checkpoint (with --timesteps: up to that total)",
+        help="continue a run from its last checkpoint with its recorded configuration; only --timesteps "
+        "(a new total) and --no-progress may be given with it (default: a new run)",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
     p.set_defaults(func=_cmd_train)
 
-    b = sub.add_parser("benchmark", help="score PID, SMC and trained models on the seeded scenario suite")
-    b.add_argument("--out", default="results/benchmark", help="output folder (default results/benchmark)")
-    b.add_argument("--model", nargs="*", default=None, metavar="NAME=PATH", help="SB3 model files to evaluate")
-    b.add_argument("--no-pretrained", action="store_true", help="leave out the shipped pretrained policy")
-    b.add_argument("--no-baselines", action="store_true", help="leave out PID and SMC")
-    b.add_argument("--seeds", type=int, default=5, help="seeds per scenario group (default 5)")
-    b.add_argument("--schedules", nargs="*", default=None, help="a subset of the setpoint schedules")
-    b.add_argument("--no-progress", action="store_true")
+    from training.benchmark import SCHEDULES
+
+    b = sub.add_parser("benchmark", help=helps["benchmark"], description=helps["benchmark"])
+    b.add_argument("--out", default="results/benchmark", help="output folder (default: results/benchmark)")
+    b.add_argument(
+        "--model",
+        nargs="*",
+        default=None,
+        metavar="NAME=PATH",
+        help="SB3 model files to evaluate, NAME=PATH or PATH (default: the shipped pretrained PPO policy)",
+    )
+    b.add_argument(
+        "--no-pretrained", action="store_true", help="leave out the shipped pretrained policy (default: included)"
+    )
+    b.add_argument("--no-baselines", action="store_true", help="leave out PID and SMC (default: included)")
+    b.add_argument("--seeds", type=whole_number(1, 1000), default=5, help="seeds per scenario group (default: 5)")
+    b.add_argument(
+        "--schedules",
+        nargs="*",
+        default=None,
+        metavar="NAME",
+        help=f"a subset of the setpoint schedules: {', '.join(SCHEDULES)} (default: all)",
+    )
+    b.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
     b.set_defaults(func=_cmd_benchmark)

@@ -1,104 +1,60 @@
-"""Train stable-baselines3 depth controllers on BUVDepth-v0, reproducibly.
+"""Train stable-baselines3 depth controllers on BUVDepth-v0, reproducibly and without losing work.
 
-Every run directory holds what is needed to rerun it: ``config.yaml`` (the resolved
-hyperparameters, env kwargs, seed, vec-env kind), ``args.json``, ``command.txt`` and
-``git_rev.txt``; checkpoints are written atomically (a temporary file renamed over
-the old one), so an interrupted run never leaves a half-written model.
+A run directory holds what is needed to rerun it: ``config.yaml`` (the resolved and checked
+configuration: hyperparameters, env kwargs, seed, vec-env kind, the total step count),
+``args.json`` and ``command.txt`` (the command, and each resume's), ``git_rev.txt``;
+``checkpoints/latest.zip`` (every ``checkpoint_freq`` steps, on a multiple of it, and on
+Ctrl-C), the best model on held-out seeds ``best/best_model.zip`` with ``best/best.json``,
+the evaluation history ``eval/evaluations.npz``, TensorBoard logs in ``tb/`` and
+``summary.json``. Every model, VecNormalize, JSON and ``.npz`` file is written to a
+temporary name and renamed over the old one, so a killed run never leaves a half-written
+file: readers see the old file or the new one.
+
+Resuming (``--resume``) continues from ``checkpoints/latest.zip``: the evaluation history
+keeps its rows up to the checkpoint's step, the best model is kept unless a better one is
+found, TensorBoard continues its one run, checkpoints and evaluations stay on the same
+multiples of their frequencies. A run killed before its first checkpoint restarts from step 0
+with its recorded configuration.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
 import shlex
+import shutil
 import subprocess
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from buv_gym import ENV_ID
-from buv_gym.envs.config import TaskConfig
+from training.config import (
+    ConfigError,
+    RunConfig,
+    rollout_size,
+    steps_to_train,
+)
+from training.models import ModelFileError, load_model, load_vecnormalize
 
-HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
-ALGOS = ("ppo", "sac", "td3", "a2c", "ddpg")
-VEC_KINDS = ("native", "dummy", "subproc")
-ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
-EVAL_SEED = 1_000_000  # held-out seeds for the EvalCallback, disjoint from training seeds
+EVAL_SEED = 1_000_000  # held-out seeds for evaluation, disjoint from training seeds
+# files and folders a run writes; a restart from step 0 clears them (config.yaml is rewritten)
+GENERATED = ("tb", "eval", "best", "checkpoints", "final_model.zip", "final_model_vecnormalize.pkl", "summary.json")
 
 
-class TrainingError(Exception):
-    """A user mistake in the training request (bad algorithm, file, kwarg...)."""
-
-
-@dataclass
-class RunConfig:
-    algo: str
-    seed: int
-    total_timesteps: int
-    hyperparams: dict[str, Any]
-    env_kwargs: dict[str, Any]
-    n_envs: int
-    vec_env: str
-    normalize: dict[str, Any] | None
-    eval_freq: int
-    eval_episodes: int
-    checkpoint_freq: int
-    torch_threads: int
-
-    def to_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
+class TrainingError(ConfigError):
+    """A training request that cannot be carried out as asked (the message says why)."""
 
 
 def algo_class(name: str) -> Any:
     import stable_baselines3 as sb3
 
-    if name not in ALGOS:
-        raise TrainingError(f"unknown algorithm {name!r}; choose one of {', '.join(ALGOS)}")
     return getattr(sb3, name.upper())
-
-
-def load_hyperparams(algo: str, path: str | Path | None = None, env_id: str = ENV_ID) -> dict[str, Any]:
-    """Hyperparameters for ``env_id`` from a YAML file (default ``hyperparams/<algo>.yml``)."""
-    p = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
-    if not p.is_file():
-        raise TrainingError(f"hyperparameter file not found: {p}")
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise TrainingError(f"malformed YAML in {p}{where}: {getattr(exc, 'problem', exc)}") from None
-    if not isinstance(data, dict) or env_id not in data or not isinstance(data[env_id], dict):
-        raise TrainingError(f"{p} has no mapping for {env_id!r} (top-level keys are env ids)")
-    return dict(data[env_id])
-
-
-def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
-    """``k=v`` pairs; values are parsed as YAML scalars/lists (numbers, true/false, null, [a, b])."""
-    out: dict[str, Any] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise TrainingError(f"--env-kwargs takes key=value, got {item!r}")
-        k, v = item.split("=", 1)
-        try:
-            out[k.strip()] = yaml.safe_load(v)
-        except yaml.YAMLError:
-            raise TrainingError(f"cannot parse the value of --env-kwargs {item!r}") from None
-    return out
-
-
-def check_env_kwargs(env_kwargs: Mapping[str, Any]) -> None:
-    """Fail early, in one line, on an unknown or invalid env kwarg."""
-    try:
-        TaskConfig.from_kwargs(**dict(env_kwargs))
-    except (TypeError, ValueError) as exc:
-        raise TrainingError(str(exc)) from None
 
 
 def _policy_kwargs(raw: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -107,8 +63,6 @@ def _policy_kwargs(raw: Mapping[str, Any] | None) -> dict[str, Any]:
     kw = dict(raw or {})
     act = kw.get("activation_fn")
     if act is not None:
-        if act not in ACTIVATIONS:
-            raise TrainingError(f"activation_fn must be one of {', '.join(ACTIVATIONS)}, got {act!r}")
         kw["activation_fn"] = {
             "tanh": torch.nn.Tanh,
             "relu": torch.nn.ReLU,
@@ -135,8 +89,6 @@ def make_vec_env(kind: str, n_envs: int, seed: int, env_kwargs: Mapping[str, Any
 
     if kind == "native":
         return VecMonitor(NativeVecEnv(n_envs, seed=seed, **dict(env_kwargs)))
-    if kind not in VEC_KINDS:
-        raise TrainingError(f"unknown vec_env {kind!r}; choose one of {', '.join(VEC_KINDS)}")
     cls = DummyVecEnv if kind == "dummy" else SubprocVecEnv
     return sb3_make(ENV_ID, n_envs=n_envs, seed=seed, vec_env_cls=cls, env_kwargs=dict(env_kwargs))
 
@@ -153,14 +105,24 @@ def git_revision() -> str:
         return "unknown (git not available)"
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
+# -- atomic files -------------------------------------------------------------------------
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``path`` so that readers see the old content or the new, never a part."""
+    tmp = path.with_name(f".{path.name}.partial")
+    tmp.write_bytes(data)
     os.replace(tmp, path)
 
 
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode())
+
+
 def save_atomic(model: Any, vecnorm: Any, directory: Path, stem: str) -> Path:
-    """Save ``stem.zip`` (and ``stem_vecnormalize.pkl``) so that readers see old or new, never half."""
+    """Save ``stem.zip`` (and ``stem_vecnormalize.pkl``) so that readers see old or new, never half.
+
+    Both go to temporary names first; the statistics are renamed into place just before the
+    model, so the two are out of step at most for the instant between two renames.
+    """
     directory.mkdir(parents=True, exist_ok=True)
     final = directory / f"{stem}.zip"
     tmp = directory / f".{stem}.partial.zip"
@@ -173,105 +135,157 @@ def save_atomic(model: Any, vecnorm: Any, directory: Path, stem: str) -> Path:
     return final
 
 
-def resolve_config(
-    algo: str,
-    seed: int,
-    timesteps: int | None,
-    hyperparams_file: str | None,
-    env_kwargs_cli: Mapping[str, Any],
-    n_envs: int | None = None,
-    vec_env: str | None = None,
-    eval_freq: int = 20_000,
-    eval_episodes: int = 8,
-    checkpoint_freq: int = 50_000,
-) -> RunConfig:
-    algo_class(algo)
-    hp = load_hyperparams(algo, hyperparams_file)
-    unknown_top = [k for k in hp if not isinstance(k, str)]
-    if unknown_top:
-        raise TrainingError(f"hyperparameter keys must be names, got {unknown_top}")
-    env_kwargs = dict(hp.pop("env_kwargs", None) or {})
-    env_kwargs.update(env_kwargs_cli)
-    check_env_kwargs(env_kwargs)
-    total = _as_int("n_timesteps", timesteps if timesteps is not None else hp.pop("n_timesteps", 1_000_000))
-    hp.pop("n_timesteps", None)
-    if total < 1:
-        raise TrainingError(f"--timesteps must be >= 1, got {total}")
-    kind = vec_env or hp.pop("vec_env", "native")
-    hp.pop("vec_env", None)
-    if kind not in VEC_KINDS:
-        raise TrainingError(f"unknown vec_env {kind!r}; choose one of {', '.join(VEC_KINDS)}")
-    n = _as_int("n_envs", n_envs or hp.pop("n_envs", 1))
-    if n < 1:
-        raise TrainingError(f"n_envs must be >= 1, got {n}")
-    hp.pop("n_envs", None)
-    normalize = hp.pop("normalize", None)
-    if normalize is True:
-        normalize = {}
-    elif normalize is False:
-        normalize = None
-    elif normalize is not None and not isinstance(normalize, dict):
-        raise TrainingError(f"normalize must be true, false or a mapping of VecNormalize arguments, got {normalize!r}")
-    threads = _as_int("torch_threads", hp.pop("torch_threads", 1))
-    return RunConfig(
-        algo=algo,
-        seed=seed,
-        total_timesteps=total,
-        hyperparams=hp,
-        env_kwargs=env_kwargs,
-        n_envs=n,
-        vec_env=kind,
-        normalize=normalize,
-        eval_freq=eval_freq,
-        eval_episodes=eval_episodes,
-        checkpoint_freq=checkpoint_freq,
-        torch_threads=threads,
-    )
+def save_checkpoint(model: Any, vecnorm: Any, run_dir: Path) -> None:
+    save_atomic(model, vecnorm, run_dir / "checkpoints", "latest")
+    atomic_write_text(run_dir / "checkpoints" / "latest.json", json.dumps({"num_timesteps": int(model.num_timesteps)}))
 
 
-def _as_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        raise TrainingError(f"{name} must be an integer, got {value!r}")
+# -- evaluation history -------------------------------------------------------------------
+class EvalHistory:
+    """``eval/evaluations.npz`` (SB3's EvalCallback layout: timesteps, results, ep_lengths)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.timesteps: list[int] = []
+        self.results: list[list[float]] = []
+        self.ep_lengths: list[list[int]] = []
+
+    @classmethod
+    def load(cls, path: Path, up_to: int) -> EvalHistory:
+        """The rows up to step ``up_to`` (later rows came from training the checkpoint does not hold)."""
+        h = cls(path)
+        if not path.is_file():
+            return h
+        try:
+            with np.load(path) as data:
+                ts, res, lens = data["timesteps"], data["results"], data["ep_lengths"]
+        except Exception as exc:  # a file-format boundary
+            raise ModelFileError(f"{path} is not an evaluation history ({type(exc).__name__}: {exc})") from None
+        if ts.ndim != 1 or res.shape[:1] != ts.shape or lens.shape[:1] != ts.shape:
+            raise ModelFileError(f"{path} is not an evaluation history (mismatched arrays)")
+        keep = ts <= up_to
+        h.timesteps = [int(t) for t in ts[keep]]
+        h.results = [list(map(float, r)) for r in res[keep]]
+        h.ep_lengths = [list(map(int, r)) for r in lens[keep]]
+        return h
+
+    def append(self, step: int, rewards: list[float], lengths: list[int]) -> None:
+        self.timesteps.append(step)
+        self.results.append(rewards)
+        self.ep_lengths.append(lengths)
+        self.save()
+
+    def save(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        buf = io.BytesIO()
+        np.savez(buf, timesteps=np.array(self.timesteps, dtype=np.int64), results=np.array(self.results),
+                 ep_lengths=np.array(self.ep_lengths, dtype=np.int64))  # fmt: skip
+        atomic_write_bytes(self.path, buf.getvalue())
+
+    def best_mean(self) -> float:
+        return max((float(np.mean(r)) for r in self.results), default=-math.inf)
+
+
+def _read_best(run_dir: Path) -> float:
+    """The mean reward of the saved best model (-inf if none)."""
+    p = run_dir / "best" / "best.json"
+    if not (run_dir / "best" / "best_model.zip").is_file():
+        return -math.inf
     try:
-        f = float(value)
-    except ValueError:
-        raise TrainingError(f"{name} must be an integer, got {value!r}") from None
-    if not f.is_integer():
-        raise TrainingError(f"{name} must be an integer, got {value!r}")
-    return int(f)
+        value = float(json.loads(p.read_text())["mean_reward"])
+        return value if math.isfinite(value) else -math.inf
+    except (OSError, ValueError, KeyError, TypeError):
+        return -math.inf
 
 
-def _build(cfg: RunConfig, run_dir: Path) -> tuple[Any, Any, Any]:
+# -- callbacks ----------------------------------------------------------------------------
+def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, history: EvalHistory, best: float) -> list:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import sync_envs_normalization
+
+    class AtomicCheckpoint(BaseCallback):
+        """``checkpoints/latest.zip`` (+ VecNormalize) at each multiple of ``checkpoint_freq`` steps."""
+
+        def _on_training_start(self) -> None:
+            self.next_at = (self.num_timesteps // cfg.checkpoint_freq + 1) * cfg.checkpoint_freq
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_at:
+                save_checkpoint(self.model, vecnorm, run_dir)
+                self.next_at = (self.num_timesteps // cfg.checkpoint_freq + 1) * cfg.checkpoint_freq
+            return True
+
+    class Evaluation(BaseCallback):
+        """At each multiple of ``eval_freq`` steps: ``eval_episodes`` deterministic episodes on the
+        same held-out seeds, appended to the history; a new best is saved atomically."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.best = best
+
+        def _on_training_start(self) -> None:
+            self.next_at = (self.num_timesteps // cfg.eval_freq + 1) * cfg.eval_freq
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps < self.next_at:
+                return True
+            self.next_at = (self.num_timesteps // cfg.eval_freq + 1) * cfg.eval_freq
+            if vecnorm is not None:
+                sync_envs_normalization(self.training_env, eval_env)
+            eval_env.seed(EVAL_SEED)
+            rewards, lengths = evaluate_policy(
+                self.model, eval_env, n_eval_episodes=cfg.eval_episodes, deterministic=True,
+                return_episode_rewards=True, warn=False,
+            )  # fmt: skip
+            history.append(int(self.num_timesteps), [float(r) for r in rewards], [int(n) for n in lengths])
+            mean = float(np.mean(rewards))
+            self.logger.record("eval/mean_reward", mean)
+            self.logger.record("eval/mean_ep_length", float(np.mean(lengths)))
+            self.logger.dump(self.num_timesteps)
+            if mean > self.best:
+                self.best = mean
+                save_atomic(self.model, vecnorm, run_dir / "best", "best_model")
+                record = {"num_timesteps": int(self.num_timesteps), "mean_reward": mean}
+                atomic_write_text(run_dir / "best" / "best.json", json.dumps(record, indent=2) + "\n")
+            return True
+
+    return [AtomicCheckpoint(), Evaluation()]
+
+
+# -- building -----------------------------------------------------------------------------
+def _build_envs(cfg: RunConfig) -> tuple[Any, Any, Any]:
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(cfg.torch_threads)
-    venv = make_vec_env(cfg.vec_env, cfg.n_envs, cfg.seed, cfg.env_kwargs)
-    eval_env = make_vec_env("native", min(cfg.eval_episodes, 8), EVAL_SEED, cfg.env_kwargs)
+    try:
+        venv = make_vec_env(cfg.vec_env, cfg.n_envs, cfg.seed, cfg.env_kwargs)
+        eval_env = make_vec_env("native", min(cfg.eval_episodes, 8), EVAL_SEED, cfg.env_kwargs)
+    except ValueError as exc:  # the kwargs are checked already: what is left is memory and the like
+        raise TrainingError(f"cannot build the training envs: {exc}") from None
     vecnorm = None
     if cfg.normalize is not None:
         venv = vecnorm = VecNormalize(venv, **cfg.normalize)
         eval_env = VecNormalize(
-            eval_env,
-            training=False,
-            norm_reward=False,
+            eval_env, training=False, norm_reward=False,
             **{k: v for k, v in cfg.normalize.items() if k not in ("norm_reward", "training")},
-        )
+        )  # fmt: skip
     return venv, eval_env, vecnorm
 
 
-def _model(cfg: RunConfig, venv: Any, run_dir: Path) -> Any:
+def _new_model(cfg: RunConfig, venv: Any, run_dir: Path) -> Any:
     cls = algo_class(cfg.algo)
     hp = dict(cfg.hyperparams)
     policy = hp.pop("policy", "MlpPolicy")
     policy_kwargs = _policy_kwargs(hp.pop("policy_kwargs", None))
-    for key in ("learning_rate", "clip_range"):
+    for key in ("learning_rate", "clip_range", "clip_range_vf"):
         if key in hp:
             hp[key] = _schedule(hp[key])
-    if cfg.algo in ("sac", "td3", "ddpg") and "action_noise_std" in hp:
+    std = hp.pop("action_noise_std", None)
+    if std is not None:
         from stable_baselines3.common.noise import NormalActionNoise
 
-        std = float(hp.pop("action_noise_std"))
         dim = venv.action_space.shape[0]
         hp["action_noise"] = NormalActionNoise(np.zeros(dim), std * np.ones(dim))
     try:
@@ -281,48 +295,54 @@ def _model(cfg: RunConfig, venv: Any, run_dir: Path) -> Any:
         raise TrainingError(f"bad hyperparameter for {cfg.algo}: {exc}") from None
 
 
-def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any) -> list[Any]:
-    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
-
-    class SaveNormalizationWithBest(BaseCallback):
-        """Keep the VecNormalize statistics that belong to best/best_model.zip beside it."""
-
-        def _on_step(self) -> bool:
-            if vecnorm is not None:
-                tmp = run_dir / "best" / ".best_model_vecnormalize.partial.pkl"
-                vecnorm.save(tmp)
-                os.replace(tmp, run_dir / "best" / "best_model_vecnormalize.pkl")
-            return True
-
-    class AtomicCheckpoint(BaseCallback):
-        """Every ``checkpoint_freq`` env steps: checkpoints/latest.zip (+ VecNormalize), atomically."""
-
-        def __init__(self) -> None:
-            super().__init__()
-            self.next_at = cfg.checkpoint_freq
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps >= self.next_at:
-                save_checkpoint(self.model, vecnorm, run_dir)
-                self.next_at += cfg.checkpoint_freq
-            return True
-
-    eval_cb = EvalCallback(
-        eval_env,
-        n_eval_episodes=cfg.eval_episodes,
-        eval_freq=max(1, cfg.eval_freq // cfg.n_envs),
-        best_model_save_path=str(run_dir / "best"),
-        log_path=str(run_dir / "eval"),
-        deterministic=True,
-        verbose=0,
-        callback_on_new_best=SaveNormalizationWithBest(),
-    )
-    return [AtomicCheckpoint(), eval_cb]
+def checkpoint_steps(run_dir: Path) -> int | None:
+    """Steps done by the run's last checkpoint, or None if it has none."""
+    ckpt = run_dir / "checkpoints" / "latest.zip"
+    if not ckpt.is_file():
+        return None
+    try:
+        return int(json.loads((run_dir / "checkpoints" / "latest.json").read_text())["num_timesteps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return -1  # unknown until the checkpoint is loaded
 
 
-def save_checkpoint(model: Any, vecnorm: Any, run_dir: Path) -> None:
-    save_atomic(model, vecnorm, run_dir / "checkpoints", "latest")
-    atomic_write_text(run_dir / "checkpoints" / "latest.json", json.dumps({"num_timesteps": int(model.num_timesteps)}))
+def clear_generated(run_dir: Path) -> None:
+    """Remove what a run wrote (not its configuration), before it restarts from step 0."""
+    for name in GENERATED:
+        p = run_dir / name
+        if p.is_dir():
+            shutil.rmtree(p)
+        elif p.exists():
+            p.unlink()
+
+
+def _record_command(run_dir: Path, argv: list[str] | None, cfg: RunConfig, event: str, step: int) -> None:
+    """Append this command to args.json and command.txt; ``event`` is start, restart or resume."""
+    args_path = run_dir / "args.json"
+    try:
+        record = json.loads(args_path.read_text()) if args_path.is_file() else {}
+        if not isinstance(record, dict):
+            record = {}
+    except (OSError, ValueError):
+        record = {}
+    cmd = "buv-gym " + " ".join(shlex.quote(a) for a in (argv or []))
+    if event == "start":
+        record = {"argv": argv or [], "total_timesteps": cfg.total_timesteps, "resumes": []}
+        atomic_write_text(run_dir / "command.txt", cmd + "\n")
+    else:
+        record.setdefault("argv", [])
+        record.setdefault("resumes", []).append(
+            {"argv": argv or [], "event": event, "from_step": step, "total_timesteps": cfg.total_timesteps}
+        )
+        old = (run_dir / "command.txt").read_text() if (run_dir / "command.txt").is_file() else ""
+        atomic_write_text(run_dir / "command.txt", old + f"{cmd}   # {event} at step {step}\n")
+    atomic_write_text(args_path, json.dumps(record, indent=2) + "\n")
+
+
+def _write_config(run_dir: Path, cfg: RunConfig) -> None:
+    import yaml
+
+    atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg.to_dict(), sort_keys=False))
 
 
 def train(
@@ -331,53 +351,89 @@ def train(
     argv: list[str] | None = None,
     progress_bar: bool = True,
     resume: bool = False,
+    log: Any = None,
 ) -> dict[str, Any]:
-    """Train (or continue) a run in ``run_dir``; returns a summary with wall time."""
-    from stable_baselines3.common.vec_env import VecNormalize
+    """Train (``resume``: continue) a run in ``run_dir``; returns the summary written to summary.json.
 
-    run_dir.mkdir(parents=True, exist_ok=True)
-    venv, eval_env, vecnorm = _build(cfg, run_dir)
-    done_steps = 0
-    if resume:
-        ckpt = run_dir / "checkpoints" / "latest.zip"
-        if not ckpt.is_file():
-            raise TrainingError(f"no checkpoint to resume in {run_dir} (expected {ckpt})")
-        norm_path = run_dir / "checkpoints" / "latest_vecnormalize.pkl"
-        if vecnorm is not None and norm_path.is_file():
-            venv = vecnorm = VecNormalize.load(str(norm_path), venv.venv)
-        model = algo_class(cfg.algo).load(ckpt, env=venv, device="cpu", tensorboard_log=str(run_dir / "tb"))
-        done_steps = int(model.num_timesteps)
-    else:
-        model = _model(cfg, venv, run_dir)  # bad hyperparameters fail here, before any file is written
-        atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(cfg.to_dict(), sort_keys=False))
-        atomic_write_text(run_dir / "args.json", json.dumps({"argv": argv or []}, indent=2))
-        cmd = "buv-gym " + " ".join(shlex.quote(a) for a in (argv or []))
-        atomic_write_text(run_dir / "command.txt", cmd + "\n")
-        atomic_write_text(run_dir / "git_rev.txt", git_revision() + "\n")
-    remaining = cfg.total_timesteps - done_steps
+    A new run's model and envs are built before ``run_dir`` is made, so bad hyperparameters
+    leave nothing behind. ``log`` (a callable taking one line) reports what will be trained.
+    """
+    say = log or (lambda line: None)
+    done = checkpoint_steps(run_dir) if resume else None
+    event = "start" if not resume else ("resume" if done is not None else "restart")
+    venv, eval_env, vecnorm = _build_envs(cfg)
+    created = not run_dir.exists()
+    try:
+        if event == "resume":
+            ckpt = run_dir / "checkpoints" / "latest.zip"
+            norm_path = run_dir / "checkpoints" / "latest_vecnormalize.pkl"
+            if vecnorm is not None:
+                if not norm_path.is_file():
+                    raise ModelFileError(f"{norm_path} is missing: the checkpoint's normalisation cannot be restored")
+                venv = vecnorm = load_vecnormalize(norm_path, venv.venv)
+            model = load_model(ckpt, algo=cfg.algo, env=venv, tensorboard_log=str(run_dir / "tb"))
+            done = int(model.num_timesteps)
+            if cfg.total_timesteps <= done:
+                raise TrainingError(
+                    f"the checkpoint in {run_dir} has {done} steps already, the run asks for {cfg.total_timesteps}: "
+                    f"give --timesteps above {done} to train further"
+                )
+            history = EvalHistory.load(run_dir / "eval" / "evaluations.npz", up_to=done)
+            best = max(_read_best(run_dir), -math.inf)
+        else:
+            model = _new_model(cfg, venv, run_dir)  # bad hyperparameters fail here, before any file is written
+            done = 0
+            history = EvalHistory(run_dir / "eval" / "evaluations.npz")
+            best = -math.inf
+        target = steps_to_train(cfg, done)
+        size = rollout_size(cfg)
+        say(
+            f"{cfg.algo.upper()} {'from step ' + str(done) + ' ' if done else ''}to {cfg.total_timesteps} steps: "
+            f"it collects {size} env steps between budget checks, so it will stop at {target}"
+            + ("" if target == cfg.total_timesteps else f" ({target - cfg.total_timesteps} more than asked)")
+        )
+        # from here on the run directory is written
+        run_dir.mkdir(parents=True, exist_ok=True)
+        if event == "restart":
+            clear_generated(run_dir)
+        if event in ("start", "restart"):
+            _write_config(run_dir, cfg)
+            atomic_write_text(run_dir / "git_rev.txt", git_revision() + "\n")
+        else:
+            _write_config(run_dir, cfg)  # the new total
+            history.save()
+        _record_command(run_dir, argv, cfg, event, done)
+    except BaseException:
+        venv.close()
+        eval_env.close()
+        if created and event == "start":
+            shutil.rmtree(run_dir, ignore_errors=True)
+        raise
     t0 = time.perf_counter()
     interrupted = False
-    if remaining > 0:
-        try:
-            model.learn(
-                total_timesteps=remaining,
-                callback=_callbacks(cfg, run_dir, eval_env, vecnorm),
-                progress_bar=progress_bar,
-                reset_num_timesteps=not resume,
-                tb_log_name=cfg.algo,
-            )
-        except KeyboardInterrupt:
-            interrupted = True
+    try:
+        model.learn(
+            total_timesteps=cfg.total_timesteps - done,
+            callback=_callbacks(cfg, run_dir, eval_env, vecnorm, history, best),
+            progress_bar=progress_bar,
+            reset_num_timesteps=event != "resume",  # a resume continues the step count and its TensorBoard run
+            tb_log_name=cfg.algo,
+        )
+    except KeyboardInterrupt:
+        interrupted = True
     wall = time.perf_counter() - t0
     save_checkpoint(model, vecnorm, run_dir)
     if not interrupted:
         save_atomic(model, vecnorm, run_dir, "final_model")
     summary = {
+        "requested_timesteps": cfg.total_timesteps,
         "num_timesteps": int(model.num_timesteps),
-        "wall_time_s": round(wall + _previous_wall(run_dir), 1),
+        "rollout_steps": size,
+        "note": f"learn() stops at the first multiple of {size} env steps (rollout) at or beyond the request",
+        "wall_time_s": round(wall + (_previous_wall(run_dir) if event == "resume" else 0.0), 1),
         "this_session_s": round(wall, 1),
         "interrupted": interrupted,
-        "fps": round((model.num_timesteps - done_steps) / wall, 1) if wall > 0 else math.nan,
+        "fps": round((model.num_timesteps - done) / wall, 1) if wall > 0 else math.nan,
     }
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     venv.close()
@@ -392,17 +448,9 @@ def _previous_wall(run_dir: Path) -> float:
     if p.is_file():
         try:
             return float(json.loads(p.read_text()).get("wall_time_s", 0.0))
-        except (ValueError, OSError):
+        except (ValueError, OSError, AttributeError, TypeError):
             return 0.0
     return 0.0
-
-
-def load_run_config(run_dir: Path) -> RunConfig:
-    p = run_dir / "config.yaml"
-    if not p.is_file():
-        raise TrainingError(f"{run_dir} is not a run directory (no config.yaml)")
-    data = yaml.safe_load(p.read_text())
-    return RunConfig(**data)
 
 
 def default_run_dir(algo: str, seed: int) -> Path:
