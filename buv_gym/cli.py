@@ -84,7 +84,28 @@ def check_out_dir(path: str | Path, option: str = "--out") -> Path:
         raise UserError(f"{option} {p} cannot be made: {ancestor} is a file")
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise UserError(f"{option} {p} cannot be written: no permission to write in {ancestor}")
+    # the permission bits do not tell everything (a read-only or virtual file system, root): try it
+    top = _outermost_missing(p)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=p, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        raise UserError(f"{option} {p} cannot be written: {exc.strerror or exc}") from None
+    finally:
+        if top is not None:
+            shutil.rmtree(top, ignore_errors=True)
     return p
+
+
+def _outermost_missing(path: Path) -> Path | None:
+    """The outermost folder of ``path`` that does not exist yet (None if ``path`` exists)."""
+    top = None
+    p = path.absolute()
+    while not p.exists() and p.parent != p:
+        top = p
+        p = p.parent
+    return top
 
 
 def check_out_file(path: str | Path, option: str) -> Path:
@@ -105,11 +126,7 @@ def output_dir(path: Path, option: str = "--out") -> Iterator[Path]:
     """Create ``path`` (and missing parents) for a command's output; if the command fails, remove
     what this made, so that a rejected or failed command leaves no empty or partial folder."""
     check_out_dir(path, option)
-    top = None  # the outermost folder this call creates
-    p = path.absolute()
-    while not p.exists():
-        top = p
-        p = p.parent
+    top = _outermost_missing(path)  # the outermost folder this call creates
     try:
         path.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-"):

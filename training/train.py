@@ -316,6 +316,13 @@ def clear_generated(run_dir: Path) -> None:
             p.unlink()
 
 
+def _remove_partials(run_dir: Path) -> None:
+    """Delete the temporaries of writes that a killed run left unfinished (``.NAME.partial...``)."""
+    for p in run_dir.rglob(".*.partial*"):
+        if p.is_file():
+            p.unlink()
+
+
 def _record_command(run_dir: Path, argv: list[str] | None, cfg: RunConfig, event: str, step: int) -> None:
     """Append this command to args.json and command.txt; ``event`` is start, restart or resume."""
     args_path = run_dir / "args.json"
@@ -394,6 +401,7 @@ def train(
         )
         # from here on the run directory is written
         run_dir.mkdir(parents=True, exist_ok=True)
+        _remove_partials(run_dir)
         if event == "restart":
             clear_generated(run_dir)
         if event in ("start", "restart"):
@@ -403,6 +411,12 @@ def train(
             _write_config(run_dir, cfg)  # the new total
             history.save()
         _record_command(run_dir, argv, cfg, event, done)
+    except OSError as exc:
+        venv.close()
+        eval_env.close()
+        if created and event == "start":
+            shutil.rmtree(run_dir, ignore_errors=True)
+        raise TrainingError(f"cannot write the run directory {run_dir}: {exc.strerror or exc}") from None
     except BaseException:
         venv.close()
         eval_env.close()

@@ -313,8 +313,11 @@ def _as_action_array(action: Any) -> np.ndarray:
     if a.dtype.kind == "O":
         items = a.ravel().tolist()
         if items and all(isinstance(v, int) and not isinstance(v, bool) for v in items):
-            # Python integers beyond int64: a number, but too large for the float the fins take
-            raise ValueError(f"action values must fit in a 64-bit float, got {a.tolist()}")
+            # Python integers beyond int64 (NumPy keeps them as objects): numbers, if a float holds them
+            try:
+                return np.array([float(v) for v in items], dtype=np.float64).reshape(a.shape)
+            except OverflowError:
+                raise ValueError(f"action values must fit in a 64-bit float, got {a.tolist()}") from None
         raise TypeError(f"action must be an array of real numbers, got an object array: {a.tolist()!r}")
     if a.dtype.kind not in "fiu":
         raise TypeError(f"action must be an array of real numbers, got dtype {a.dtype}")
