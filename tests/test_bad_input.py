@@ -85,5 +85,5 @@ def test_invalid_reset_options(env):
         env.reset(options={"depth": 3.0})
     with pytest.raises(ValueError, match="current_speed"):
         env.reset(options={"current_speed": 0.9})
-    with pytest.raises(ValueError, match="setpoint times must be strictly increasing"):
+    with pytest.raises(ValueError, match="setpoints: times must be strictly increasing"):
         env.reset(options={"setpoints": [(0.0, 1.0), (0.0, 2.0)]})

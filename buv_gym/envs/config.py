@@ -42,10 +42,10 @@ def validate_setpoints(value: Any, max_depth: float) -> tuple[tuple[float, float
         d = number(f"setpoints[{i}] depth", item[1], 0.0, max_depth)
         pairs.append((t, d))
     if pairs[0][0] != 0.0:
-        raise ValueError(f"the first setpoint must be at time 0, got {pairs[0][0]}")
+        raise ValueError(f"setpoints: the first setpoint must be at time 0, got {pairs[0][0]}")
     for i in range(1, len(pairs)):
         if pairs[i][0] <= pairs[i - 1][0]:
-            raise ValueError(f"setpoint times must be strictly increasing (setpoints[{i}])")
+            raise ValueError(f"setpoints: times must be strictly increasing (setpoints[{i}])")
     return tuple(pairs)
 
 

@@ -306,6 +306,8 @@ def _as_action_array(action: Any) -> np.ndarray:
     """``action`` as a real-valued NumPy array, or a TypeError/ValueError that says what is wrong."""
     if action is None or isinstance(action, (str, bytes, bytearray, Mapping, set, frozenset, complex)):
         raise TypeError(f"action must be an array of real numbers, got {type(action).__name__}: {action!r}")
+    if isinstance(action, np.ndarray) and action.dtype.kind == "O":
+        raise TypeError(f"action must be an array of real numbers, got an object array: {action.tolist()!r}")
     try:
         a = np.asarray(action)
     except (ValueError, TypeError) as exc:  # ragged nesting and the like
@@ -576,6 +578,8 @@ class DepthTask:
         elif "scenario" in opts or "target_depth" in opts:
             scenario = opts.get("scenario", "constant")
             target = opts.get("target_depth", cfg.target_depth)
+            if "target_depth" in opts:
+                target = number("target_depth", target, 0.0, cfg.max_depth)
             schedule = dataclasses.replace(cfg, scenario=scenario, target_depth=target, setpoints=None).schedule()
         else:
             schedule = cfg.schedule()
