@@ -433,7 +433,10 @@ def register_cli(sub: Any, help_text: str) -> None:
     p = sub.add_parser("bench", help=help_text, description=help_text + " " + _TRAIN_NOTE)
     p.add_argument("--quick", action="store_true", help="fewer steps, about a minute (default: off)")
     p.add_argument(
-        "--repeats", type=whole_number(1, 1000), default=5, help="repetitions per figure, the median is reported (default: 5)"
+        "--repeats",
+        type=whole_number(1, 1000),
+        default=5,
+        help="repetitions per figure, the median is reported (default: 5)",
     )
     p.add_argument("--json", default=None, help="also write the figures to this JSON file (default: none)")
     p.add_argument(

@@ -170,7 +170,7 @@ def build_parser() -> Parser:
         description="Depth control of the ABPP2 biomimetic underwater vehicle: reproduce the paper, "
         "benchmark controllers, train learned ones, measure throughput.",
         epilog="Run 'buv-gym COMMAND --help' for the options of a command. reproduce and bench work on the "
-        "plain install; train and benchmark need the train extra (pip install -e \".[train]\").",
+        'plain install; train and benchmark need the train extra (pip install -e ".[train]").',
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     helps = dict(COMMANDS)

@@ -3,7 +3,7 @@
 ``buv-gym reproduce --out DIR`` runs the paper scenario (0 -> 2 m, then 2 -> 1 m at
 30 s, no current) for PID, SMC and SMC without trim correction ("notC"), writes
 PNG figures, ``metrics.json`` and ``metrics.md`` (our figures beside the paper's and
-a pass/fail line for each reproduction target of DESIGN.md).
+a pass/fail line for each reproduction target of docs/design.md).
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def run_paper_scenario(seed: int = 0) -> dict[str, dict[str, Any]]:
 
 
 def check_targets(results: Mapping[str, Mapping[str, Any]]) -> list[Check]:
-    """The DESIGN.md reproduction targets, evaluated on :func:`run_paper_scenario` output."""
+    """The reproduction targets of docs/design.md, evaluated on :func:`run_paper_scenario` output."""
     pid, smc = results["PID"]["segments"], results["SMC"]["segments"]
     checks = []
     os_smc = [s["Overshoot"] for s in smc]
@@ -274,7 +274,7 @@ def metrics_markdown(results: Mapping[str, Mapping[str, Any]], checks: list[Chec
             )
     lines += [
         "",
-        "## Reproduction targets (DESIGN.md)",
+        "## Reproduction targets (docs/design.md)",
         "",
         "| target | measured | rule | holds |",
         "|---|---|---|---|",

@@ -34,7 +34,9 @@ def number(
     if not math.isfinite(v):
         raise ValueError(f"{name} must be finite, got {value!r}")
     if v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi):
-        raise ValueError(f"{name} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}, got {v!r}")
+        raise ValueError(
+            f"{name} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}, got {v!r}"
+        )
     return v
 
 

@@ -122,7 +122,10 @@ def action_values(shape: tuple[int, ...]) -> st.SearchStrategy:
     )
     lists = st.recursive(st.lists(numbers_, max_size=3), lambda inner: st.lists(inner, max_size=3), max_leaves=6)
     others = st.one_of(
-        st.none(), st.text(max_size=3), st.binary(max_size=3), st.dictionaries(st.text(max_size=2), numbers_, max_size=2),
+        st.none(),
+        st.text(max_size=3),
+        st.binary(max_size=3),
+        st.dictionaries(st.text(max_size=2), numbers_, max_size=2),
         st.complex_numbers(), numbers_, st.booleans(),
         st.builds(lambda v: np.array([v], dtype=object), numbers_),
         st.builds(lambda v: np.float32(v), st.floats(width=32)),
@@ -162,7 +165,7 @@ def check_action_contract(n: int | None, action, seed: int) -> None:
         return
     for _ in range(3):
         oa, ra, ta, _, ia = a_env.step(action)
-        ob, rb, tb, _, ib = b_env.step(expected)
+        ob, rb, tb, _, _ = b_env.step(expected)
         assert_finite_step(a_env, oa, ra, ia)
         np.testing.assert_array_equal(oa, ob)
         np.testing.assert_array_equal(ra, rb)
@@ -190,8 +193,10 @@ def test_single_env_actions_many(action, seed):
 
 # -- env kwargs -----------------------------------------------------------------------------------------
 def _as(kind):  # a valid float as a Python float or a NumPy scalar
-    return st.sampled_from([float, np.float64, np.float32]).map(lambda f: lambda v: f(v)).flatmap(
-        lambda conv: kind.map(conv)
+    return (
+        st.sampled_from([float, np.float64, np.float32])
+        .map(lambda f: lambda v: f(v))
+        .flatmap(lambda conv: kind.map(conv))
     )
 
 
@@ -213,14 +218,26 @@ def bad_range(lo, hi):
 
 def bad_pair(lo, hi):
     return st.one_of(
-        st.sampled_from([(hi, lo + (hi - lo) / 4) if hi > lo else (hi, lo - 1), (lo - 1, hi), (lo, hi * 2 + 1),
-                         (math.nan, hi), "1,2", (1.0,), 3.0]),  # fmt: skip
+        st.sampled_from(
+            [
+                (hi, lo + (hi - lo) / 4) if hi > lo else (hi, lo - 1),
+                (lo - 1, hi),
+                (lo, hi * 2 + 1),
+                (math.nan, hi),
+                "1,2",
+                (1.0,),
+                3.0,
+            ]
+        ),
     )
 
 
 # name -> (valid values, values that must be refused)
 KWARGS = {
-    "scenario": (st.sampled_from(SCENARIOS), st.one_of(st.text(max_size=4).filter(lambda s: s not in SCENARIOS), st.just(3))),
+    "scenario": (
+        st.sampled_from(SCENARIOS),
+        st.one_of(st.text(max_size=4).filter(lambda s: s not in SCENARIOS), st.just(3)),
+    ),
     "target_depth": (floats(0.5, 9.0), bad_range(0.0, 1000.0)),
     "depth_range": (pair(0.5, 9.0), bad_pair(0.0, 10.0)),
     "step_interval": (floats(5.0, 60.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -1.0]))),
@@ -228,8 +245,14 @@ KWARGS = {
     "trim_compensation": (st.sampled_from([True, False, np.bool_(False)]), BAD_FLAG),
     "fin_ripple": (st.booleans(), BAD_FLAG),
     "neutral_angle_step_deg": (floats(0.0, 44.0), bad_range(0.0, 45.0)),
-    "current_speed": (st.one_of(st.none(), floats(0.0, 0.49)), st.one_of(bad_range(0.0, 0.5).filter(lambda v: v is not None))),
-    "current_direction": (st.one_of(st.none(), floats(-10.0, 10.0)), st.sampled_from([math.nan, math.inf, "north", 5000.0])),
+    "current_speed": (
+        st.one_of(st.none(), floats(0.0, 0.49)),
+        st.one_of(bad_range(0.0, 0.5).filter(lambda v: v is not None)),
+    ),
+    "current_direction": (
+        st.one_of(st.none(), floats(-10.0, 10.0)),
+        st.sampled_from([math.nan, math.inf, "north", 5000.0]),
+    ),
     "current_vertical": (floats(0.0, 0.49), bad_range(0.0, 0.5)),
     "current_gm_mu": (floats(0.0, 9.9), bad_range(0.0, 10.0)),
     "current_gm_sigma": (floats(0.0, 0.99), bad_range(0.0, 1.0)),
@@ -246,18 +269,40 @@ KWARGS = {
     "depth_error_scale": (floats(0.01, 999.0), st.sampled_from([0.0, -1.0, 1e4, "5"])),
     "max_trim_deg": (floats(20.0, 79.0), st.sampled_from([0.0, 90.0, -5.0, math.nan])),
     "integral_limit": (floats(0.01, 9.9e5), st.sampled_from([0.0, 1e39, math.inf, -1.0])),
-    "n_substeps": (st.integers(2, 6).flatmap(lambda k: st.sampled_from([k, np.int64(k), np.int32(k)])),
-                   st.sampled_from([0, -1, 1.5, 2.0, 10**9, True, "2", None])),  # fmt: skip
+    "n_substeps": (
+        st.integers(2, 6).flatmap(lambda k: st.sampled_from([k, np.int64(k), np.int32(k)])),
+        st.sampled_from([0, -1, 1.5, 2.0, 10**9, True, "2", None]),
+    ),
     "dt": (floats(0.02, 0.1), st.sampled_from([0.0, -0.1, 1.0, math.nan, "0.05", None])),
     "tail_fin_frequency": (floats(0.0, 2.9), bad_range(0.0, 3.0)),
     "tail_fin_angle": (floats(-1.5, 1.5), bad_range(-math.pi / 2, math.pi / 2)),
     "vehicle": (
-        st.fixed_dictionaries({}, optional={
-            "mass": floats(25.0, 35.0), "buoyancy_margin": floats(2.0, 30.0), "cb_above_cg": floats(0.01, 0.06),
-            "cd_cross": floats(0.3, 2.0), "r3": floats(-0.2, 0.2), "fin_area": floats(0.005, 0.03)}),
-        st.sampled_from([{"mass": "fat"}, {"mass": -1.0}, {"mass": 300.0}, {"wings": 2}, {"rho": math.nan},
-                         {"linear_damping": 5}, {"linear_damping": [1.0] * 5}, {"buoyancy_margin": -5.0},
-                         {"cb_above_cg": 0.5}, {"side_fin_table": "no_such_table.csv"}, 7]),  # fmt: skip
+        st.fixed_dictionaries(
+            {},
+            optional={
+                "mass": floats(25.0, 35.0),
+                "buoyancy_margin": floats(2.0, 30.0),
+                "cb_above_cg": floats(0.01, 0.06),
+                "cd_cross": floats(0.3, 2.0),
+                "r3": floats(-0.2, 0.2),
+                "fin_area": floats(0.005, 0.03),
+            },
+        ),
+        st.sampled_from(
+            [
+                {"mass": "fat"},
+                {"mass": -1.0},
+                {"mass": 300.0},
+                {"wings": 2},
+                {"rho": math.nan},
+                {"linear_damping": 5},
+                {"linear_damping": [1.0] * 5},
+                {"buoyancy_margin": -5.0},
+                {"cb_above_cg": 0.5},
+                {"side_fin_table": "no_such_table.csv"},
+                7,
+            ]
+        ),
     ),
 }
 
@@ -273,7 +318,7 @@ def kwargs_case(draw):
         pass
     bad = None
     if draw(st.booleans()):
-        bad = draw(st.sampled_from(sorted(KWARGS) + ["warp_drive"]))
+        bad = draw(st.sampled_from([*sorted(KWARGS), "warp_drive"]))
         kw[bad] = draw(KWARGS[bad][1]) if bad in KWARGS else 1.0
     return kw, bad
 
@@ -320,15 +365,19 @@ MAX_DEPTH, DEPTH_RANGE = 6.0, (1.0, 4.0)  # an env whose own envelope differs fr
 
 def setpoint_lists():
     times = st.lists(st.floats(0.1, 100.0), max_size=4, unique=True).map(sorted)
-    return st.builds(lambda ts, ds: [(0.0, ds[0])] + list(zip(ts, ds[1:], strict=False)), times,
-                     st.lists(st.floats(0.0, MAX_DEPTH), min_size=5, max_size=5))  # fmt: skip
+    depths = st.lists(st.floats(0.0, MAX_DEPTH), min_size=5, max_size=5)
+    return st.builds(lambda ts, ds: [(0.0, ds[0]), *zip(ts, ds[1:], strict=False)], times, depths)
 
 
 OPTIONS = {
     "scenario": (st.sampled_from(SCENARIOS), st.sampled_from(["zigzag", 3, None])),
     "target_depth": (st.floats(0.0, MAX_DEPTH), st.sampled_from([MAX_DEPTH + 1.0, -1.0, math.nan, "2"])),
-    "setpoints": (setpoint_lists(), st.sampled_from([[], [(1.0, 2.0)], [(0.0, 2.0), (0.0, 3.0)], [(0.0, 7.0)],
-                                                     "deep", [(0.0, math.nan)], [(0.0,)]])),  # fmt: skip
+    "setpoints": (
+        setpoint_lists(),
+        st.sampled_from(
+            [[], [(1.0, 2.0)], [(0.0, 2.0), (0.0, 3.0)], [(0.0, 7.0)], "deep", [(0.0, math.nan)], [(0.0,)]]
+        ),
+    ),
     "current_speed": (st.one_of(st.none(), st.floats(0.0, 0.5)), st.sampled_from([0.6, -0.1, math.inf, "slow"])),
     "current_direction": (st.one_of(st.none(), st.floats(-6.0, 6.0)), st.sampled_from([math.nan, "north", 1e4])),
 }
@@ -389,14 +438,15 @@ def check_reset_contract(vector: bool, options, seed, bad: str | None) -> None:
         return
     if seed is None:
         seed = 5  # determinism needs a seed
-    oa, ia = a.reset(seed=seed, options=options)
-    ob, ib = b.reset(seed=seed, options=options)
+    oa, _ = a.reset(seed=seed, options=options)
+    ob, _ = b.reset(seed=seed, options=options)
     assert np.all(np.isfinite(oa)) and a.observation_space.contains(oa)
     np.testing.assert_array_equal(oa, ob)
     for _ in range(20):
         oa, ra, *_ = a.step(np.full(shape, 0.5, dtype=np.float32))
         ob, rb, *_ = b.step(np.full(shape, 0.5, dtype=np.float32))
         np.testing.assert_array_equal(oa, ob)
+        np.testing.assert_array_equal(ra, rb)
         assert np.all(np.isfinite(ra))
 
 

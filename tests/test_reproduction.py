@@ -11,7 +11,7 @@ from baselines import PID, SMC
 from buv_gym.evaluation import run_episode
 from buv_gym.reproduce import check_targets, reproduce, run_paper_scenario
 
-# The one DESIGN.md target our calibrated model does not meet (see metrics.md and the
+# The one reproduction target (docs/design.md) our calibrated model does not meet (docs/paper/metrics.md;
 # closing note of issue 3): under the paper's high-gain PID the vehicle holds depth in a
 # relay-like limit cycle, so PID's Z ripple is as large as SMC's.
 KNOWN_MISSES = {"Z ripples with the fins, more under SMC"}

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import random
 import shutil
 import signal
@@ -74,10 +73,8 @@ def test_resume_keeps_history_best_tensorboard_and_records_itself(run_2048, caps
     cfg = yaml.safe_load((run / "config.yaml").read_text())
     assert cfg["total_timesteps"] == 4096
     args = json.loads((run / "args.json").read_text())
-    assert args["resumes"] == [
-        {"argv": ["train", "--resume", str(run), "--timesteps", "4096", "--no-progress"], "event": "resume", "from_step": 2048,
-         "total_timesteps": 4096}
-    ]  # fmt: skip
+    argv = ["train", "--resume", str(run), "--timesteps", "4096", "--no-progress"]
+    assert args["resumes"] == [{"argv": argv, "event": "resume", "from_step": 2048, "total_timesteps": 4096}]
     assert "--resume" in (run / "command.txt").read_text().splitlines()[-1]
     summary = json.loads((run / "summary.json").read_text())
     assert summary["num_timesteps"] == 4096 and summary["requested_timesteps"] == 4096
@@ -103,11 +100,13 @@ def test_resume_refuses_options_the_run_fixed_and_totals_not_above_the_done_step
 def test_corrupt_resume_inputs_give_one_line_and_change_nothing(run_2048, capsys):
     run = run_2048
     good = {p.relative_to(run): p.read_bytes() for p in run.rglob("*") if p.is_file()}
+    noise = random.Random(0).randbytes
+    ckpt, norm = good[Path("checkpoints/latest.zip")], good[Path("checkpoints/latest_vecnormalize.pkl")]
     cases = {
-        "checkpoints/latest.zip": [b"", b"PK\x03\x04 truncated", os.urandom(2000), good[Path("checkpoints/latest.zip")][:3000]],
-        "checkpoints/latest_vecnormalize.pkl": [b"", os.urandom(100), good[Path("checkpoints/latest_vecnormalize.pkl")][:50]],
-        "config.yaml": [b"", b"algo: [", os.urandom(200), b"algo: ppo\n", b"- a list\n"],
-        "eval/evaluations.npz": [b"", os.urandom(300)],
+        "checkpoints/latest.zip": [b"", b"PK\x03\x04 truncated", noise(2000), ckpt[:3000]],
+        "checkpoints/latest_vecnormalize.pkl": [b"", noise(100), norm[:50]],
+        "config.yaml": [b"", b"algo: [", noise(200), b"algo: ppo\n", b"- a list\n"],
+        "eval/evaluations.npz": [b"", noise(300)],
     }  # fmt: skip
     for name, contents in cases.items():
         for content in contents:
@@ -149,15 +148,15 @@ def test_best_model_write_interrupted_leaves_the_old_best_loadable(run_2048):
     before = best.read_bytes()
     model = load_model(best)
 
-    class Crash(Exception):
+    class CrashError(Exception):
         pass
 
     def crashing_save(path, *args, **kwargs):
         Path(path).write_bytes(before[: len(before) // 3])  # half a file...
-        raise Crash  # ...and the process dies
+        raise CrashError  # ...and the process dies
 
     model.save = crashing_save
-    with pytest.raises(Crash):
+    with pytest.raises(CrashError):
         T.save_atomic(model, None, best.parent, "best_model")
     assert best.read_bytes() == before
     load_model(best)

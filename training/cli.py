@@ -108,7 +108,9 @@ def _restartable(run_dir: Path, cfg: Any) -> bool:
         return False
     if (run_dir / "config.yaml").exists():
         if T.checkpoint_steps(run_dir) is not None:
-            raise UserError(f"{run_dir} already holds a run; continue it with --resume {run_dir}, or choose another --out")
+            raise UserError(
+                f"{run_dir} already holds a run; continue it with --resume {run_dir}, or choose another --out"
+            )
         try:
             same = load_run_config(run_dir).to_dict() == cfg.to_dict()
         except ConfigError:
@@ -188,7 +190,8 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         "--timesteps",
         type=whole_number(1, MAX_TIMESTEPS),
         default=None,
-        help="total env steps; with --resume the new total, above the steps done (default: n_timesteps of the YAML file)",
+        help="total env steps; with --resume the new total, above the steps done "
+        "(default: n_timesteps of the YAML file)",
     )
     p.add_argument(
         "--seed", type=whole_number(0, MAX_SEED), default=None, help=f"training seed, 0..{MAX_SEED} (default: 0)"
@@ -207,9 +210,14 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         help="YAML file keyed by env id (default: training/hyperparams/ALGO.yml)",
     )
     p.add_argument(
-        "--n-envs", type=whole_number(1, MAX_N_ENVS), default=None, help="parallel envs (default: n_envs of the YAML file)"
+        "--n-envs",
+        type=whole_number(1, MAX_N_ENVS),
+        default=None,
+        help="parallel envs (default: n_envs of the YAML file)",
     )
-    p.add_argument("--vec-env", choices=VEC_KINDS, default=None, help="vec-env kind (default: vec_env of the YAML file)")
+    p.add_argument(
+        "--vec-env", choices=VEC_KINDS, default=None, help="vec-env kind (default: vec_env of the YAML file)"
+    )
     p.add_argument(
         "--eval-freq",
         type=whole_number(1, MAX_TIMESTEPS),

@@ -331,7 +331,7 @@ def read_yaml(path: Path, what: str) -> Any:
     if "\x00" in text:
         raise ConfigError(f"{what} {path} is not a text YAML file (it holds NUL bytes)")
     try:
-        return yaml.load(text, Loader=yaml_loader())  # noqa: S506 (a SafeLoader subclass)
+        return yaml.load(text, Loader=yaml_loader())
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
@@ -344,7 +344,7 @@ def parse_value(text: str) -> Any:
     import yaml
 
     try:
-        return yaml.load(text, Loader=yaml_loader())  # noqa: S506
+        return yaml.load(text, Loader=yaml_loader())
     except yaml.YAMLError:
         raise ConfigError(f"cannot parse the value {text!r}") from None
 

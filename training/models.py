@@ -106,7 +106,7 @@ def read_vecnormalize(path: str | Path) -> Any:
     path = Path(path)
     try:
         with open(path, "rb") as fh:
-            obj = pickle.load(fh)  # noqa: S301 (SB3's own format; files of the user's runs)
+            obj = pickle.load(fh)
     except FileNotFoundError:
         raise ModelFileError(f"VecNormalize file not found: {path}") from None
     except Exception as exc:  # any unpickling failure means the file is bad
@@ -115,7 +115,9 @@ def read_vecnormalize(path: str | Path) -> Any:
         raise ModelFileError(f"{path} is not a VecNormalize file (it holds a {type(obj).__name__})")
     mean = getattr(getattr(obj, "obs_rms", None), "mean", None)
     if getattr(obj, "norm_obs", False) and getattr(mean, "shape", None) != (OBS_DIM,):
-        raise ModelFileError(f"{path}: VecNormalize statistics of another environment (shape {getattr(mean, 'shape', None)})")
+        raise ModelFileError(
+            f"{path}: VecNormalize statistics of another environment (shape {getattr(mean, 'shape', None)})"
+        )
     return obj
 
 

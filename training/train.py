@@ -238,6 +238,7 @@ def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, histo
                 self.model, eval_env, n_eval_episodes=cfg.eval_episodes, deterministic=True,
                 return_episode_rewards=True, warn=False,
             )  # fmt: skip
+            rewards, lengths = list(np.atleast_1d(rewards)), list(np.atleast_1d(lengths))
             history.append(int(self.num_timesteps), [float(r) for r in rewards], [int(n) for n in lengths])
             mean = float(np.mean(rewards))
             self.logger.record("eval/mean_reward", mean)

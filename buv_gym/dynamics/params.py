@@ -148,18 +148,21 @@ class VehicleParams:
         lin = self.linear_damping
         if isinstance(lin, (str, bytes)) or not hasattr(lin, "__len__") or len(lin) != 6:
             raise ValueError(f"vehicle.linear_damping must be 6 numbers (N s/m, N m s), got {lin!r}")
-        lin = tuple(number(f"vehicle.linear_damping[{i}]", d, 0.0, 1e4) for i, d in enumerate(lin))
-        object.__setattr__(self, "linear_damping", lin)
+        checked = tuple(number(f"vehicle.linear_damping[{i}]", d, 0.0, 1e4) for i, d in enumerate(lin))
+        object.__setattr__(self, "linear_damping", checked)
         if self.diameter >= self.length:
             raise ValueError(
-                f"vehicle.diameter ({self.diameter} m) must be smaller than vehicle.length ({self.length} m): a slender hull"
+                f"vehicle.diameter ({self.diameter} m) must be smaller than vehicle.length ({self.length} m): "
+                "a slender hull"
             )
         if self.cb_above_cg >= 0.5 * self.diameter:
             raise ValueError(
                 f"vehicle.cb_above_cg ({self.cb_above_cg} m) must be below the hull radius ({0.5 * self.diameter} m)"
             )
         if abs(self.r3) > 0.5 * self.length:
-            raise ValueError(f"vehicle.r3 ({self.r3} m) must lie on the hull: |r3| <= length / 2 = {0.5 * self.length} m")
+            raise ValueError(
+                f"vehicle.r3 ({self.r3} m) must lie on the hull: |r3| <= length / 2 = {0.5 * self.length} m"
+            )
         for name in ("side_fin_table", "tail_fin_table"):
             value = getattr(self, name)
             if not isinstance(value, (str, Path)) or not str(value):

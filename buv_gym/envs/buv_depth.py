@@ -60,8 +60,13 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Action Space
 
     ``Box(-1, 1, (1,), float32)``; with ``independent_fins=True`` ``Box(-1, 1, (2,))``.
-    An action ``a`` sets the side-fin frequency ``f = 3 Hz * (a + 1) / 2``. Finite
-    actions outside [-1, 1] are clipped; NaN, inf or a wrong shape raise ValueError.
+    An action ``a`` sets the side-fin frequency ``f = 3 Hz * (a + 1) / 2``. An action is
+    an array (or list) of exactly that shape of real numbers, of any float or integer
+    dtype; finite values outside [-1, 1] are clipped (also 1e308 or float16's maximum,
+    without a warning). A wrong shape (a scalar, a 0-d array, ``(1, 1)``), NaN, inf or a
+    Python integer too large for a float raise ``ValueError``; strings, bytes, None,
+    mappings, bools, complex and object arrays raise ``TypeError``. Every message starts
+    with "action", and a rejected action changes nothing.
 
     | index | meaning                                      | min | max | unit   |
     |-------|----------------------------------------------|-----|-----|--------|
@@ -112,8 +117,11 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Episode End
 
     * termination: depth beyond ``max_depth`` (the envelope), ``|trim| > max_trim_deg``,
-      or a non-finite state (``info["nonfinite"] = True``; the last finite
-      observation is returned). ``info["termination_reason"]`` names the cause.
+      or a non-finite or diverging state (a body velocity above 100 m/s or rad/s,
+      ``info["nonfinite"] = True``; the last finite observation and info are
+      returned). ``info["termination_reason"]`` names the cause. The accepted
+      arguments below keep the integration stable, so this is a safety net: no
+      observation, reward or info value is ever NaN or infinite.
     * truncation: ``max_episode_steps`` (1080 steps = 60 s), by the TimeLimit wrapper.
 
     ## Arguments
@@ -123,47 +131,59 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     env = gym.make("BUVDepth-v0", scenario="random_steps", current_speed=None)
     ```
 
-    | argument | default | meaning |
-    |---|---|---|
-    | scenario | "paper" | setpoint schedule: "paper" (2 m, then 1 m at 30 s), "random_steps" (new depth in ``depth_range`` every ``step_interval``), "constant" (``target_depth``) |
-    | target_depth | 2.0 | m, the "constant" scenario's depth |
-    | setpoints | None | explicit schedule [(time s, depth m), ...] starting at 0; overrides ``scenario`` |
-    | depth_range | (1.0, 5.0) | m, range of random setpoints |
-    | step_interval | 30.0 | s, time between random setpoints |
-    | episode_duration | 60.0 | s, span the random schedule covers |
-    | independent_fins | False | one action per side fin |
-    | trim_compensation | True | neutral angle follows the trim (False: the paper's "notC") |
-    | neutral_angle_step_deg | 2.0 | deg, quantisation of the neutral angle (0: none) |
-    | fin_ripple | True | instantaneous fin thrust (False: cycle-averaged) |
-    | current_speed | 0.0 | m/s, mean horizontal current, <= 0.5; None draws it in [0, 0.5] per episode |
-    | current_direction | None | rad, direction the current flows to (NED); None draws it per episode |
-    | current_vertical | 0.0 | m/s, vertical current drawn in [-v, v] per episode |
-    | current_gm_mu | 0.01 | 1/s, Gauss-Markov time constant of the speed |
-    | current_gm_sigma | 0.005 | m/s/sqrt(s), Gauss-Markov noise intensity |
-    | buoyancy_margin_range | None | N, domain randomisation of B - W (nominal 10 N) |
-    | thrust_scale_range | None | factor on fin thrust, randomised per episode |
-    | added_mass_scale_range | None | factor on the added-mass matrix, per episode |
-    | depth_noise_std | 0.0 | m, depth sensor noise |
-    | trim_noise_std | 0.0 | rad, trim sensor noise |
-    | init_noise | 0.0 | size of the initial-state perturbation |
-    | w_track, w_effort, w_smooth | 1.0, 0.02, 0.05 | reward weights |
-    | depth_error_scale | 5.0 | m, error at which tracking reward reaches 0 |
-    | termination_penalty | 10.0 | reward lost on termination |
-    | max_depth | 10.0 | m, depth envelope |
-    | max_trim_deg | 45.0 | deg, trim limit |
-    | integral_limit | 20.0 | m s, clip of the error integral |
-    | dt | 1/18 | s, control period |
-    | n_substeps | 2 | RK4 substeps per control period |
-    | tail_fin_frequency, tail_fin_angle | 0.0, 0.0 | Hz, rad: the tail fin (off) |
-    | vehicle | VehicleParams() | vehicle parameters, or a dict of overrides |
-    | render_mode | None | "rgb_array" or "human" |
+    Every argument is a keyword with a default; NumPy scalars are accepted wherever a
+    Python number or bool is, numeric strings (``"2.0"``) are not. A value outside its
+    accepted range, or of the wrong kind, raises ``ValueError`` naming the argument
+    (``vehicle.<field>`` for the vehicle's); an unknown argument raises ``TypeError``.
 
-    ``reset(options=...)`` accepts ``scenario``, ``setpoints``, ``target_depth``,
-    ``current_speed`` and ``current_direction`` for one episode.
+    | argument | default | accepted | meaning |
+    |---|---|---|---|
+    | scenario | "paper" | "paper", "random_steps", "constant" | setpoint schedule: "paper" (2 m, then 1 m at 30 s), "random_steps" (new depth in ``depth_range`` every ``step_interval``), "constant" (``target_depth``) |
+    | target_depth | 2.0 | [0, max_depth] where used | m, the "constant" scenario's depth |
+    | setpoints | None | 1..16 (time, depth) pairs, first at 0 s, times increasing, depths in [0, max_depth] | explicit schedule [(time s, depth m), ...]; overrides ``scenario`` |
+    | depth_range | (1.0, 5.0) | low <= high in [0, max_depth] | m, range of random setpoints |
+    | step_interval | 30.0 | (0, 1e6], episode_duration / step_interval <= 16 | s, time between random setpoints |
+    | episode_duration | 60.0 | (0, 1e6] | s, span the random schedule covers |
+    | independent_fins | False | bool | one action per side fin |
+    | trim_compensation | True | bool | neutral angle follows the trim (False: the paper's "notC") |
+    | neutral_angle_step_deg | 2.0 | [0, 45] | deg, quantisation of the neutral angle (0: none) |
+    | fin_ripple | True | bool | instantaneous fin thrust (False: cycle-averaged) |
+    | current_speed | 0.0 | None or [0, 0.5] | m/s, mean horizontal current; None draws it in [0, 0.5] per episode |
+    | current_direction | None | None or [-1000, 1000] | rad, direction the current flows to (NED); None draws it per episode |
+    | current_vertical | 0.0 | [0, 0.5] | m/s, vertical current drawn in [-v, v] per episode |
+    | current_gm_mu | 0.01 | [0, 10], current_gm_mu * dt <= 1 | 1/s, Gauss-Markov time constant of the speed |
+    | current_gm_sigma | 0.005 | [0, 1] | m/s/sqrt(s), Gauss-Markov noise intensity |
+    | buoyancy_margin_range | None | None or a pair in [0.5, 50] | N, domain randomisation of B - W (nominal 12 N) |
+    | thrust_scale_range | None | None or a pair in [0.1, 10] | factor on fin thrust, randomised per episode |
+    | added_mass_scale_range | None | None or a pair in [0.1, 10] | factor on the added-mass matrix, per episode |
+    | depth_noise_std | 0.0 | [0, 1] | m, depth sensor noise |
+    | trim_noise_std | 0.0 | [0, 0.5] | rad, trim sensor noise |
+    | init_noise | 0.0 | [0, 0.5] | size of the initial-state perturbation |
+    | w_track, w_effort, w_smooth | 1.0, 0.02, 0.05 | [0, 1e6] | reward weights |
+    | depth_error_scale | 5.0 | (0, 1000] | m, error at which tracking reward reaches 0 |
+    | termination_penalty | 10.0 | [0, 1e6] | reward lost on termination |
+    | max_depth | 10.0 | (0, 1000] | m, depth envelope |
+    | max_trim_deg | 45.0 | (0, 80] | deg, trim limit |
+    | integral_limit | 20.0 | (0, 1e6] | m s, clip of the error integral |
+    | dt | 1/18 | [0.001, 0.5] | s, control period |
+    | n_substeps | 2 | integer in [1, 1000]; dt / n_substeps in [1e-4, 1/18] s and within the vehicle's RK4 stability limit | RK4 substeps per control period |
+    | tail_fin_frequency, tail_fin_angle | 0.0, 0.0 | [0, 3], [-pi/2, pi/2] | Hz, rad: the tail fin (off) |
+    | vehicle | VehicleParams() | a VehicleParams or a dict of its fields, each in the range ``params.py`` states | vehicle parameters, or a dict of overrides |
+    | render_mode | None | None, "rgb_array", "human", "rgb_array_list" | how ``render()`` draws |
+
+    ``reset(seed=..., options=...)``: ``seed`` is None or an integer >= 0 (Python or
+    NumPy; ``TypeError`` for other kinds, ``ValueError`` if negative); ``options`` is
+    None or a mapping with the keys ``scenario``, ``setpoints``, ``target_depth``
+    (implies "constant" unless a scenario is given; ``setpoints`` overrides both),
+    ``current_speed`` and ``current_direction`` for one episode, each checked against
+    this env's own arguments (its ``max_depth``, ``depth_range``). Seed and options
+    are checked before anything changes: a rejected reset leaves the state and the
+    random generator as they were.
 
     ## Version History
 
-    * v0: initial release.
+    * v0: initial release; every argument, action, seed and reset option checked,
+      the state's divergence caught (no NaN or inf out of the env).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}
