@@ -70,19 +70,28 @@ class DepthController:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, None]:
         """Action(s) in [-1, 1] for observation(s); ``state`` is unused (memory is internal)."""
-        obs = np.asarray(observation, dtype=np.float64)
+        try:
+            obs = np.asarray(observation, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"observation must be an array of numbers: {exc}") from None
         single = obs.ndim == 1
         batch = obs[None, :] if single else obs
         if batch.ndim != 2 or batch.shape[1] != len(OBS_NAMES):
             raise ValueError(
                 f"observation must have shape ({len(OBS_NAMES)},) or (N, {len(OBS_NAMES)}), got {obs.shape}"
             )
+        if not np.all(np.isfinite(batch)):
+            raise ValueError("observation must be finite (BUVDepth-v0 never returns NaN or inf)")
         n = batch.shape[0]
-        self._ensure(n)
+        starts = None
         if episode_start is not None:
             starts = np.asarray(episode_start, dtype=bool).reshape(-1)
             if starts.size == 1 and n > 1:
                 starts = np.repeat(starts, n)
+            if starts.size != n:
+                raise ValueError(f"episode_start must hold 1 or {n} flags, got {starts.size}")
+        self._ensure(n)
+        if starts is not None:
             self._started[starts] = False
         e = batch[:, DEPTH_ERROR]
         # first step of an episode: no previous error, so no derivative kick

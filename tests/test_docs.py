@@ -64,10 +64,11 @@ PATH_REF = re.compile(
 
 def test_no_text_refers_to_a_file_that_is_not_in_the_repository():
     missing = []
+    outside = "DESIGN" + ".md"  # the design note of the team's workspace, not shipped (docs/design.md is)
     for f in _tracked_text_files():
         text = f.read_text(errors="replace")
-        if "DESIGN.md" in text:
-            missing.append(f"{f.relative_to(ROOT)}: DESIGN.md")
+        if outside in text:
+            missing.append(f"{f.relative_to(ROOT)}: {outside}")
         for ref in PATH_REF.findall(text):
             if "*" in ref or "ALGO" in ref or ref.endswith("/"):
                 continue

@@ -18,6 +18,8 @@ from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from buv_gym import MAX_EPISODE_STEPS
+from buv_gym import validation as V
+from buv_gym.envs.buv_depth_vector import MAX_NUM_ENVS
 from buv_gym.envs.config import TaskConfig
 from buv_gym.envs.task import T_TOTAL, TERMINATION_REASONS, DepthTask
 
@@ -26,6 +28,9 @@ class NativeVecEnv(VecEnv):
     """``num_envs`` BUVDepth-v0 episodes in one :class:`DepthTask` (SB3 autoreset semantics)."""
 
     def __init__(self, num_envs: int, seed: int = 0, max_episode_steps: int = MAX_EPISODE_STEPS, **env_kwargs: Any):
+        num_envs = V.integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
+        seed = V.seed("seed", seed)
+        max_episode_steps = V.integer("max_episode_steps", max_episode_steps, 1, 2**62)
         self.config = TaskConfig.from_kwargs(**env_kwargs)
         self.task = DepthTask(self.config, num_envs)
         observation_space = gym.spaces.Box(self.task.obs_low, self.task.obs_high, dtype=np.float32)
@@ -49,11 +54,11 @@ class NativeVecEnv(VecEnv):
 
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
         if seed is not None:
-            self._seed = seed
+            self._seed = V.seed("seed", seed)
         return [None if seed is None else seed + i for i in range(self.num_envs)]
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = self.task.check_action(np.asarray(actions).reshape(self.num_envs, -1))
+        self._actions = self.task.check_action(actions)
 
     def step_wait(self) -> VecEnvStepReturn:
         task = self.task

@@ -41,6 +41,18 @@ def pack_constants(model: VehicleModel, fin_ripple: bool = True, free_surface: b
     return p
 
 
+def _finite_array(name: str, value: object, shape: tuple[int, int], broadcast: bool = False) -> np.ndarray:
+    """``value`` as a finite float64 array of ``shape`` (broadcast to it if asked), else ValueError."""
+    try:
+        a = np.asarray(value, dtype=np.float64)
+        a = np.broadcast_to(a, shape) if broadcast else a.reshape(shape)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be {shape} numbers: {exc}") from None
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite")
+    return a
+
+
 def float_depth(model: VehicleModel) -> float:
     """Depth (m) of the CG at which the floating vehicle, level and at rest, is in equilibrium."""
     target = model.weight / model.buoyancy
@@ -189,13 +201,13 @@ class Simulator:
         (N, 3) NED current in m/s (default none). Returns the side fins' body-axis Z
         force (N,) at the end of the period.
         """
-        freq = np.clip(np.asarray(freq, dtype=np.float64).reshape(self.n, 2), 0.0, MAX_FIN_FREQUENCY)
+        freq = np.clip(_finite_array("freq", freq, (self.n, 2)), 0.0, MAX_FIN_FREQUENCY)
         if delta is None:
             delta = np.repeat(self.neutral_angle()[:, None], 2, axis=1)
-        delta = np.ascontiguousarray(np.broadcast_to(delta, (self.n, 2)), dtype=np.float64)
+        delta = np.ascontiguousarray(_finite_array("delta", delta, (self.n, 2), broadcast=True))
         if current is None:
             current = np.zeros((self.n, 3))
-        current = np.ascontiguousarray(np.broadcast_to(current, (self.n, 3)), dtype=np.float64)
+        current = np.ascontiguousarray(_finite_array("current", current, (self.n, 3), broadcast=True))
         K.step_batch(
             self._all, self.state, self.phase, np.ascontiguousarray(freq), delta, self.tail, current, self.envp,
             self.M_RB, self.M_A0, self.M_lanes, self.p, self.f_grid, self.t_grid, self.dt, self.n_substeps,
