@@ -106,6 +106,23 @@ def test_out_of_range_numbers_give_one_line_naming_the_option(argv, fragment, ca
     assert_one_line_error(code, err, fragment)
 
 
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["--schedules"], "--schedules needs at least one name"),
+        (["--schedules", "surface_to_9m"], "unknown schedule(s) surface_to_9m; choose from surface_to_1m"),
+        (["--no-baselines", "--no-pretrained"], "nothing to evaluate"),
+        (["--model", "=x.zip"], "--model takes NAME=PATH"),
+        (["--model", "a=x.zip", "a=y.zip"], "--model names 'a' twice"),
+    ],
+)
+def test_benchmark_selection_mistakes(argv, fragment, tmp_path, capsys):
+    out = tmp_path / "b"
+    code, _, err = run(["benchmark", "--out", str(out), "--no-pretrained", *argv], capsys)
+    assert_one_line_error(code, err, fragment)
+    assert not out.exists()
+
+
 def test_bench_vector_only_size_that_cannot_be_allocated(capsys):
     code, _, err = run(["bench", "--vector-only", "100000000"], capsys)
     assert_one_line_error(code, err, "--vector-only 100000000", "num_envs = 100000000 needs about")

@@ -239,8 +239,32 @@ KWARGS = {
         st.one_of(st.text(max_size=4).filter(lambda s: s not in SCENARIOS), st.just(3)),
     ),
     "target_depth": (floats(0.5, 9.0), bad_range(0.0, 1000.0)),
-    "depth_range": (pair(0.5, 9.0), bad_pair(0.0, 10.0)),
+    # beyond max_depth is refused only where a random schedule draws from it (test_random_schedule_envelope)
+    "depth_range": (pair(0.5, 9.0), bad_pair(0.0, 10.0).filter(lambda v: v != (0.0, 21.0))),
     "step_interval": (floats(5.0, 60.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -1.0]))),
+    "episode_duration": (floats(10.0, 80.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -5.0, 1e7, 2000.0]))),
+    "max_depth": (floats(9.5, 100.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -1.0, 2000.0, 1.0, 10**400]))),
+    "setpoints": (
+        st.one_of(
+            st.none(),
+            st.lists(st.floats(0.5, 9.0), min_size=1, max_size=16).map(
+                lambda ds: [(5.0 * k, d) for k, d in enumerate(ds)]
+            ),
+        ),
+        st.sampled_from(
+            [
+                [],
+                [(1.0, 2.0)],
+                [(0.0, 2.0), (0.0, 3.0)],
+                [(0.0, 2.0)] * 17,
+                [(0.0, 20.0)],
+                "deep",
+                [(0.0, math.nan)],
+                [(0.0,)],
+                5,
+            ]
+        ),
+    ),
     "independent_fins": (st.sampled_from([True, False, np.bool_(True)]), BAD_FLAG),
     "trim_compensation": (st.sampled_from([True, False, np.bool_(False)]), BAD_FLAG),
     "fin_ripple": (st.booleans(), BAD_FLAG),
@@ -357,6 +381,17 @@ def test_env_kwargs(case, seed):
 @given(case=kwargs_case(), seed=st.integers(0, 2**32))
 def test_env_kwargs_many(case, seed):
     check_kwargs_contract(*case, seed)
+
+
+def test_random_schedule_envelope():
+    """depth_range must lie inside max_depth where the random schedule draws from it, at make and at reset."""
+    with pytest.raises(ValueError, match="depth_range"):
+        gym.make(ENV_ID, scenario="random_steps", depth_range=(1.0, 12.0))
+    env = gym.make(ENV_ID, scenario="paper", max_depth=3.0)  # the default (1, 5) m range is not used
+    with pytest.raises(ValueError, match="depth_range"):
+        env.reset(options={"scenario": "random_steps"})
+    with pytest.raises(ValueError, match="depth_range must be a \\(low, high\\) pair"):
+        gym.make(ENV_ID, scenario="random_steps", depth_range=None)
 
 
 # -- reset seeds and options -------------------------------------------------------------------------

@@ -203,21 +203,28 @@ def _kill_at_random(argv: list[str], delay: float) -> None:
     proc.wait(timeout=60)
 
 
-def _sigkill_cycle(tmp_path: Path, rng: random.Random, kills: int) -> None:
+def _sigkill_cycle(tmp_path: Path, rng: random.Random, kills: int, total: int) -> None:
     run = tmp_path / "killed"
-    total = 16384
     first = ["train", *TINY[:-1], "--checkpoint-freq", "1024", "--timesteps", str(total), "--out", str(run),
              "--no-progress"]  # fmt: skip
+
+    def complete() -> bool:
+        p = run / "checkpoints" / "latest.json"
+        return p.is_file() and json.loads(p.read_text())["num_timesteps"] >= total
+
     for k in range(kills):
+        if complete():
+            break
         # startup (imports, cached compile) takes ~5 s; kill somewhere between before the first
         # checkpoint and well into training
         argv = first if k == 0 or not (run / "config.yaml").exists() else ["train", "--resume", str(run)]
         _kill_at_random(argv, rng.uniform(3.0, 12.0))
         if run.exists():
             _check_every_file_loads(run)
-    argv = ["train", "--resume", str(run)] if (run / "config.yaml").exists() else first
-    out = subprocess.run([sys.executable, "-m", "buv_gym.cli", *argv], capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, out.stderr
+    if not complete():
+        argv = ["train", "--resume", str(run), "--no-progress"] if (run / "config.yaml").exists() else first
+        out = subprocess.run([sys.executable, "-m", "buv_gym.cli", *argv], capture_output=True, text=True, timeout=900)
+        assert out.returncode == 0, out.stderr
     _check_every_file_loads(run)
     assert not [p for p in run.rglob(".*partial*")]  # a resume clears what a killed write left
     assert json.loads((run / "summary.json").read_text())["num_timesteps"] == total
@@ -226,9 +233,9 @@ def _sigkill_cycle(tmp_path: Path, rng: random.Random, kills: int) -> None:
 
 
 def test_sigkill_at_random_moments_leaves_loadable_files_and_resume_finishes(tmp_path):
-    _sigkill_cycle(tmp_path, random.Random(2026), kills=2)
+    _sigkill_cycle(tmp_path, random.Random(2026), kills=2, total=16384)
 
 
 @pytest.mark.slow
 def test_sigkill_many_times(tmp_path):
-    _sigkill_cycle(tmp_path, random.Random(7), kills=8)
+    _sigkill_cycle(tmp_path, random.Random(7), kills=8, total=65536)

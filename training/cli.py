@@ -153,6 +153,8 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         paths["PPO (pretrained)"] = str(PRETRAINED)
     if args.no_baselines and not paths:
         raise UserError("nothing to evaluate: --no-baselines without any --model (and no pretrained policy)")
+    if args.schedules is not None and not args.schedules:
+        raise UserError(f"--schedules needs at least one name: {', '.join(SCHEDULES)}")
     unknown = [s for s in (args.schedules or []) if s not in SCHEDULES]
     if unknown:
         raise UserError(f"unknown schedule(s) {', '.join(unknown)}; choose from {', '.join(SCHEDULES)}")

@@ -141,7 +141,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | scenario | "paper" | "paper", "random_steps", "constant" | setpoint schedule: "paper" (2 m, then 1 m at 30 s), "random_steps" (new depth in ``depth_range`` every ``step_interval``), "constant" (``target_depth``) |
     | target_depth | 2.0 | [0, max_depth] where used | m, the "constant" scenario's depth |
     | setpoints | None | 1..16 (time, depth) pairs, first at 0 s, times increasing, depths in [0, max_depth] | explicit schedule [(time s, depth m), ...]; overrides ``scenario`` |
-    | depth_range | (1.0, 5.0) | low <= high in [0, max_depth] | m, range of random setpoints |
+    | depth_range | (1.0, 5.0) | low <= high in [0, 1000], inside [0, max_depth] where a random schedule uses it | m, range of random setpoints |
     | step_interval | 30.0 | (0, 1e6], episode_duration / step_interval <= 16 | s, time between random setpoints |
     | episode_duration | 60.0 | (0, 1e6] | s, span the random schedule covers |
     | independent_fins | False | bool | one action per side fin |
