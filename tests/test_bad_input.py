@@ -87,3 +87,141 @@ def test_invalid_reset_options(env):
         env.reset(options={"current_speed": 0.9})
     with pytest.raises(ValueError, match="setpoints: times must be strictly increasing"):
         env.reset(options={"setpoints": [(0.0, 1.0), (0.0, 2.0)]})
+
+
+# -- the hardening cases, one by one (tests/test_fuzz.py covers the classes) --------------------------
+@pytest.mark.parametrize(
+    ("action", "error"),
+    [
+        (np.array(0.5), ValueError),
+        (np.float32(0.5), ValueError),
+        (0.5, ValueError),
+        (np.zeros((1, 1)), ValueError),
+        ([10**400], ValueError),
+        ("0.5", TypeError),
+        (b"\x00", TypeError),
+        (None, TypeError),
+        ({"a": 1}, TypeError),
+        (np.array([1 + 2j]), TypeError),
+        (np.array([0.5], dtype=object), TypeError),
+        ([True], TypeError),
+    ],
+)
+def test_single_env_refuses_each_bad_action(env, action, error):
+    before = env.unwrapped.task.sim.state.copy()
+    with pytest.raises(error, match=r"^action"):
+        env.step(action)
+    np.testing.assert_array_equal(env.unwrapped.task.sim.state, before)
+
+
+def test_huge_finite_actions_are_clipped_without_a_warning():
+    import warnings
+
+    single = gym.make(ENV_ID)
+    venv = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point")
+    single.reset(seed=0)
+    venv.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for a in (np.array([1e308]), np.array([np.finfo(np.float16).max], dtype=np.float16), [2**70]):
+            obs, *_ = single.step(a)
+            assert np.all(np.isfinite(obs))
+        for a in (np.full((2, 1), 1e308), np.full((2, 1), np.finfo(np.float16).max, dtype=np.float16)):
+            obs, *_ = venv.step(a)
+            assert np.all(np.isfinite(obs))
+
+
+def test_numpy_scalars_are_accepted_and_numeric_strings_refused():
+    env = gym.make(ENV_ID, target_depth=np.float32(2.0), n_substeps=np.int64(3), fin_ripple=np.bool_(True),
+                   vehicle={"mass": np.float32(30.0)})  # fmt: skip
+    cfg = env.unwrapped.config
+    assert (type(cfg.target_depth), type(cfg.n_substeps), type(cfg.fin_ripple)) == (float, int, bool)
+    assert type(cfg.vehicle.mass) is float
+    cases = (
+        ({"target_depth": "2.0"}, "target_depth"),
+        ({"n_substeps": "2"}, "n_substeps"),
+        ({"fin_ripple": "True"}, "fin_ripple"),
+        ({"vehicle": {"mass": "30"}}, "vehicle.mass"),
+    )
+    for kw, name in cases:
+        with pytest.raises(ValueError, match=name):
+            gym.make(ENV_ID, **kw)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dt": 1.0, "n_substeps": 1}, "dt must be in"),
+        ({"dt": 0.5, "n_substeps": 2}, "coarser RK4 substep than"),
+        ({"n_substeps": 10**9}, "n_substeps must be an integer in"),
+        ({"w_smooth": 1e308}, "w_smooth must be in"),
+        ({"termination_penalty": 1e39}, "termination_penalty must be in"),
+        ({"integral_limit": 1e39}, "integral_limit must be in"),
+        ({"max_depth": 10**400}, "max_depth must be finite"),
+        ({"depth_range": None, "scenario": "random_steps"}, "depth_range must be a"),
+        ({"vehicle": {"linear_damping": 5}}, "vehicle.linear_damping"),
+        ({"vehicle": {"mass": 100.0}}, "vehicle.mass"),
+        ({"vehicle": {"side_fin_table": "no_such.csv"}}, "vehicle.side_fin_table"),
+        ({"vehicle": {"buoyancy_margin": -2.0}}, "vehicle.buoyancy_margin"),
+        ({"vehicle": {"inertia_factor_roll": 0.05, "linear_damping": [2, 10, 10, 1e4, 2, 2]}}, "too coarse"),
+        ({"render_mode": 5}, "render_mode must be None or one of"),
+        ({"render_mode": ["human"]}, "render_mode must be None or one of"),
+    ],
+)
+def test_meaningless_configurations_fail_at_make(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make(ENV_ID, **kwargs)
+
+
+def test_num_envs_too_large_for_memory_names_num_envs():
+    with pytest.raises(ValueError, match=r"num_envs = 10000000 needs about .* GiB"):
+        gym.make_vec(ENV_ID, num_envs=10**7, vectorization_mode="vector_entry_point")
+
+
+def _state(e):
+    task = e.unwrapped.task
+    rng = [repr(r.bit_generator.state) for r in task.rngs]
+    return task.sim.state.copy(), task.t.copy(), task.sp_depths.copy(), rng
+
+
+@pytest.mark.parametrize(
+    ("seed", "options", "error", "message"),
+    [
+        (5, [("scenario", "paper")], TypeError, "reset options must be a dict"),
+        (5, {"depth": 3.0}, ValueError, "unknown reset option"),
+        (1.5, None, TypeError, "seed must be an integer"),
+        (-1, None, ValueError, "seed must be an integer in"),
+        (True, None, TypeError, "seed must be an integer"),
+        (5, {"target_depth": 7.0}, ValueError, r"target_depth must be in \[0, 6\]"),
+        (5, {"scenario": "zigzag"}, ValueError, "unknown scenario"),
+    ],
+)
+def test_rejected_reset_changes_nothing(seed, options, error, message):
+    e = gym.make(ENV_ID, max_depth=6.0, depth_range=(1.0, 4.0))
+    e.reset(seed=3)
+    e.step(np.array([0.4], dtype=np.float32))
+    before = _state(e)
+    with pytest.raises(error, match=message):
+        e.reset(seed=seed, options=options)
+    after = _state(e)
+    for x, y in zip(before, after, strict=True):
+        if isinstance(x, np.ndarray):
+            np.testing.assert_array_equal(x, y)
+        else:
+            assert x == y
+
+
+def test_reset_options_use_this_envs_own_envelope():
+    e = gym.make(ENV_ID, max_depth=6.0, depth_range=(1.0, 4.0))
+    obs, _ = e.reset(seed=0, options={"scenario": "random_steps"})  # the defaults' (1, 5) range is not used
+    assert 1.0 <= obs[2] <= 4.0
+    e.reset(seed=0, options={"target_depth": 5.5})
+    with pytest.raises(ValueError, match="setpoints"):
+        e.reset(seed=0, options={"setpoints": [(0.0, 7.0)]})
+
+
+def test_numpy_integer_seeds_work_like_python_ints():
+    a, b = gym.make(ENV_ID, init_noise=0.05), gym.make(ENV_ID, init_noise=0.05)
+    np.testing.assert_array_equal(a.reset(seed=np.int64(9))[0], b.reset(seed=9)[0])
+    va = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", init_noise=0.05)
+    np.testing.assert_array_equal(va.reset(seed=np.int64(9))[0][0], b.reset(seed=9)[0])
