@@ -217,8 +217,8 @@ def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, histo
             return True
 
     class Evaluation(BaseCallback):
-        """At each multiple of ``eval_freq`` steps: ``eval_episodes`` deterministic episodes on the
-        same held-out seeds, appended to the history; a new best is saved atomically."""
+        """At each multiple of ``eval_freq`` steps: ``eval_episodes`` deterministic episodes on
+        held-out seeds, appended to the history; a new best is saved atomically."""
 
         def __init__(self) -> None:
             super().__init__()
@@ -233,7 +233,9 @@ def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, histo
             self.next_at = (self.num_timesteps // cfg.eval_freq + 1) * cfg.eval_freq
             if vecnorm is not None:
                 sync_envs_normalization(self.training_env, eval_env)
-            eval_env.seed(EVAL_SEED)
+            # evaluation k plays the episodes of seeds EVAL_SEED + k n + i (n eval envs), as SB3's
+            # EvalCallback did on this env without an interruption; here a resumed run plays them too
+            eval_env.seed(EVAL_SEED + len(history.timesteps) * eval_env.num_envs)
             rewards, lengths = evaluate_policy(
                 self.model, eval_env, n_eval_episodes=cfg.eval_episodes, deterministic=True,
                 return_episode_rewards=True, warn=False,
