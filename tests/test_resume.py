@@ -239,3 +239,19 @@ def test_sigkill_at_random_moments_leaves_loadable_files_and_resume_finishes(tmp
 @pytest.mark.slow
 def test_sigkill_many_times(tmp_path):
     _sigkill_cycle(tmp_path, random.Random(7), kills=8, total=65536)
+
+
+def test_resuming_a_checkpoint_is_deterministic_and_plays_new_episodes(run_2048, tmp_path, capsys):
+    import torch
+
+    copies = [tmp_path / "a", tmp_path / "b"]
+    for c in copies:
+        shutil.copytree(run_2048, c)
+        code, cap = cli(["train", "--resume", str(c), "--timesteps", "3072", "--no-progress"], capsys)
+        assert code == 0, cap.err
+    params = [list(load_model(c / "final_model.zip").policy.parameters()) for c in copies]
+    assert all(torch.equal(x, y) for x, y in zip(*params, strict=True))
+    with np.load(copies[0] / "eval" / "evaluations.npz") as a, np.load(copies[1] / "eval" / "evaluations.npz") as b:
+        np.testing.assert_array_equal(a["results"], b["results"])
+    cfg = yaml.safe_load((run_2048 / "config.yaml").read_text())
+    assert T.resumed_seed(T.RunConfig(**cfg), 2048) == cfg["seed"] + 2**32 + 2048  # not the start's seeds

@@ -45,6 +45,11 @@ def _looks_like(data: dict[str, Any], algo: str) -> bool:
     return keys[algo] in data
 
 
+def zip_data(path: Path) -> dict[str, Any]:
+    """The JSON ``data`` of an SB3 model file, after checking the archive is whole."""
+    return _zip_data(path)
+
+
 def _zip_data(path: Path) -> dict[str, Any]:
     if not path.exists():
         raise ModelFileError(f"model file not found: {path}")

@@ -13,8 +13,9 @@ file: readers see the old file or the new one.
 Resuming (``--resume``) continues from ``checkpoints/latest.zip``: the evaluation history
 keeps its rows up to the checkpoint's step, the best model is kept unless a better one is
 found, TensorBoard continues its one run, checkpoints and evaluations stay on the same
-multiples of their frequencies. A run killed before its first checkpoint restarts from step 0
-with its recorded configuration.
+multiples of their frequencies, and the training envs are seeded from the checkpoint's step
+(:func:`resumed_seed`). A run killed before its first checkpoint restarts from step 0 with its
+recorded configuration.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from training.config import (
     rollout_size,
     steps_to_train,
 )
-from training.models import ModelFileError, load_model, load_vecnormalize
+from training.models import ModelFileError, load_model, load_vecnormalize, zip_data
 
 EVAL_SEED = 1_000_000  # held-out seeds for evaluation, disjoint from training seeds
 # files and folders a run writes; a restart from step 0 clears them (config.yaml is rewritten)
@@ -257,13 +258,20 @@ def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, histo
 
 
 # -- building -----------------------------------------------------------------------------
-def _build_envs(cfg: RunConfig) -> tuple[Any, Any, Any]:
+def resumed_seed(cfg: RunConfig, step: int) -> int:
+    """The training envs' seed when a run resumes from ``step``: beyond the seeds of the run's start
+    (< 2**32) and of evaluation, and different for every checkpoint, so that a resumed run does not
+    replay the episodes its start played; the same checkpoint resumed twice trains the same."""
+    return cfg.seed + 2**32 + step
+
+
+def _build_envs(cfg: RunConfig, seed: int | None = None) -> tuple[Any, Any, Any]:
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(cfg.torch_threads)
     try:
-        venv = make_vec_env(cfg.vec_env, cfg.n_envs, cfg.seed, cfg.env_kwargs)
+        venv = make_vec_env(cfg.vec_env, cfg.n_envs, cfg.seed if seed is None else seed, cfg.env_kwargs)
         eval_env = make_vec_env("native", min(cfg.eval_episodes, 8), EVAL_SEED, cfg.env_kwargs)
     except ValueError as exc:  # the kwargs are checked already: what is left is memory and the like
         raise TrainingError(f"cannot build the training envs: {exc}") from None
@@ -306,7 +314,11 @@ def checkpoint_steps(run_dir: Path) -> int | None:
     try:
         return int(json.loads((run_dir / "checkpoints" / "latest.json").read_text())["num_timesteps"])
     except (OSError, ValueError, KeyError, TypeError):
-        return -1  # unknown until the checkpoint is loaded
+        pass
+    try:  # the model file records its step count too
+        return int(zip_data(ckpt)["num_timesteps"])
+    except (ModelFileError, KeyError, TypeError, ValueError):
+        return -1  # unknown: loading the checkpoint will say what is wrong with it
 
 
 def clear_generated(run_dir: Path) -> None:
@@ -371,7 +383,7 @@ def train(
     say = log or (lambda line: None)
     done = checkpoint_steps(run_dir) if resume else None
     event = "start" if not resume else ("resume" if done is not None else "restart")
-    venv, eval_env, vecnorm = _build_envs(cfg)
+    venv, eval_env, vecnorm = _build_envs(cfg, resumed_seed(cfg, max(done, 0)) if event == "resume" else None)
     created = not run_dir.exists()
     try:
         if event == "resume":
