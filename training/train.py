@@ -383,7 +383,8 @@ def train(
     say = log or (lambda line: None)
     done = checkpoint_steps(run_dir) if resume else None
     event = "start" if not resume else ("resume" if done is not None else "restart")
-    venv, eval_env, vecnorm = _build_envs(cfg, resumed_seed(cfg, max(done, 0)) if event == "resume" else None)
+    train_seed = resumed_seed(cfg, max(done or 0, 0)) if event == "resume" else None
+    venv, eval_env, vecnorm = _build_envs(cfg, train_seed)
     created = not run_dir.exists()
     try:
         if event == "resume":
