@@ -255,3 +255,10 @@ def test_resuming_a_checkpoint_is_deterministic_and_plays_new_episodes(run_2048,
         np.testing.assert_array_equal(a["results"], b["results"])
     cfg = yaml.safe_load((run_2048 / "config.yaml").read_text())
     assert T.resumed_seed(T.RunConfig(**cfg), 2048) == cfg["seed"] + 2**32 + 2048  # not the start's seeds
+
+
+def test_the_shipped_policys_run_configuration_is_valid():
+    from training.config import load_run_config
+
+    cfg = load_run_config(Path(__file__).resolve().parent.parent / "training" / "pretrained")
+    assert (cfg.algo, cfg.seed, cfg.total_timesteps, cfg.n_envs) == ("ppo", 2, 8_000_000, 32)
