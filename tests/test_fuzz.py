@@ -278,6 +278,11 @@ KWARGS = {
         st.sampled_from([math.nan, math.inf, "north", 5000.0]),
     ),
     "current_vertical": (floats(0.0, 0.49), bad_range(0.0, 0.5)),
+    "current_vertical_fixed": (
+        st.one_of(st.none(), floats(-0.49, 0.49)),
+        bad_range(-0.5, 0.5).filter(lambda v: v is not None),
+    ),
+    "current_vertical_layer": (floats(0.0, 99.0), bad_range(0.0, 100.0)),
     "current_gm_mu": (floats(0.0, 9.9), bad_range(0.0, 10.0)),
     "current_gm_sigma": (floats(0.0, 0.99), bad_range(0.0, 1.0)),
     "buoyancy_margin_range": (st.one_of(st.none(), pair(1.0, 49.0)), bad_pair(0.5, 50.0)),
@@ -415,6 +420,10 @@ OPTIONS = {
     ),
     "current_speed": (st.one_of(st.none(), st.floats(0.0, 0.5)), st.sampled_from([0.6, -0.1, math.inf, "slow"])),
     "current_direction": (st.one_of(st.none(), st.floats(-6.0, 6.0)), st.sampled_from([math.nan, "north", 1e4])),
+    "current_vertical_fixed": (
+        st.one_of(st.none(), st.floats(-0.5, 0.5)),
+        st.sampled_from([0.6, -0.7, math.nan, "up"]),
+    ),
 }
 GOOD_SEEDS = st.one_of(st.none(), st.integers(0, 2**70), st.integers(0, 2**31).map(np.int64))
 BAD_SEEDS = st.sampled_from([-1, 1.5, True, "3", np.float64(2.0), [1], np.int64(-3)])

@@ -54,7 +54,9 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     ``trim_compensation=False`` switches it off). Physics: a 6-DOF Fossen model with
     rigid-body and added-mass Coriolis, quadratic and linear damping, restoring
     forces with a free surface, fin thrust that ripples at twice the fin frequency
-    and a Gauss-Markov sea current, integrated with RK4 (``buv_gym.dynamics``).
+    and a sea current (a Gauss-Markov horizontal speed, uniform in depth, and an
+    optional vertical part that vanishes at the free surface; docs/design.md),
+    integrated with RK4 (``buv_gym.dynamics``).
     Depth is positive down (NED); the surface is depth 0.
 
     ## Action Space
@@ -148,9 +150,11 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | trim_compensation | True | bool | neutral angle follows the trim (False: the paper's "notC") |
     | neutral_angle_step_deg | 2.0 | [0, 45] | deg, quantisation of the neutral angle (0: none) |
     | fin_ripple | True | bool | instantaneous fin thrust (False: cycle-averaged) |
-    | current_speed | 0.0 | None or [0, 0.5] | m/s, mean horizontal current; None draws it in [0, 0.5] per episode |
+    | current_speed | 0.0 | None or [0, 0.5] | m/s, mean horizontal current; None draws it in [0, 0.5] per episode; 0 is still water (no Gauss-Markov fluctuation either) |
     | current_direction | None | None or [-1000, 1000] | rad, direction the current flows to (NED); None draws it per episode |
-    | current_vertical | 0.0 | [0, 0.5] | m/s, vertical current drawn in [-v, v] per episode |
+    | current_vertical | 0.0 | [0, 0.5] | m/s, deep vertical current drawn in [-v, v] per episode (positive down) |
+    | current_vertical_fixed | None | None or [-0.5, 0.5] | m/s, a fixed deep vertical current (positive down) instead of the draw |
+    | current_vertical_layer | 2.0 | [0, 100] | m, surface layer over which the vertical current rises linearly from 0 at the surface to its deep value (0: uniform) |
     | current_gm_mu | 0.01 | [0, 10], current_gm_mu * dt <= 1 | 1/s, Gauss-Markov time constant of the speed |
     | current_gm_sigma | 0.005 | [0, 1] | m/s/sqrt(s), Gauss-Markov noise intensity |
     | buoyancy_margin_range | None | None or a pair in [0.5, 50] | N, domain randomisation of B - W (nominal 12 N) |
@@ -175,7 +179,8 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     NumPy; ``TypeError`` for other kinds, ``ValueError`` if negative); ``options`` is
     None or a mapping with the keys ``scenario``, ``setpoints``, ``target_depth``
     (implies "constant" unless a scenario is given; ``setpoints`` overrides both),
-    ``current_speed`` and ``current_direction`` for one episode, each checked against
+    ``current_speed``, ``current_direction`` and ``current_vertical_fixed`` for one
+    episode, each checked against
     this env's own arguments (its ``max_depth``, ``depth_range``). Seed and options
     are checked before anything changes: a rejected reset leaves the state and the
     random generator as they were.

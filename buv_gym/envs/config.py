@@ -66,6 +66,8 @@ class TaskConfig:
     current_speed: float | None = 0.0
     current_direction: float | None = None
     current_vertical: float = 0.0
+    current_vertical_fixed: float | None = None
+    current_vertical_layer: float = 2.0
     current_gm_mu: float = 0.01
     current_gm_sigma: float = 0.005
     buoyancy_margin_range: tuple[float, float] | None = None
@@ -122,6 +124,12 @@ class TaskConfig:
         if self.current_direction is not None:
             put("current_direction", number("current_direction", self.current_direction, -1e3, 1e3))
         put("current_vertical", number("current_vertical", self.current_vertical, 0.0, CURRENT_SPEED_BOUND))
+        if self.current_vertical_fixed is not None:
+            value = number(
+                "current_vertical_fixed", self.current_vertical_fixed, -CURRENT_SPEED_BOUND, CURRENT_SPEED_BOUND
+            )
+            put("current_vertical_fixed", value)
+        put("current_vertical_layer", number("current_vertical_layer", self.current_vertical_layer, 0.0, 100.0))
         put("current_gm_mu", number("current_gm_mu", self.current_gm_mu, 0.0, 10.0))
         put("current_gm_sigma", number("current_gm_sigma", self.current_gm_sigma, 0.0, 1.0))
         for name, lo, hi in (

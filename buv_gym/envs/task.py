@@ -60,8 +60,8 @@ DIVERGED_SPEED = 100.0
 # packed config layout for the compiled step
 C_COMP, C_QSTEP, C_MU, C_SIGMA, C_VMAX, C_DNOISE, C_TNOISE = 0, 1, 2, 3, 4, 5, 6
 C_WTRACK, C_WEFF, C_WSMOOTH, C_ESCALE, C_TPEN, C_MAXDEPTH, C_MAXTRIM = 7, 8, 9, 10, 11, 12, 13
-C_ILIM, C_FMAX, C_INDEP = 14, 15, 16
-N_CFG = 17
+C_ILIM, C_FMAX, C_INDEP, C_VLAYER = 14, 15, 16, 17
+N_CFG = 18
 
 
 def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -197,6 +197,15 @@ def _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms):
 
 
 @njit(cache=True, inline="always")
+def vertical_profile(depth: float, layer: float) -> float:
+    """Share (0..1) of the deep vertical current at ``depth`` (m): 0 at the surface, rising linearly
+    to 1 at ``layer`` m and 1 below (the water cannot flow through the free surface)."""
+    if layer <= 0.0:
+        return 1.0
+    return min(max(depth / layer, 0.0), 1.0)
+
+
+@njit(cache=True, inline="always")
 def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
     """Vehicle ``e``'s actuation for this step: fin frequencies, neutral angle, current; effort terms."""
     fmax = cfg[C_FMAX]
@@ -213,7 +222,7 @@ def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
     V = cur[e, 0]
     vc[e, 0] = V * cur[e, 2]
     vc[e, 1] = V * cur[e, 3]
-    vc[e, 2] = cur[e, 4]
+    vc[e, 2] = cur[e, 4] * vertical_profile(state[e, 2], cfg[C_VLAYER])
     terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((f0 / fmax) ** 2 + (f1 / fmax) ** 2)
     terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
 
@@ -236,10 +245,12 @@ def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_dept
         t[e] += dt
         row = noise[e, noise_idx[e]]
         noise_idx[e] += 1
-        # first-order Gauss-Markov current speed around its episode mean, bounded
-        V = cur[e, 0]
-        V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
-        cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
+        # first-order Gauss-Markov current speed around its episode mean, bounded; a mean of 0 is
+        # still water (no fluctuation either: the walk clipped at 0 would drift to a few cm/s)
+        if cur[e, 1] > 0.0:
+            V = cur[e, 0]
+            V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
+            cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
         m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
         m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
         finite = math.isfinite(m0) and math.isfinite(m1)
@@ -429,17 +440,25 @@ def step_threads() -> int:
     return max(1, int(getattr(numba.config, "NUMBA_NUM_THREADS", 1)))
 
 
-RESET_OPTIONS = ("scenario", "setpoints", "target_depth", "current_speed", "current_direction")
+RESET_OPTIONS = (
+    "scenario",
+    "setpoints",
+    "target_depth",
+    "current_speed",
+    "current_direction",
+    "current_vertical_fixed",
+)
 
 
 @dataclasses.dataclass(frozen=True)
 class ResetPlan:
-    """A checked ``reset(options=...)``: the setpoint schedule (None: drawn per episode) and the
-    current's mean speed and direction (None: drawn per episode)."""
+    """A checked ``reset(options=...)``: the setpoint schedule (None: drawn per episode), the
+    current's mean speed and direction and its deep vertical speed (None: drawn per episode)."""
 
     schedule: tuple[tuple[float, float], ...] | None
     current_speed: float | None
     current_direction: float | None
+    current_vertical_fixed: float | None = None
 
 
 # Memory a vehicle needs (bytes): the task's and the simulator's per-vehicle arrays (the noise
@@ -509,6 +528,7 @@ class DepthTask:
         c[C_MAXDEPTH], c[C_MAXTRIM] = cfg.max_depth, math.radians(cfg.max_trim_deg)
         c[C_ILIM], c[C_FMAX] = cfg.integral_limit, MAX_FIN_FREQUENCY
         c[C_INDEP] = 1.0 if cfg.independent_fins else 0.0
+        c[C_VLAYER] = cfg.current_vertical_layer
 
         self.t = np.zeros(n)
         self.freq = np.zeros((n, 2))
@@ -539,7 +559,9 @@ class DepthTask:
         self._all_active = np.ones(n, dtype=np.bool_)
         self._blocks: list[np.ndarray] = [self.sim.block]  # zeroed scratch buffers, one per stepping thread
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
-        self._default_plan = ResetPlan(cfg.schedule(), cfg.current_speed, cfg.current_direction)
+        self._default_plan = ResetPlan(
+            cfg.schedule(), cfg.current_speed, cfg.current_direction, cfg.current_vertical_fixed
+        )
 
     def _check_stability(self) -> None:
         """Refuse an RK4 substep too coarse for this vehicle's fastest mode (it would blow up)."""
@@ -559,11 +581,12 @@ class DepthTask:
         """Check ``reset(options=...)`` and resolve it, changing nothing (a rejected reset is a no-op).
 
         Options: ``scenario``, ``target_depth`` (implies "constant" unless a scenario is given),
-        ``setpoints`` (overrides both), ``current_speed``, ``current_direction``; each validated
-        against this env's own configuration (its ``max_depth``, ``depth_range``, ...).
+        ``setpoints`` (overrides both), ``current_speed``, ``current_direction``,
+        ``current_vertical_fixed``; each validated against this env's own configuration (its
+        ``max_depth``, ``depth_range``, ...).
         """
         if options is None:
-            return ResetPlan(self.cfg.schedule(), self.cfg.current_speed, self.cfg.current_direction)
+            return self._default_plan
         if not isinstance(options, Mapping):
             raise TypeError(f"reset options must be a dict or None, got {type(options).__name__}: {options!r}")
         opts = dict(options)
@@ -589,7 +612,10 @@ class DepthTask:
         direction = opts.get("current_direction", cfg.current_direction)
         if direction is not None:
             direction = number("current_direction", direction, -1e3, 1e3)
-        return ResetPlan(schedule, speed, direction)
+        down = opts.get("current_vertical_fixed", cfg.current_vertical_fixed)
+        if down is not None:
+            down = number("current_vertical_fixed", down, -CURRENT_SPEED_BOUND, CURRENT_SPEED_BOUND)
+        return ResetPlan(schedule, speed, direction, down)
 
     def reset_envs(
         self, idx: Sequence[int] | np.ndarray, plan: ResetPlan | None = None, *, new_info: bool = True
@@ -630,7 +656,10 @@ class DepthTask:
                 self.sp_depths[e, k] = dk
             speed = rng.uniform(0.0, CURRENT_SPEED_BOUND) if cur_speed_opt is None else cur_speed_opt
             direction = rng.uniform(-math.pi, math.pi) if cur_dir_opt is None else cur_dir_opt
-            vert = rng.uniform(-cfg.current_vertical, cfg.current_vertical) if cfg.current_vertical > 0 else 0.0
+            if plan.current_vertical_fixed is not None:
+                vert = plan.current_vertical_fixed
+            else:
+                vert = rng.uniform(-cfg.current_vertical, cfg.current_vertical) if cfg.current_vertical > 0 else 0.0
             self.cur[e] = (speed, speed, math.cos(direction), math.sin(direction), vert)
             margin = rng.uniform(*cfg.buoyancy_margin_range) if cfg.buoyancy_margin_range is not None else None
             thrust = rng.uniform(*cfg.thrust_scale_range) if cfg.thrust_scale_range is not None else 1.0
@@ -643,7 +672,8 @@ class DepthTask:
             self.freq[e] = 0.0
             self.delta[e] = math.pi / 2
             self.fin_z[e] = 0.0
-            self.vc[e] = (speed * math.cos(direction), speed * math.sin(direction), vert)
+            share = float(vertical_profile(float(s[2]), cfg.current_vertical_layer))
+            self.vc[e] = (speed * math.cos(direction), speed * math.sin(direction), vert * share)
             self.terms[e] = 0.0
             self.term[e] = 0
         if new_info:
