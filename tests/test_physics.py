@@ -182,6 +182,38 @@ def test_rk4_matches_solve_ivp_over_60s_with_fins_working():
     assert r["phase_error_rad"] < 1e-9
 
 
+@pytest.mark.parametrize(
+    ("schedule", "ripple", "current"),
+    [("constant 3 Hz", True, "current"), ("chattering (SMC-like)", True, "current"), ("square 0/3 Hz, 1/3 s", True,
+      "no current"), ("constant 2 Hz", False, "current")],
+)  # fmt: skip
+def test_two_substeps_hold_the_accuracy_bound_on_the_schedule_set(schedule, ripple, current):
+    """The default integration against DOP853 with a continuous trim compensation (the integration's
+    own error; the worst case of the whole set is in the README, ``python -m buv_gym.dynamics.accuracy``)."""
+    from buv_gym.dynamics.accuracy import CURRENTS, SCHEDULES, TRIM_BOUND_DEG, kernel_run, reference_run
+
+    sched = SCHEDULES[schedule](360)  # 20 s
+    ref_depth, ref_trim = reference_run(sched, ripple, CURRENTS[current], angle_step=0.0)
+    errors = {}
+    for n in (1, 2):
+        depth, trim, _ = kernel_run(sched, n, ripple, CURRENTS[current], angle_step=0.0)
+        errors[n] = (np.abs(depth - ref_depth).max(), np.degrees(np.abs(trim - ref_trim).max()))
+    assert errors[2][0] < 0.3e-3 and errors[2][1] < TRIM_BOUND_DEG / 5
+    assert errors[2][0] < errors[1][0]  # more substeps, closer
+
+
+def test_the_quantiser_not_the_integration_makes_quantised_runs_part():
+    """With the 2 deg quantiser a tiny difference can flip the neutral angle: two integrations of
+    the same schedule then part by more than the bound although each is accurate."""
+    from buv_gym.dynamics.accuracy import CURRENTS, kernel_run, reference_run
+
+    sched = np.full(1080, 3.0)
+    cur = CURRENTS["current"]
+    quantised = np.degrees(np.abs(kernel_run(sched, 2, True, cur)[1] - reference_run(sched, True, cur)[1]).max())
+    smooth = kernel_run(sched, 2, True, cur, angle_step=0.0)[1] - reference_run(sched, True, cur, angle_step=0.0)[1]
+    assert quantised > 0.01 > 20 * np.degrees(np.abs(smooth).max())
+
+
 def test_thrust_table_interpolation():
     table = MODEL.side_thrust
     f, t = table.frequency, table.thrust
