@@ -314,6 +314,31 @@ def test_benchmark_refuses_a_corrupt_vecnormalize_file(model_zip, tmp_path, caps
         assert not out.exists()
 
 
+def test_benchmark_refuses_nan_weights_and_nan_statistics(model_zip, tmp_path, capsys):
+    import torch
+
+    from training.models import load_model
+
+    model = load_model(model_zip)
+    with torch.no_grad():
+        next(iter(model.policy.parameters())).fill_(float("nan"))
+    model.save(tmp_path / "nan.zip")
+    code, _, err = run(["benchmark", "--model", str(tmp_path / "nan.zip"), "--out", str(tmp_path / "o")], capsys)
+    assert_one_line_error(code, err, "weights hold NaN or inf")
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from training.vec_env import NativeVecEnv
+
+    vn = VecNormalize(NativeVecEnv(2, seed=0))
+    vn.obs_rms.var[3] = -1.0
+    model_copy = tmp_path / "m.zip"
+    model_copy.write_bytes(model_zip.read_bytes())
+    vn.save(tmp_path / "m_vecnormalize.pkl")
+    code, _, err = run(["benchmark", "--model", str(model_copy), "--out", str(tmp_path / "o")], capsys)
+    assert_one_line_error(code, err, "negative variance")
+    assert not (tmp_path / "o").exists()
+
+
 def test_benchmark_refuses_a_model_of_another_env(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     import gymnasium as gym

@@ -19,7 +19,7 @@ import numbers
 import gymnasium as gym
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -610,3 +610,115 @@ def test_cli_env_kwargs_are_checked_like_the_env(case):
         with pytest.raises(ConfigError) as info:
             check_env_kwargs(kw)
         assert bad in str(info.value)
+
+
+# -- whole command lines: never a traceback -------------------------------------------------------------
+def _argv_strategy(paths: dict[str, str]) -> st.SearchStrategy:
+    numbers_text = st.one_of(st.integers(-5, 10**6).map(str), st.sampled_from(["0", "1e30", "2.5", "x", "", "-1", "8"]))
+    path = st.sampled_from(list(paths.values()))
+    options = {
+        "reproduce": {"--out": path, "--seed": numbers_text},
+        "train": {"--algo": st.sampled_from(["ppo", "sac", "td3", "a2c", "PPO"]), "--timesteps": numbers_text,
+                  "--seed": numbers_text, "--n-envs": numbers_text, "--vec-env": st.sampled_from(["native", "x"]),
+                  "--eval-freq": numbers_text, "--eval-episodes": numbers_text, "--checkpoint-freq": numbers_text,
+                  "--out": path, "--resume": path, "--hyperparams": path,
+                  "--env-kwargs": st.sampled_from(["current_speed=0.2", "warp=1", "dt=x", "=", "max_depth=1e400",
+                                                   "vehicle={mass: 31}", "vehicle={mass: x}", "setpoints=[[0, 2]]"])},
+        "benchmark": {"--out": path, "--model": path, "--seeds": numbers_text,
+                      "--schedules": st.sampled_from(["surface_to_2m", "nope", "4m_to_1m"])},
+        "bench": {"--repeats": numbers_text, "--json": path, "--vector-only": st.sampled_from(["8", "0", "x", "10**9",
+                                                                                               "100000000", "8,16"])},
+    }  # fmt: skip
+    flags = {"train": ["--no-progress"], "benchmark": ["--no-progress", "--no-pretrained", "--no-baselines"],
+             "bench": ["--quick"], "reproduce": []}  # fmt: skip
+
+    @st.composite
+    def argv(draw):
+        command = draw(st.sampled_from([*options, "bogus"]))
+        if command == "bogus":
+            return ["bogus"]
+        out = [command]
+        for name in draw(st.lists(st.sampled_from(sorted(options[command])), max_size=4, unique=True)):
+            out += [name, draw(options[command][name])]
+        for flag in draw(st.lists(st.sampled_from(flags[command]), max_size=2, unique=True)) if flags[command] else []:
+            out.append(flag)
+        return out
+
+    return argv()
+
+
+def _cli_contract(argv: list[str]) -> None:
+    """``main(argv)`` ends with 0 (the work itself stubbed out) or with 2 and one line; never a traceback."""
+    from unittest import mock
+
+    from buv_gym.cli import main
+
+    reached = []
+    summary = {"num_timesteps": 1, "requested_timesteps": 1, "rollout_steps": 1, "wall_time_s": 0.0, "fps": 1.0}
+    stubs = [
+        mock.patch("training.train.train", lambda *a, **k: reached.append("train") or summary),
+        mock.patch("training.benchmark.run_benchmark", lambda *a, **k: reached.append("benchmark") or ([], "")),
+        mock.patch("buv_gym.reproduce.reproduce", lambda *a, **k: reached.append("reproduce") or ({}, [], [])),
+        mock.patch("buv_gym.bench.run", lambda *a, **k: reached.append("bench") or {}),
+        mock.patch("buv_gym.bench.format_report", lambda res: ""),
+        mock.patch("buv_gym.bench.vector_only", lambda *a, **k: reached.append("vector") or ""),
+    ]
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.ExitStack() as stack:
+        for s in stubs:
+            stack.enter_context(s)
+        stack.enter_context(contextlib.redirect_stderr(err))
+        stack.enter_context(contextlib.redirect_stdout(out))
+        try:
+            code = main(argv)
+        except SystemExit as exc:
+            code = int(exc.code or 0)
+    lines = err.getvalue().strip().splitlines()
+    event(f"{argv[0]}: exit {code}")
+    if code == 0:
+        assert reached, (argv, out.getvalue())
+    else:
+        assert code == 2, (argv, err.getvalue())
+        assert len(lines) == 1 and "error" in lines[0], (argv, lines)
+        assert not reached
+
+
+@pytest.fixture(scope="module")
+def cli_paths(tmp_path_factory) -> dict[str, str]:
+    import shutil
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    d = tmp_path_factory.mktemp("cli")
+    (d / "a_file").write_text("x")
+    (d / "binary.yml").write_bytes(b"\x00\xff\xfe")
+    (d / "hp.yml").write_text("BUVDepth-v0:\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n")
+    run = d / "run"
+    run.mkdir()
+    shutil.copy(root / "training" / "pretrained" / "config.yaml", run / "config.yaml")
+    return {
+        "file": str(d / "a_file"), "below a file": str(d / "a_file" / "x"), "new dir": str(d / "new" / "dir"),
+        "proc": "/proc/buv-gym-fuzz/x", "binary": str(d / "binary.yml"), "hp": str(d / "hp.yml"), "run": str(run),
+        "missing": str(d / "missing.zip"), "model": str(root / "training" / "pretrained" / "ppo_buvdepth.zip"),
+        "json": str(d / "bench.json"),
+    }  # fmt: skip
+
+
+@pytest.fixture
+def cli_case_runner(cli_paths, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # default output folders land here
+    pytest.importorskip("stable_baselines3")
+    return cli_paths
+
+
+@FAST
+@given(data=st.data())
+def test_cli_command_lines_never_traceback(cli_case_runner, data):
+    _cli_contract(data.draw(_argv_strategy(cli_case_runner)))
+
+
+@pytest.mark.slow
+@SLOW
+@given(data=st.data())
+def test_cli_command_lines_never_traceback_many(cli_case_runner, data):
+    _cli_contract(data.draw(_argv_strategy(cli_case_runner)))

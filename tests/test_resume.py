@@ -262,3 +262,18 @@ def test_the_shipped_policys_run_configuration_is_valid():
 
     cfg = load_run_config(Path(__file__).resolve().parent.parent / "training" / "pretrained")
     assert (cfg.algo, cfg.seed, cfg.total_timesteps, cfg.n_envs) == ("ppo", 2, 8_000_000, 32)
+
+
+def test_a_diverging_run_ends_in_one_line_and_saves_no_broken_model(tmp_path, capsys):
+    hp = tmp_path / "diverge.yml"
+    hp.write_text(
+        "BUVDepth-v0:\n  n_envs: 4\n  n_steps: 64\n  batch_size: 64\n  learning_rate: 1000\n"
+        "  max_grad_norm: 1000000\n  normalize: {norm_obs: true, norm_reward: true}\n"
+    )
+    run = tmp_path / "run"
+    code, cap = cli(["train", "--hyperparams", str(hp), "--timesteps", "20000", "--out", str(run), "--no-progress",
+                     "--checkpoint-freq", "256"], capsys)  # fmt: skip
+    assert code == 2 and "training diverged by step" in cap.err, cap.err
+    assert len(cap.err.strip().splitlines()) == 1
+    for z in run.rglob("*.zip"):
+        assert T.finite_weights(load_model(z))  # whatever was saved before is usable

@@ -92,6 +92,12 @@ def load_model(path: str | Path, algo: str | None = None, env: Any = None, **kwa
     except Exception as exc:  # a file-format boundary: whatever fails inside SB3 or torch, the file is bad
         first = str(exc).splitlines()[0] if str(exc) else ""
         raise ModelFileError(f"{path}: cannot load the {name.upper()} model ({type(exc).__name__}: {first})") from None
+    import torch
+
+    params = model.policy.state_dict()
+    bad = [name for name, t in params.items() if torch.is_floating_point(t) and not bool(torch.isfinite(t).all())]
+    if bad:
+        raise ModelFileError(f"{path}: the model's weights hold NaN or inf ({', '.join(bad[:3])})")
     obs_shape = getattr(model.observation_space, "shape", None)
     act_shape = getattr(model.action_space, "shape", None)
     if obs_shape != (OBS_DIM,) or act_shape not in ((1,), (2,)):
@@ -118,11 +124,18 @@ def read_vecnormalize(path: str | Path) -> Any:
         raise ModelFileError(f"{path} is not a VecNormalize file ({type(exc).__name__}: {exc})") from None
     if not isinstance(obj, VecNormalize):
         raise ModelFileError(f"{path} is not a VecNormalize file (it holds a {type(obj).__name__})")
-    mean = getattr(getattr(obj, "obs_rms", None), "mean", None)
+    rms = getattr(obj, "obs_rms", None)
+    mean, var = getattr(rms, "mean", None), getattr(rms, "var", None)
     if getattr(obj, "norm_obs", False) and getattr(mean, "shape", None) != (OBS_DIM,):
         raise ModelFileError(
             f"{path}: VecNormalize statistics of another environment (shape {getattr(mean, 'shape', None)})"
         )
+    if getattr(obj, "norm_obs", False):
+        import numpy as np
+
+        m, v = np.asarray(mean, dtype=np.float64), np.asarray(var, dtype=np.float64)
+        if not (np.all(np.isfinite(m)) and np.all(np.isfinite(v)) and np.all(v >= 0)):
+            raise ModelFileError(f"{path}: VecNormalize statistics that hold NaN, inf or a negative variance")
     return obj
 
 

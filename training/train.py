@@ -136,7 +136,30 @@ def save_atomic(model: Any, vecnorm: Any, directory: Path, stem: str) -> Path:
     return final
 
 
+def finite_weights(model: Any) -> bool:
+    """Whether every weight of the model's policy is finite (a diverging optimisation makes NaNs)."""
+    import torch
+
+    return all(bool(torch.isfinite(p).all()) for p in model.policy.parameters())
+
+
+class DivergedError(TrainingError):
+    """The optimisation diverged: the policy's weights are no longer finite."""
+
+
+def diverged(model: Any, run_dir: Path, why: str) -> DivergedError:
+    """The error that ends a diverged run, saying what is kept."""
+    done = checkpoint_steps(run_dir)
+    kept = f"the last checkpoint (step {done}) is kept" if done is not None else "no checkpoint had been written"
+    return DivergedError(
+        f"training diverged by step {model.num_timesteps}: {why} (learning rate too high?); {kept} in {run_dir}"
+    )
+
+
 def save_checkpoint(model: Any, vecnorm: Any, run_dir: Path) -> None:
+    """``checkpoints/latest.zip`` and ``latest.json``; a model with NaN weights is never saved over it."""
+    if not finite_weights(model):
+        raise diverged(model, run_dir, "the policy's weights are NaN or inf")
     save_atomic(model, vecnorm, run_dir / "checkpoints", "latest")
     atomic_write_text(run_dir / "checkpoints" / "latest.json", json.dumps({"num_timesteps": int(model.num_timesteps)}))
 
@@ -247,7 +270,7 @@ def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, histo
             self.logger.record("eval/mean_reward", mean)
             self.logger.record("eval/mean_ep_length", float(np.mean(lengths)))
             self.logger.dump(self.num_timesteps)
-            if mean > self.best:
+            if mean > self.best and finite_weights(self.model):
                 self.best = mean
                 save_atomic(self.model, vecnorm, run_dir / "best", "best_model")
                 record = {"num_timesteps": int(self.num_timesteps), "mean_reward": mean}
@@ -451,6 +474,21 @@ def train(
         )
     except KeyboardInterrupt:
         interrupted = True
+    except (ValueError, RuntimeError) as exc:
+        venv.close()
+        eval_env.close()
+        if isinstance(exc, DivergedError):
+            raise
+        text = str(exc)
+        if not finite_weights(model):
+            raise diverged(model, run_dir, "the policy's weights are NaN or inf") from None
+        if "Expected parameter" in text or "action must be finite" in text:
+            # torch refuses its action distribution (a zero or non-finite scale or mean), or the
+            # policy handed the env a NaN action: the optimisation has broken down
+            raise diverged(
+                model, run_dir, f"the policy's action distribution broke down ({text.splitlines()[0]})"
+            ) from None
+        raise
     wall = time.perf_counter() - t0
     save_checkpoint(model, vecnorm, run_dir)
     if not interrupted:
