@@ -247,8 +247,10 @@ def _mapping(name: str, value: Any, allowed: Mapping[str, Check]) -> dict[str, A
 
 
 def check_env_kwargs(env_kwargs: Any, where: str = "env_kwargs") -> dict[str, Any]:
-    """The env kwargs, checked by building the env's config (unknown names and bad values fail)."""
+    """The env kwargs, checked by building the env's task as ``gym.make`` does (unknown names, bad
+    values and vehicles that do not float or are too stiff for the integration all fail)."""
     from buv_gym.envs.config import TaskConfig
+    from buv_gym.envs.task import DepthTask
 
     if not isinstance(env_kwargs, Mapping):
         raise ConfigError(f"{where} must be a mapping of BUVDepth-v0 arguments, got {env_kwargs!r}")
@@ -256,7 +258,7 @@ def check_env_kwargs(env_kwargs: Any, where: str = "env_kwargs") -> dict[str, An
     if bad:
         raise ConfigError(f"{where} keys must be argument names, got {bad!r}")
     try:
-        TaskConfig.from_kwargs(**dict(env_kwargs))
+        DepthTask(TaskConfig.from_kwargs(**dict(env_kwargs)), 1)
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{where}: {exc}") from None
     return dict(env_kwargs)
