@@ -696,10 +696,13 @@ def cli_paths(tmp_path_factory) -> dict[str, str]:
     run = d / "run"
     run.mkdir()
     shutil.copy(root / "training" / "pretrained" / "config.yaml", run / "config.yaml")
+    # copies: a command line may write to any path of the pool (bench --json MODEL overwrites it)
+    shutil.copy(root / "training" / "pretrained" / "ppo_buvdepth.zip", d / "model.zip")
+    shutil.copy(root / "training" / "pretrained" / "ppo_buvdepth_vecnormalize.pkl", d / "model_vecnormalize.pkl")
     return {
         "file": str(d / "a_file"), "below a file": str(d / "a_file" / "x"), "new dir": str(d / "new" / "dir"),
         "proc": "/proc/buv-gym-fuzz/x", "binary": str(d / "binary.yml"), "hp": str(d / "hp.yml"), "run": str(run),
-        "missing": str(d / "missing.zip"), "model": str(root / "training" / "pretrained" / "ppo_buvdepth.zip"),
+        "missing": str(d / "missing.zip"), "model": str(d / "model.zip"),
         "json": str(d / "bench.json"),
     }  # fmt: skip
 
