@@ -30,6 +30,16 @@ class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
+    def parse_known_args(  # type: ignore[override]
+        self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
+    ) -> tuple[argparse.Namespace, list[str]]:
+        ns, rest = super().parse_known_args(args, namespace)
+        # argparse takes "--option=--" as an empty list without calling the option's type: refuse it
+        for action in self._actions:
+            if action.nargs is None and action.option_strings and getattr(ns, action.dest, None) == []:
+                self.error(f"argument {action.option_strings[0]}: expected one value, got '--'")
+        return ns, rest
+
 
 def whole_number(lo: int, hi: int) -> Callable[[str], int]:
     """An argparse type: an integer in [lo, hi]; ``1e6`` and ``1_000_000`` are accepted."""

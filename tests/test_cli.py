@@ -98,6 +98,8 @@ def test_train_offers_only_algorithms_with_a_hyperparameter_file():
         (["train", "--algo", "a2c"], "argument --algo: invalid choice: 'a2c'"),
         (["train", "--vec-env", "threads"], "argument --vec-env: invalid choice"),
         (["nonsense"], "invalid choice: 'nonsense'"),
+        (["train", "--checkpoint-freq=--"], "argument --checkpoint-freq: expected one value"),
+        (["reproduce", "--out=--"], "argument --out: expected one value"),
         ([], "the following arguments are required: COMMAND"),
     ],
 )
