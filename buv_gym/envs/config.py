@@ -106,9 +106,12 @@ class TaskConfig:
             raise ValueError("depth_range must be a (low, high) pair of depths in m, got None")
         # a random schedule draws its depths from depth_range: they must lie inside the envelope
         random_schedule = self.scenario == "random_steps" and self.setpoints is None
-        put(
-            "depth_range", number_pair("depth_range", self.depth_range, 0.0, self.max_depth if random_schedule else 1e3)
-        )
+        put("depth_range", number_pair("depth_range", self.depth_range, 0.0, 1e3))
+        if random_schedule and self.depth_range[1] > self.max_depth:
+            raise ValueError(
+                f"depth_range {self.depth_range} m must lie within [0, max_depth = {self.max_depth}] m "
+                "(the random schedule draws its setpoints from it)"
+            )
         put("step_interval", number("step_interval", self.step_interval, 0.0, MAX_DURATION, lo_open=True))
         put("episode_duration", number("episode_duration", self.episode_duration, 0.0, MAX_DURATION, lo_open=True))
         if self.episode_duration / self.step_interval > MAX_SETPOINTS:
