@@ -13,7 +13,6 @@ ratios measured in the same run):
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import os
 import statistics
@@ -31,18 +30,15 @@ import buv_gym  # noqa: F401  (registers BUVDepth-v0)
 from buv_gym import ENV_ID
 
 VECTOR_SIZES = (1, 64, 1024, 4096)
-TRAIN_MODULES = ("torch", "stable_baselines3", "yaml", "tqdm")
 _TRAIN_NOTE = 'the PPO figures need the train extra (pip install -e ".[train]")'
 
 
 def has_train_extra() -> bool:
     """Whether the train extra's packages import (the PPO figures need them)."""
-    for name in TRAIN_MODULES:
-        try:
-            importlib.import_module(name)
-        except ImportError:
-            return False
-    return True
+    from buv_gym.cli import missing_modules
+    from training.config import TRAIN_MODULES
+
+    return not missing_modules(TRAIN_MODULES)
 
 
 def _median_rate(run: Callable[[], int], repeats: int) -> float:

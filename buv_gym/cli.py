@@ -63,14 +63,20 @@ def whole_number(lo: int, hi: int) -> Callable[[str], int]:
     return parse
 
 
-def require_extra(command: str, extra: str, modules: Sequence[str]) -> None:
-    """UserError naming the extra to install if any of ``modules`` cannot be imported."""
+def missing_modules(modules: Sequence[str]) -> list[str]:
+    """Those of ``modules`` that cannot be imported (an extra that is not installed)."""
     missing = []
     for name in modules:
         try:
             importlib.import_module(name)
         except ImportError:
             missing.append(name)
+    return missing
+
+
+def require_extra(command: str, extra: str, modules: Sequence[str]) -> None:
+    """UserError naming the extra to install if any of ``modules`` cannot be imported."""
+    missing = missing_modules(modules)
     if missing:
         raise UserError(
             f"'buv-gym {command}' needs the {extra} extra ({', '.join(missing)} not installed): "
@@ -135,12 +141,10 @@ def check_out_file(path: str | Path, option: str) -> Path:
 def output_dir(path: Path, option: str = "--out") -> Iterator[Path]:
     """Create ``path`` (and missing parents) for a command's output; if the command fails, remove
     what this made, so that a rejected or failed command leaves no empty or partial folder."""
-    check_out_dir(path, option)
+    check_out_dir(path, option)  # has tried to write there
     top = _outermost_missing(path)  # the outermost folder this call creates
     try:
         path.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-"):
-            pass
     except OSError as exc:
         if top is not None:
             shutil.rmtree(top, ignore_errors=True)

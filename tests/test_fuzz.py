@@ -343,8 +343,6 @@ def kwargs_case(draw):
     if "dt" in kw or "n_substeps" in kw:  # keep the valid pair inside the substep bound
         dt = float(kw.get("dt", 1 / 18))
         kw["n_substeps"] = max(int(kw.get("n_substeps", 2)), math.ceil(dt * 18 - 1e-9))
-    if kw.get("scenario") == "random_steps" and "depth_range" not in kw:
-        pass
     bad = None
     if draw(st.booleans()):
         bad = draw(st.sampled_from([*sorted(KWARGS), "warp_drive"]))

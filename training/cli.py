@@ -15,10 +15,10 @@ from training.config import (
     MAX_N_ENVS,
     MAX_SEED,
     MAX_TIMESTEPS,
+    TRAIN_MODULES,
     VEC_KINDS,
 )
 
-TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich")
 PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "ppo_buvdepth.zip"
 # what a resumed run keeps from its config.yaml (the option, its value in args)
 FIXED_BY_RUN = (

@@ -32,6 +32,8 @@ MAX_TIMESTEPS = 10**10  # 10 billion env steps: days of training on this project
 MAX_N_ENVS = 65_536
 MAX_SEED = 2**32 - 1 - MAX_N_ENVS  # NumPy's legacy seeding takes < 2**32; sub-env i gets seed + i
 MAX_TORCH_THREADS = 256
+# the packages of the train extra that the commands import (checked by buv_gym.cli.missing_modules)
+TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich")
 
 
 class ConfigError(ValueError):

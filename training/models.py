@@ -25,7 +25,7 @@ class ModelFileError(ConfigError):
 
 def model_algo(path: Path) -> str:
     """Which of :data:`ALGOS` saved ``path``: from the run's config.yaml if any, else from the file."""
-    data = _zip_data(path)
+    data = zip_data(path)
     for cfg in (path.parent / "config.yaml", path.parent.parent / "config.yaml"):
         if cfg.is_file():
             try:
@@ -47,10 +47,6 @@ def _looks_like(data: dict[str, Any], algo: str) -> bool:
 
 def zip_data(path: Path) -> dict[str, Any]:
     """The JSON ``data`` of an SB3 model file, after checking the archive is whole."""
-    return _zip_data(path)
-
-
-def _zip_data(path: Path) -> dict[str, Any]:
     if not path.exists():
         raise ModelFileError(f"model file not found: {path}")
     if not path.is_file():
@@ -85,7 +81,7 @@ def load_model(path: str | Path, algo: str | None = None, env: Any = None, **kwa
     path = Path(path)
     name = algo or model_algo(path)
     if algo is not None:
-        _zip_data(path)
+        zip_data(path)
     cls = getattr(sb3, name.upper())
     try:
         model = cls.load(path, env=env, device="cpu", **kwargs)

@@ -206,9 +206,6 @@ class EvalHistory:
                  ep_lengths=np.array(self.ep_lengths, dtype=np.int64))  # fmt: skip
         atomic_write_bytes(self.path, buf.getvalue())
 
-    def best_mean(self) -> float:
-        return max((float(np.mean(r)) for r in self.results), default=-math.inf)
-
 
 def _read_best(run_dir: Path) -> float:
     """The mean reward of the saved best model (-inf if none)."""
@@ -425,7 +422,7 @@ def train(
                     f"give --timesteps above {done} to train further"
                 )
             history = EvalHistory.load(run_dir / "eval" / "evaluations.npz", up_to=done)
-            best = max(_read_best(run_dir), -math.inf)
+            best = _read_best(run_dir)
         else:
             model = _new_model(cfg, venv, run_dir)  # bad hyperparameters fail here, before any file is written
             done = 0
@@ -450,17 +447,13 @@ def train(
             _write_config(run_dir, cfg)  # the new total
             history.save()
         _record_command(run_dir, argv, cfg, event, done)
-    except OSError as exc:
+    except BaseException as exc:
         venv.close()
         eval_env.close()
         if created and event == "start":
             shutil.rmtree(run_dir, ignore_errors=True)
-        raise TrainingError(f"cannot write the run directory {run_dir}: {exc.strerror or exc}") from None
-    except BaseException:
-        venv.close()
-        eval_env.close()
-        if created and event == "start":
-            shutil.rmtree(run_dir, ignore_errors=True)
+        if isinstance(exc, OSError):
+            raise TrainingError(f"cannot write the run directory {run_dir}: {exc.strerror or exc}") from None
         raise
     t0 = time.perf_counter()
     interrupted = False
