@@ -227,9 +227,10 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
     vehicles[:, 4] = np.linspace(-0.1, 0.1, K.LANES)
     vehicles[:, 6:] = 0.1
     lanes = np.repeat(sim.M_inv[0].reshape(36, 1), K.LANES, axis=1).reshape(1, -1)  # M^-1 in every lane
-    K.load_block(block, 0, K.LANES, vehicles, np.zeros((K.LANES, 2)), np.full((K.LANES, 2), 2.0),
+    tbar = np.full((K.LANES, 2), float(sim.model.side_thrust(2.0)))  # 2 Hz, built up
+    K.load_block(block, 0, K.LANES, vehicles, np.zeros((K.LANES, 2)), np.full((K.LANES, 2), 2.0), tbar,
                  np.full((K.LANES, 2), 1.5), np.zeros((K.LANES, 3)), np.repeat(sim.envp[:1], K.LANES, 0),
-                 lanes, sim.f_grid, sim.t_grid)  # fmt: skip
+                 lanes, sim.p)  # fmt: skip
     for i in range(12):
         block[(K.R_XS + i) * K.LANES : (K.R_XS + i + 1) * K.LANES] = block[
             (K.R_X + i) * K.LANES : (K.R_X + i + 1) * K.LANES

@@ -163,7 +163,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     with output_dir(out):
-        _, checks, figures = reproduce(out, seed=args.seed)
+        _, checks, figures = reproduce(out, seed=args.seed, preset=args.preset)
     for c in checks:
         print(f"[{'ok' if c.passed else 'NO'}] {c.target}: {c.measured} ({c.rule})")
     print(f"wrote {len(figures)} figures, metrics.json and metrics.md to {out} in {time.perf_counter() - t0:.1f} s")
@@ -195,6 +195,13 @@ def build_parser() -> Parser:
         type=whole_number(0, MAX_SEED),
         default=0,
         help="env seed, 0..2^32-1 (default: 0; the paper scenario has no randomness)",
+    )
+    p.add_argument(
+        "--preset",
+        choices=("paper", "full"),
+        default="paper",
+        help="physics preset: 'paper' (the paper's assumptions: the fin frequency acts at once, quasi-steady "
+        "thrust, no hull lift or waterplane) or 'full' (BUVDepth-v0's default model) (default: paper)",
     )
     p.set_defaults(func=_cmd_reproduce)
     from buv_gym.bench import register_cli as register_bench

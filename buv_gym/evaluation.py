@@ -24,8 +24,11 @@ TRACE_KEYS = (
     "trim",
     "fin_frequency_left",
     "fin_frequency_right",
+    "fin_command_left",
+    "fin_command_right",
     "neutral_angle",
     "fin_force_z",
+    "fin_thrust_mean",
     "x",
     "y",
     "current_north",
@@ -65,9 +68,6 @@ def run_episodes(
         obs, info = venv.reset(seed=seed, options=dict(options) if options else None)
         if hasattr(policy, "reset"):
             policy.reset()
-        task = venv.unwrapped.task  # type: ignore[attr-defined]
-        table = task.sim.model.side_thrust
-        scale = task.sim.envp[:, 2].copy()
         rows = [{k: np.asarray(info[k], dtype=np.float64).copy() for k in TRACE_KEYS}]
         rewards = [np.zeros(n_episodes)]
         length = np.full(n_episodes, -1)
@@ -92,8 +92,8 @@ def run_episodes(
             n = length[e] + 1
             traj = {key: np.array([r[key][e] for r in rows[:n]]) for key in TRACE_KEYS}
             traj["reward"] = np.array([r[e] for r in rewards[:n]])
-            fl, fr = traj["fin_frequency_left"], traj["fin_frequency_right"]
-            traj["fin_force_z_mean"] = scale[e] * (table(fl) + table(fr)) * np.sin(traj["neutral_angle"])
+            # the fins' mean thrust over each period (at rest in the water) along the neutral angle
+            traj["fin_force_z_mean"] = traj["fin_thrust_mean"] * np.sin(traj["neutral_angle"])
             traj["fin_force_z_mean"][0] = 0.0
             traj["terminated"] = np.array([terminated[e]])
             traj["truncated"] = np.array([truncated[e]])
@@ -158,11 +158,12 @@ def segment_metrics(
         row["PeakCount"] = float(len(peaks))
         row.update(M.tracking_errors(t_all[a:b], traj["depth"][a:b], traj["setpoint"][a:b]))
         row["SteadyStateError"] = M.steady_state_error(y, yf, max(1, round(ss_window / dt)))
-        f = traj["fin_frequency_left"][a:b]
+        # fin activity of the commands (the controller's output; the fins follow through their drive)
+        f = traj["fin_command_left"][a:b]
         duration = (b - a) * dt
         row.update(M.fin_activity(f, duration, f_max))
         h = a + int((1.0 - hold_fraction) * (b - a))
-        hold = {f"Hold{k}": v for k, v in M.fin_activity(traj["fin_frequency_left"][h:b], (b - h) * dt, f_max).items()}
+        hold = {f"Hold{k}": v for k, v in M.fin_activity(traj["fin_command_left"][h:b], (b - h) * dt, f_max).items()}
         row.update(hold)
         ripple = traj["fin_force_z"][h:b] - traj["fin_force_z_mean"][h:b]
         row["HoldZRipple"] = float(np.sqrt(np.mean(ripple**2)))
@@ -180,9 +181,10 @@ def episode_metrics(traj: Mapping[str, np.ndarray]) -> dict[str, float]:
     t = traj["time"]
     dt = float(np.median(np.diff(t)))
     row = M.tracking_errors(t[1:], traj["depth"][1:], traj["setpoint"][1:])
-    f = traj["fin_frequency_left"][1:]
+    f = traj["fin_command_left"][1:]
     row.update(M.fin_activity(f, f.size * dt))
-    row["FinEffort"] = float(np.mean((f / 3.0) ** 2))
+    f_act = traj["fin_frequency_left"][1:]  # effort: what the fins really do
+    row["FinEffort"] = float(np.mean((f_act / 3.0) ** 2))
     row["MaxAbsTrimDeg"] = float(np.degrees(np.abs(traj["trim"]).max()))
     row["HorizontalDrift"] = float(np.hypot(traj["x"] - traj["x"][0], traj["y"] - traj["y"][0]).max())
     row["Return"] = float(traj["reward"].sum())

@@ -39,11 +39,12 @@ class Check:
     passed: bool
 
 
-def run_paper_scenario(seed: int = 0) -> dict[str, dict[str, Any]]:
-    """Trajectories and metrics of the three runs on the paper scenario."""
+def run_paper_scenario(seed: int = 0, preset: str = "paper") -> dict[str, dict[str, Any]]:
+    """Trajectories and metrics of the three runs on the paper scenario, under the physics ``preset``
+    (``"paper"``: the paper's assumptions, the reproduction's default; ``"full"``: the env's default)."""
     results: dict[str, dict[str, Any]] = {}
     for name, (cls, kwargs) in RUNS.items():
-        traj = run_episode(cls(), env_kwargs={"scenario": "paper", **kwargs}, seed=seed)
+        traj = run_episode(cls(), env_kwargs={"scenario": "paper", "preset": preset, **kwargs}, seed=seed)
         results[name] = {
             "trajectory": traj,
             "segments": segment_metrics(traj),
@@ -242,14 +243,24 @@ def _fmt(v: float, spec: str = ".2f") -> str:
     return "NaN" if not math.isfinite(v) else format(v, spec)
 
 
-def metrics_markdown(results: Mapping[str, Mapping[str, Any]], checks: list[Check]) -> str:
+PRESET_TEXT = {
+    "paper": "physics preset `paper` (the paper's assumptions: the commanded fin frequency and its cycle-averaged "
+    "thrust act at once, thrust independent of the inflow, no hull or tail lift, no waterplane stiffness or "
+    "radiation damping)",
+    "full": "physics preset `full` (BUVDepth-v0's default: fin drive and thrust build-up, inflow-dependent thrust, "
+    "hull and tail lift, waterplane stiffness and radiation damping)",
+}
+
+
+def metrics_markdown(results: Mapping[str, Mapping[str, Any]], checks: list[Check], preset: str = "paper") -> str:
     """The metrics table (our figures beside the paper's) and the target checks."""
     lines = [
         "# Paper scenario: PID, SMC and SMC without trim correction",
         "",
         "Scenario: start floating at the surface, setpoint 2 m from t = 0, 1 m from t = 30 s; no current;",
-        "paper gains (PID Kp=286, Ki=0.11, Kd=24; SMC lambda=0.021, phi=0.001, k_s=3).",
-        "Regenerate: `buv-gym reproduce --out DIR`.",
+        "paper gains (PID Kp=286, Ki=0.11, Kd=24; SMC lambda=0.021, phi=0.001, k_s=3);",
+        f"{PRESET_TEXT[preset]}.",
+        f"Regenerate: `buv-gym reproduce --preset {preset} --out DIR`.",
         "",
         "| controller | step | rise time [s] | settling 2/5/10 % [s] | overshoot [%] | steady-state error [mm] "
         "| IAE [m s] | fin TV [Hz] | limit switches | max abs trim [deg] | paper |",
@@ -300,18 +311,19 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def reproduce(out: Path, seed: int = 0) -> tuple[dict[str, Any], list[Check], list[Path]]:
+def reproduce(out: Path, seed: int = 0, preset: str = "paper") -> tuple[dict[str, Any], list[Check], list[Path]]:
     """Run, check, and write figures, metrics.json and metrics.md into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    results = run_paper_scenario(seed)
+    results = run_paper_scenario(seed, preset)
     checks = check_targets(results)
     figures = write_figures(results, out)
     payload = {
         "scenario": f"paper (2 m at t=0, 1 m at t=30 s), no current, seed {seed}",
+        "preset": preset,
         "paper": {"SMC_settling_s": list(PAPER_SMC_SETTLING), "SMC_overshoot": "none"},
         "controllers": {k: {"segments": v["segments"], "episode": v["episode"]} for k, v in results.items()},
         "targets": [asdict(c) for c in checks],
     }
     (out / "metrics.json").write_text(json.dumps(_jsonable(payload), indent=2) + "\n")
-    (out / "metrics.md").write_text(metrics_markdown(results, checks))
+    (out / "metrics.md").write_text(metrics_markdown(results, checks, preset))
     return results, checks, figures

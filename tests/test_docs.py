@@ -33,7 +33,7 @@ def _arguments_table() -> dict[str, str]:
 def test_env_docstring_lists_every_argument_with_its_default():
     rows = _arguments_table()
     fields = {f.name: f for f in dataclasses.fields(TaskConfig)}
-    assert set(rows) == set(fields) | {"render_mode"}
+    assert set(rows) == set(fields) | {"render_mode", "preset"}
     for name, field in fields.items():
         if name in ("vehicle", "dt"):
             continue

@@ -261,7 +261,9 @@ def test_independent_fins_action_space():
     assert env.action_space.shape == (2,)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([1.0, -1.0], dtype=np.float32))
-    assert info["fin_frequency_left"] == 3.0 and info["fin_frequency_right"] == 0.0
+    assert info["fin_command_left"] == 3.0 and info["fin_command_right"] == 0.0
+    # the left fin's drive starts towards 3 Hz, the right one stays at rest
+    assert 0.0 < info["fin_frequency_left"] < 3.0 and info["fin_frequency_right"] == 0.0
 
 
 def test_render_rgb_array_and_nothing_opened_in_init():
@@ -298,7 +300,7 @@ def test_docstring_kwargs_table_matches_the_signature():
     for row in re.findall(r"^\s*\| ([a-z_, ]+) \|", table, flags=re.M):
         documented.update(name.strip() for name in row.split(","))
     documented.discard("argument")
-    fields = {f.name for f in dataclasses.fields(TaskConfig)} | {"render_mode"}
+    fields = {f.name for f in dataclasses.fields(TaskConfig)} | {"render_mode", "preset"}
     assert documented == fields
 
 

@@ -11,7 +11,7 @@ from buv_gym.dynamics import fossen
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.accuracy import compare_with_solve_ivp
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
-from buv_gym.dynamics.simulator import CONTROL_DT, Simulator
+from buv_gym.dynamics.simulator import CONTROL_DT, PAPER_PHYSICS, Simulator
 from buv_gym.dynamics.thrust import ThrustTable, load_thrust_table
 
 MODEL = VehicleModel.from_params(VehicleParams())
@@ -145,15 +145,19 @@ def test_asymmetric_side_fins_yaw_the_vehicle():
     assert abs(sim.state[0, 5]) > 1e-3 and abs(sim.state[0, 3]) > 1e-4
 
 
-def test_fin_pitch_moment_pitches_bow_down():
-    """Side fins ahead of the CG push the bow down (theta < 0) by a few degrees."""
-    sim = Simulator()
-    trims = []
-    for _ in range(18 * 20):
-        sim.step(np.full((1, 2), 3.0))
-        trims.append(sim.trim[0])
-    mean_trim = math.degrees(np.mean(trims[18 * 5 :]))
-    assert -15.0 < mean_trim < -1.0
+def test_fin_pitch_moment_pitches_bow_up():
+    """Side fins aft of the CG (x = r3 < 0, the paper's eq. 15) push the stern down: bow up (theta > 0)
+    by a few degrees; mirrored fins (r3 > 0) pitch the bow down by as much under the paper's physics."""
+    trims = {}
+    for r3 in (-0.07, 0.07):
+        sim = Simulator(VehicleParams(r3=r3), **PAPER_PHYSICS)
+        th = []
+        for _ in range(18 * 20):
+            sim.step(np.full((1, 2), 3.0))
+            th.append(sim.trim[0])
+        trims[r3] = math.degrees(np.mean(th[18 * 5 :]))
+    assert 1.0 < trims[-0.07] < 15.0
+    assert trims[0.07] == pytest.approx(-trims[-0.07], abs=1e-6)
 
 
 def test_vehicle_drifts_with_the_current():
@@ -208,7 +212,7 @@ def test_the_quantiser_not_the_integration_makes_quantised_runs_part():
     from buv_gym.dynamics.accuracy import CURRENTS, kernel_run, reference_run
 
     sched = np.full(1080, 3.0)
-    cur = CURRENTS["current"]
+    cur = CURRENTS["no current"]
     quantised = np.degrees(np.abs(kernel_run(sched, 2, True, cur)[1] - reference_run(sched, True, cur)[1]).max())
     smooth = kernel_run(sched, 2, True, cur, angle_step=0.0)[1] - reference_run(sched, True, cur, angle_step=0.0)[1]
     assert quantised > 0.01 > 20 * np.degrees(np.abs(smooth).max())
@@ -256,12 +260,16 @@ def test_fin_thrust_ripples_with_mean_of_table():
 
 
 def test_fin_phase_continuous_across_frequency_changes():
-    sim = Simulator()
-    expected = np.zeros(2)
-    for f in (3.0, 1.2, 0.0, 2.5, 2.5, 0.7):
-        sim.step(np.full((1, 2), f))
-        expected = (expected + 2 * math.pi * f * CONTROL_DT) % (2 * math.pi)
-        np.testing.assert_allclose(sim.phase[0], expected, atol=1e-12)
+    """The phase advances with the fins' actual frequency (the drive's state), continuously."""
+    for kw in ({}, PAPER_PHYSICS):
+        sim = Simulator(**kw)
+        expected = np.zeros(2)
+        for f in (3.0, 1.2, 0.0, 2.5, 2.5, 0.7):
+            sim.step(np.full((1, 2), f))
+            expected = (expected + 2 * math.pi * sim.freq[0] * CONTROL_DT) % (2 * math.pi)
+            np.testing.assert_allclose(sim.phase[0], expected, atol=1e-12)
+        if kw:
+            np.testing.assert_allclose(sim.freq[0], 0.7)  # instant: the command itself
 
 
 def test_ripple_switch_changes_force_not_mean_motion():

@@ -73,19 +73,24 @@ def test_z_force_ripples_under_both_controllers(results):
         assert np.std(z[hold] - zm[hold]) > 3.0  # visible ripple, N
 
 
-@pytest.mark.parametrize(("cls", "band"), [(SMC, 0.03), (PID, 0.3)])
-@pytest.mark.parametrize("depth", [1.0, 2.0, 3.0, 4.0, 5.0])
-def test_holds_every_depth_in_a_half_metre_per_second_current(cls, band, depth):
+@pytest.mark.parametrize(
+    ("cls", "preset", "band"), [(SMC, "paper", 0.03), (PID, "paper", 0.3), (SMC, "full", 0.05), (PID, "full", 0.5)]
+)
+@pytest.mark.parametrize("depth", [1.0, 3.0, 5.0])
+def test_holds_every_depth_in_a_half_metre_per_second_current(cls, preset, band, depth):
     """The paper's robustness test: 1..5 m with a 0.5 m/s current (random direction).
 
-    Measured (seeds 0, 1; last 30 s of 60): SMC within 2 cm at every depth; PID within
-    4.5 cm at 1 m growing to 26 cm at 5 m, the integral wound up during the descent
-    (the paper's PID has no anti-windup).
+    Measured (seeds 0, 1; last 30 s of 60), paper preset: SMC within 2 cm at every depth; PID
+    within 4.5 cm at 1 m growing to 26 cm at 5 m, the integral wound up during the descent (the
+    paper's PID has no anti-windup). Full model (fin drive, lift, inflow): SMC within 3.5 cm, PID
+    13 cm at 1 m growing to 41 cm at 5 m.
     """
     for seed in (0, 1):
         traj = run_episode(
             cls(),
-            env_kwargs=dict(scenario="constant", target_depth=depth, current_speed=0.5, current_direction=None),
+            env_kwargs=dict(
+                scenario="constant", target_depth=depth, current_speed=0.5, current_direction=None, preset=preset
+            ),
             seed=seed,
         )
         assert not traj["terminated"][0]

@@ -69,24 +69,32 @@ class Scenario:
     current: float
     randomised: bool
     seed: int
+    preset: str = "full"
 
     @property
     def key(self) -> str:
         return f"{self.name}|current={self.current}|dr={int(self.randomised)}"
 
     def env_kwargs(self) -> dict[str, Any]:
-        kw: dict[str, Any] = {"scenario": "constant", "current_speed": self.current, "current_direction": None}
+        kw: dict[str, Any] = {
+            "scenario": "constant", "current_speed": self.current, "current_direction": None, "preset": self.preset
+        }  # fmt: skip
         if self.randomised:
             kw.update(RANDOMISATION)
         return kw
 
 
-def scenario_suite(n_seeds: int = N_SEEDS, schedules: Iterable[str] | None = None) -> list[Scenario]:
-    """The fixed suite; each (schedule, current, randomisation) group holds ``n_seeds`` seeds."""
+def scenario_suite(
+    n_seeds: int = N_SEEDS, schedules: Iterable[str] | None = None, preset: str = "full"
+) -> list[Scenario]:
+    """The fixed suite; each (schedule, current, randomisation) group holds ``n_seeds`` seeds.
+
+    ``preset``: the env's physics preset (``"full"``, the default model, or ``"paper"``).
+    """
     names = list(schedules) if schedules is not None else list(SCHEDULES)
     out = []
     for g, (name, current, dr) in enumerate((n, c, d) for n in names for c in CURRENTS for d in (False, True)):
-        out.append(Scenario(name, SCHEDULES[name], current, dr, BASE_SEED + 100 * g))
+        out.append(Scenario(name, SCHEDULES[name], current, dr, BASE_SEED + 100 * g, preset))
     return out
 
 
@@ -356,6 +364,7 @@ def run_benchmark(
     schedules: Iterable[str] | None = None,
     progress: bool = True,
     header: str = "",
+    preset: str = "full",
 ) -> tuple[list[dict[str, Any]], str]:
     """Evaluate PID, SMC and ``models`` (name -> SB3 model path or loaded policy); write results into ``out``."""
     from baselines import PID, SMC
@@ -369,7 +378,7 @@ def run_benchmark(
         policies[name] = _constant(model if hasattr(model, "predict") else SB3Policy(model))
     if not policies:
         raise ValueError("nothing to evaluate: no baselines and no models")
-    suite = scenario_suite(n_seeds, schedules)
+    suite = scenario_suite(n_seeds, schedules, preset)
     out.mkdir(parents=True, exist_ok=True)
     rows, traces = evaluate(policies, suite, n_seeds, progress=progress, keep_traces=lambda sc: not sc.randomised)
     controllers = list(policies)

@@ -172,11 +172,14 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
     names = (["PID (paper gains)", "SMC (paper gains)"] if not args.no_baselines else []) + [
         f"{name} ({shown(path)})" for name, path in paths.items()
     ]
-    header = "Command: `buv-gym " + " ".join(args.argv) + "`. Controllers: " + ", ".join(names) + "."
+    header = (
+        "Command: `buv-gym " + " ".join(args.argv) + "`. Controllers: " + ", ".join(names) + f". Physics preset: "
+        f"`{args.preset}`."
+    )
     with output_dir(out):
         rows, md = run_benchmark(
             out, models, include_baselines=not args.no_baselines, n_seeds=args.seeds,
-            schedules=args.schedules, progress=not args.no_progress, header=header,
+            schedules=args.schedules, progress=not args.no_progress, header=header, preset=args.preset,
         )  # fmt: skip
     print(md)
     print(f"{len(rows)} episodes in {time.perf_counter() - t0:.1f} s; results.csv, report.md and plots in {out}")
@@ -271,6 +274,13 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         default=None,
         metavar="NAME",
         help=f"a subset of the setpoint schedules: {', '.join(SCHEDULES)} (default: all)",
+    )
+    b.add_argument(
+        "--preset",
+        choices=("full", "paper"),
+        default="full",
+        help="physics preset of the env: 'full' (BUVDepth-v0's default model) or 'paper' (the paper's "
+        "assumptions: instant fin frequency, quasi-steady thrust, no lift or waterplane) (default: full)",
     )
     b.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
     b.set_defaults(func=_cmd_benchmark)

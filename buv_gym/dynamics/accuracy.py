@@ -56,22 +56,30 @@ def reference_run(
     fin_ripple: bool = True,
     current: np.ndarray | None = None,
     angle_step: float = NEUTRAL_ANGLE_STEP,
-) -> tuple[np.ndarray, np.ndarray]:
+    with_phase: bool = False,
+) -> tuple[np.ndarray, ...]:
     """Depth (m) and trim (rad) after each control step, DOP853 at rtol 1e-11, from floating at rest.
 
     The neutral angle follows the solution's own trim in ``angle_step`` steps (rad; 2 deg in
-    the env, 0 for a continuous compensation); the fin phase advances exactly with the frequency.
+    the env, 0 for a continuous compensation); the fin drive (actual frequency, thrust build-up)
+    runs once per control step from the solution's own state, as in the kernel, and the fin phase
+    advances exactly with the actual frequency. ``with_phase``: also the final fin phases (rad).
     """
     sim = Simulator(fin_ripple=fin_ripple)
     x = sim.state[0].copy()
     phase = np.zeros(2)
     cur = np.zeros(3) if current is None else np.asarray(current, dtype=np.float64)
+    cur_b = np.ascontiguousarray(cur.reshape(1, 3))
     depth, trim = np.empty(len(schedule)), np.empty(len(schedule))
     for k, f_k in enumerate(schedule):
-        f = np.full(2, f_k)
+        sim.state[0] = x
+        K.fin_drive_batch(0, 1, sim._all, np.full((1, 2), float(f_k)), sim.state, cur_b, sim.freq, sim.lag, sim.tbar,
+                          sim.envp, sim.p, sim.f_grid, sim.t_grid, CONTROL_DT)  # fmt: skip
+        f = sim.freq[0].copy()
+        tb = sim.tbar[0].copy()
         d = np.full(2, K.trim_compensated_angle(x[4], True, angle_step))
         sol = solve_ivp(
-            lambda t, y, f=f, d=d, ph=phase: sim.derivative(y, t, ph, f, d, current=cur),
+            lambda t, y, f=f, d=d, ph=phase, tb=tb: sim.derivative(y, t, ph, f, d, current=cur, tbar=tb),
             (0.0, CONTROL_DT),
             x,
             method="DOP853",
@@ -81,7 +89,7 @@ def reference_run(
         x = sol.y[:, -1]
         phase = (phase + 2 * math.pi * f * CONTROL_DT) % (2 * math.pi)
         depth[k], trim[k] = x[2], x[4]
-    return depth, trim
+    return (depth, trim, phase) if with_phase else (depth, trim)
 
 
 def kernel_run(
@@ -109,9 +117,8 @@ def compare_with_solve_ivp(
     """Max |depth| (m) and |trim| (deg) differences, kernel vs DOP853, on the chattering schedule
     (with the env's 2 deg quantiser); also the final depth (m) and the fin-phase error (rad)."""
     schedule = chattering_schedule(round(duration / CONTROL_DT), seed)
-    ref_depth, ref_trim = reference_run(schedule, fin_ripple)
+    ref_depth, ref_trim, exact_phase = reference_run(schedule, fin_ripple, with_phase=True)
     depth, trim, phase = kernel_run(schedule, n_substeps, fin_ripple)
-    exact_phase = (2 * math.pi * CONTROL_DT * np.cumsum(schedule))[-1] % (2 * math.pi)
     return {
         "depth_error_m": float(np.max(np.abs(depth - ref_depth))),
         "trim_error_deg": float(np.degrees(np.max(np.abs(trim - ref_trim)))),

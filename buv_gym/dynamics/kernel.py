@@ -53,28 +53,83 @@ from buv_gym.dynamics.fossen import (
     sincos,
 )
 
-# Layout of the packed constant vector ``p`` (see ``pack_constants``).
-P_RHO = 0
-P_HULL_R = 1
-P_DLIN = 2  # 6 values
-P_DQUAD = 8  # 6 values
-P_RB = 14  # 3
-P_RG = 17  # 3
-P_FIN_L = 20  # 3
-P_FIN_R = 23  # 3
-P_TAIL = 26  # 3
-P_FIN_AREA = 29
-P_FIN_CD = 30
-P_RIPPLE = 31
-P_SURFACE = 32
-N_CONST = 33
+# --- packed layouts: one (name, width, unit) table each; the offsets are derived from it ----------
 
-# Layout of the per-env scalars ``envp``.
-E_W = 0
-E_B = 1
-E_THRUST = 2
-E_ADDED = 3  # added-mass scale (domain randomisation); M_A = scale * M_A0
-N_ENVP = 4
+
+def layout(table: tuple[tuple[str, int, str], ...]) -> tuple[dict[str, int], int]:
+    """Offsets of the entries of a packed (name, width, unit) table, and its total width."""
+    offsets: dict[str, int] = {}
+    k = 0
+    for name, width, _unit in table:
+        if name in offsets or width < 1:
+            raise ValueError(f"bad layout entry {name!r}")
+        offsets[name] = k
+        k += width
+    return offsets, k
+
+
+# The shared constant vector ``p`` (written once by ``simulator.pack_constants``).
+CONSTANTS: tuple[tuple[str, int, str], ...] = (
+    ("rho", 1, "kg/m^3"),
+    ("hull_radius", 1, "m"),
+    ("d_lin", 6, "kg/s, kg/s, kg/s, N m s, N m s, N m s"),
+    ("d_quad", 6, "kg/m, kg/m, kg/m, kg m^2, kg m^2, kg m^2"),
+    ("r_b", 3, "m, CB from CG"),
+    ("r_g", 3, "m, CG from the origin (0)"),
+    ("fin_left", 3, "m, left side-fin pivot"),
+    ("fin_right", 3, "m, right side-fin pivot"),
+    ("tail", 3, "m, tail-fin point"),
+    ("fin_area", 1, "m^2, one side fin"),
+    ("fin_cd", 1, "-, side-fin plate drag coefficient"),
+    ("ripple", 1, "-, 1: thrust ripples with the fin phase, 0: cycle-averaged"),
+    ("surface", 1, "-, 1: buoyancy follows the submerged fraction (free surface)"),
+    ("fin_dynamics", 1, "-, 1: fin drive slew and thrust build-up, 0: instant (the paper)"),
+    ("fin_slew", 1, "Hz/s, the drive's frequency slew-rate limit"),
+    ("fin_stroke", 1, "m, excursion of the fin's centre of pressure (amplitude)"),
+    ("fin_semichord", 1, "m, half the fin chord (Wagner's unit of travel)"),
+    ("wake_speed", 1, "m/s, floor of the flow past the fin (shed-wake drift)"),
+    ("inflow_strouhal", 1, "-, Strouhal number of zero thrust (0: no inflow dependence)"),
+    ("inflow_cap", 1, "-, largest thrust factor in reverse inflow"),
+    ("body_lift", 1, "kg/m, hull lift 1/2 rho d^2 c_ydbeta (0: none)"),
+    ("body_lift_x", 1, "m, x of the hull lift's centre of pressure (flow from ahead)"),
+    ("tail_lift", 1, "kg/m, tail-fin lift 1/2 rho S c_Lalpha (0: none)"),
+    ("tail_lift_x", 1, "m, x of the tail fin's centre of pressure"),
+    ("half_length", 1, "m, hull semi-axis a"),
+    ("rho_g_wp", 1, "N/m^3, rho g for the waterplane stiffness (0: none)"),
+    ("rad_heave", 1, "kg/m^3, rho omega_heave for the radiation damping (0: none)"),
+    ("rad_heave_sub", 1, "m^3, submerged-hull strip term of the heave radiation damping"),
+    ("rad_heave_k", 1, "1/m, wave number at the heave natural frequency"),
+    ("rad_pitch", 1, "kg/m^3, rho omega_pitch (0: none)"),
+    ("rad_pitch_sub", 1, "m^5, submerged-hull strip term of the pitch radiation damping"),
+    ("rad_pitch_k", 1, "1/m, wave number at the pitch natural frequency"),
+)
+_P, N_CONST = layout(CONSTANTS)
+P_RHO, P_HULL_R, P_DLIN, P_DQUAD = _P["rho"], _P["hull_radius"], _P["d_lin"], _P["d_quad"]
+P_RB, P_RG, P_FIN_L, P_FIN_R, P_TAIL = _P["r_b"], _P["r_g"], _P["fin_left"], _P["fin_right"], _P["tail"]
+P_FIN_AREA, P_FIN_CD, P_RIPPLE, P_SURFACE = _P["fin_area"], _P["fin_cd"], _P["ripple"], _P["surface"]
+P_FDYN, P_SLEW, P_STROKE, P_SEMI, P_WAKE = (
+    _P["fin_dynamics"], _P["fin_slew"], _P["fin_stroke"], _P["fin_semichord"], _P["wake_speed"]
+)  # fmt: skip
+P_ST0, P_INCAP = _P["inflow_strouhal"], _P["inflow_cap"]
+P_KB, P_XB, P_KT, P_XT = _P["body_lift"], _P["body_lift_x"], _P["tail_lift"], _P["tail_lift_x"]
+P_A, P_RHOG_WP = _P["half_length"], _P["rho_g_wp"]
+P_RADH, P_RADH_SUB, P_RADH_K = _P["rad_heave"], _P["rad_heave_sub"], _P["rad_heave_k"]
+P_RADP, P_RADP_SUB, P_RADP_K = _P["rad_pitch"], _P["rad_pitch_sub"], _P["rad_pitch_k"]
+
+# Per-vehicle constants ``envp``, drawn at reset (domain randomisation).
+VEHICLE_CONSTANTS: tuple[tuple[str, int, str], ...] = (
+    ("weight", 1, "N"),
+    ("buoyancy", 1, "N, fully submerged"),
+    ("thrust_scale", 1, "-, side-fin thrust x this"),
+    ("added_mass_scale", 1, "-, M_A = scale * M_A0"),
+)
+_E, N_ENVP = layout(VEHICLE_CONSTANTS)
+E_W, E_B, E_THRUST, E_ADDED = _E["weight"], _E["buoyancy"], _E["thrust_scale"], _E["added_mass_scale"]
+
+# Wagner's indicial lift function, Jones' two-exponential fit (s in semichords of travel):
+# phi(s) = 1 - WAGNER_A1 exp(-WAGNER_B1 s) - WAGNER_A2 exp(-WAGNER_B2 s); phi(0) = 1/2.
+WAGNER_A1, WAGNER_B1 = 0.165, 0.0455
+WAGNER_A2, WAGNER_B2 = 0.335, 0.3
 
 TWO_PI = 2.0 * math.pi
 
@@ -142,42 +197,73 @@ def _side_fin_wrench(
     q: float,
     r: float,
     half_rho_cd_s: float,
-) -> tuple[float, float, float, float, float]:
-    """One side fin's thrust plus plate drag: (X, Z, K, M, N) about the CG, body axes."""
+    inv_u0: float,
+    cap: float,
+) -> tuple[float, float, float, float, float, float]:
+    """One side fin's thrust plus plate drag: (X, Z, K, M, N) about the CG, body axes, and the
+    thrust's Z force alone.
+
+    ``thrust`` is the fin's thrust at rest in the water (the table's); it falls linearly with the
+    fin's own speed ``V_in`` through the water along the thrust axis, ``thrust * (1 - V_in / U_0)``
+    clipped to [0, cap], with ``inv_u0 = 1 / U_0`` (0: no inflow dependence).
+    """
     # local flow at the fin, nu_r1 + omega x r_i; v does not enter (the plate normal has no y part)
     vx = u_r + (q * r2 - r * r1)
     vz = w_r + (p * r1 - q * r0)
+    v_in = cdel * vx + sdel * vz
+    thrust = thrust * min(max(1.0 - v_in * inv_u0, 0.0), cap)
     nx = sdel
     nz = -cdel
     vn = nx * vx + nz * vz
     drag = -half_rho_cd_s * vn * abs(vn)
     fx = thrust * cdel + drag * nx
     fz = thrust * sdel + drag * nz
-    return fx, fz, r1 * fz, r2 * fx - r0 * fz, -r1 * fx
+    return fx, fz, r1 * fz, r2 * fx - r0 * fz, -r1 * fx, thrust * sdel
 
 
 # --- the vehicle block: scratch rows of LANES values, one lane per vehicle -------------
 # Loops over the lanes of one row layout with a constant row stride let LLVM prove that
 # the rows do not overlap and vectorise the right-hand side across vehicles (SIMD).
 LANES = 8
-R_X = 0  # 12 rows: state being integrated
-R_XS = 12  # 12: stage state the right-hand side reads
-R_DX = 24  # 12: right-hand side output
-R_ACC = 36  # 12: RK4 accumulator k1 + 2 k2 + 2 k3 + k4
-R_PH = 48  # 2: fin phases at the start of the period, rad
-R_FR = 50  # 2: fin frequencies, Hz
-R_TB = 52  # 2: mean fin thrusts, N
-R_CD = 54  # 2: cos of the neutral angles
-R_SD = 56  # 2: sin of the neutral angles
-R_VC = 58  # 3: current in NED, m/s
-R_W = 61
-R_B = 62
-R_AS = 63  # added-mass scale
-R_MI = 64  # 36: M^-1, row-major
-R_PHN = 100  # 2: fin phases at the end of the period, rad
-R_FZ = 102  # side fins' Z force at the end of the period, N
-N_ROWS = 103
+BLOCK_ROWS: tuple[tuple[str, int, str], ...] = (
+    ("x", 12, "state being integrated"),
+    ("x_stage", 12, "stage state the right-hand side reads"),
+    ("dx", 12, "right-hand side output"),
+    ("acc", 12, "RK4 accumulator k1 + 2 k2 + 2 k3 + k4"),
+    ("phase", 2, "rad, fin phases at the start of the period"),
+    ("freq", 2, "Hz, the fins' actual frequencies"),
+    ("tbar", 2, "N, the fins' mean thrust over the period at rest in the water"),
+    ("cos_delta", 2, "-, cos of the neutral angles"),
+    ("sin_delta", 2, "-, sin of the neutral angles"),
+    ("inv_u0", 2, "s/m, 1 / the inflow speed of zero thrust (0: no inflow dependence)"),
+    ("current", 3, "m/s, current in NED"),
+    ("weight", 1, "N"),
+    ("buoyancy", 1, "N"),
+    ("added_mass_scale", 1, "-"),
+    ("M_inv", 36, "M^-1, row-major"),
+    ("phase_end", 2, "rad, fin phases at the end of the period"),
+    ("fin_z", 1, "N, side fins' thrust Z force at the latest right-hand side"),
+)
+_R, N_ROWS = layout(BLOCK_ROWS)
+R_X, R_XS, R_DX, R_ACC = _R["x"], _R["x_stage"], _R["dx"], _R["acc"]
+R_PH, R_FR, R_TB, R_CD, R_SD, R_IU = _R["phase"], _R["freq"], _R["tbar"], _R["cos_delta"], _R["sin_delta"], _R["inv_u0"]
+R_VC, R_W, R_B, R_AS, R_MI = _R["current"], _R["weight"], _R["buoyancy"], _R["added_mass_scale"], _R["M_inv"]
+R_PHN, R_FZ = _R["phase_end"], _R["fin_z"]
 BLOCK_SIZE = N_ROWS * LANES
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def exp_neg(x: float) -> float:
+    """exp(-x) for x >= 0, branch-free (so loops over vehicles vectorise); relative error < 2e-9.
+
+    exp(-x) = (e^(-x/64))^64: a degree-5 Taylor polynomial of the small exponent, squared six times;
+    x is clipped to 60 (exp(-60) ~ 1e-26, zero for every use here).
+    """
+    y = min(x, 60.0) * (1.0 / 64.0)
+    t = 1.0 - y * (1.0 - y * (0.5 - y * (1.0 / 6.0 - y * (1.0 / 24.0 - y * (1.0 / 120.0)))))
+    for _ in range(6):
+        t = t * t
+    return t
 
 
 @njit(cache=True, error_model="numpy")
@@ -195,6 +281,7 @@ def rhs_block(
     radius = p[P_HULL_R]
     half_rho_cd_s = 0.5 * p[P_RHO] * p[P_FIN_CD] * p[P_FIN_AREA]
     ripple = p[P_RIPPLE]
+    cap = p[P_INCAP]
     xg, yg, zg = p[P_RG], p[P_RG + 1], p[P_RG + 2]
     lx, ly, lz = p[P_FIN_L], p[P_FIN_L + 1], p[P_FIN_L + 2]
     rx, ry, rz = p[P_FIN_R], p[P_FIN_R + 1], p[P_FIN_R + 2]
@@ -202,6 +289,19 @@ def rhs_block(
     dl0, dl1, dl2, dl3, dl4, dl5 = p[P_DLIN], p[P_DLIN + 1], p[P_DLIN + 2], p[P_DLIN + 3], p[P_DLIN + 4], p[P_DLIN + 5]
     dq0, dq1, dq2 = p[P_DQUAD], p[P_DQUAD + 1], p[P_DQUAD + 2]
     dq3, dq4, dq5 = p[P_DQUAD + 3], p[P_DQUAD + 4], p[P_DQUAD + 5]
+    kb, xcp, kt, xt = p[P_KB], p[P_XB], p[P_KT], p[P_XT]
+    half_a = p[P_A]
+    # waterplane stiffness pi/4 rho g a'^3 b' (pitch) and a' b'^3 (roll), a' = a s, b' = R s
+    k_wp_pitch = 0.25 * math.pi * p[P_RHOG_WP] * half_a**3 * radius
+    k_wp_roll = 0.25 * math.pi * p[P_RHOG_WP] * half_a * radius**3
+    # radiation damping, strip-integrated: heave rho w [(16/3) a' b'^2 + sub e^(-2 k h)],
+    # pitch rho w [(16/15) a'^3 b'^2 + sub e^(-2 k h)]
+    bh_wp = p[P_RADH] * (16.0 / 3.0) * half_a * radius**2
+    bh_sub = p[P_RADH] * p[P_RADH_SUB]
+    kh2 = 2.0 * p[P_RADH_K]
+    bp_wp = p[P_RADP] * (16.0 / 15.0) * half_a**3 * radius**2
+    bp_sub = p[P_RADP] * p[P_RADP_SUB]
+    kp2 = 2.0 * p[P_RADP_K]
     tfx = tail[0] * tail[1]
     tfy = tail[0] * tail[2]
     mrb = mat6_entries(M_RB)
@@ -212,8 +312,14 @@ def rhs_block(
         spsi, cpsi = sincos(S[(R_XS + 5) * LANES + l])
         R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
         # buoyancy scales with the submerged fraction of the section through the CB
-        frac = submerged_fraction(S[(R_XS + 2) * LANES + l] + R20 * xb + R21 * yb + R22 * zb, radius)
+        z_axis = S[(R_XS + 2) * LANES + l] + R20 * xb + R21 * yb + R22 * zb
+        frac = submerged_fraction(z_axis, radius)
         B = S[R_B * LANES + l] * (frac if surface else 1.0)
+        # the waterplane where the hull pierces the surface: half-beam R s, half-length a s
+        c_wp = min(max(-z_axis / radius, -1.0), 1.0)
+        s_wp = math.sqrt(1.0 - c_wp * c_wp)
+        s2 = s_wp * s_wp
+        h_sub = max(z_axis, 0.0)
         u = S[(R_XS + 6) * LANES + l]
         v = S[(R_XS + 7) * LANES + l]
         w = S[(R_XS + 8) * LANES + l]
@@ -233,20 +339,29 @@ def rhs_block(
         _, c_l = sincos(2.0 * (S[R_PH * LANES + l] + TWO_PI * S[R_FR * LANES + l] * t_off))
         wl = _side_fin_wrench(
             lx, ly, lz, S[R_TB * LANES + l] * (1.0 + ripple * c_l), S[R_CD * LANES + l], S[R_SD * LANES + l],
-            ur, wr, pr, qr, rr, half_rho_cd_s,
+            ur, wr, pr, qr, rr, half_rho_cd_s, S[R_IU * LANES + l], cap,
         )  # fmt: skip
         _, c_r = sincos(2.0 * (S[(R_PH + 1) * LANES + l] + TWO_PI * S[(R_FR + 1) * LANES + l] * t_off))
         wrt = _side_fin_wrench(
             rx, ry, rz, S[(R_TB + 1) * LANES + l] * (1.0 + ripple * c_r), S[(R_CD + 1) * LANES + l],
-            S[(R_SD + 1) * LANES + l], ur, wr, pr, qr, rr, half_rho_cd_s,
+            S[(R_SD + 1) * LANES + l], ur, wr, pr, qr, rr, half_rho_cd_s, S[(R_IU + 1) * LANES + l], cap,
         )  # fmt: skip
-        # tail fin (cycle-averaged) + left + right side fin: (X, Y, Z, K, M, N); side fins have no Y
+        S[R_FZ * LANES + l] = wl[5] + wrt[5]
+        # hull and tail-fin lift on the local cross-flow (Prestero's Y_uv, Y_ur, Z_uw, Z_uq, M_uw,
+        # M_uq, N_uv, N_ur lift parts): the hull's lift acts at x_cp on the lee end of the flow
+        # (aft for flow from ahead), the tail fin's at its own x; lift ~ |u_r| times the cross-flow
+        au = abs(ur)
+        xc = xcp if ur >= 0.0 else -xcp
+        y_body = -kb * au * (vr + xc * rr)
+        z_body = -kb * au * (wr - xc * qr)
+        y_tail = -kt * au * (vr + xt * rr)
+        # tail fin (cycle-averaged) + left + right side fin + lift: (X, Y, Z, K, M, N); side fins have no Y
         t0 = tfx + wl[0] + wrt[0]
-        t1 = tfy
-        t2 = wl[1] + wrt[1]
+        t1 = tfy + y_body + y_tail
+        t2 = wl[1] + wrt[1] + z_body
         t3 = -tz * tfy + wl[2] + wrt[2]
-        t4 = tz * tfx + wl[3] + wrt[3]
-        t5 = tx * tfy - ty * tfx + wl[4] + wrt[4]
+        t4 = tz * tfx + wl[3] + wrt[3] - xc * z_body
+        t5 = tx * tfy - ty * tfx + wl[4] + wrt[4] + xc * y_body + xt * y_tail
 
         # restoring with the free surface, Coriolis, damping, and M_A nu_c_dot
         g = restoring_from_trig(S[R_W * LANES + l], B, cphi, sphi, cth, sth, xg, yg, zg, xb, yb, zb)
@@ -269,6 +384,10 @@ def rhs_block(
         f3 -= (dl3 + dq3 * abs(pr)) * pr + g[3]
         f4 -= (dl4 + dq4 * abs(qr)) * qr + g[4]
         f5 -= (dl5 + dq5 * abs(rr)) * rr + g[5]
+        # the free surface: waterplane roll and pitch stiffness, wave-radiation damping in heave and pitch
+        f2 -= (bh_wp * s2 * s_wp + bh_sub * exp_neg(kh2 * h_sub)) * wr
+        f3 -= k_wp_roll * s2 * s2 * sphi
+        f4 -= k_wp_pitch * s2 * s2 * sth + (bp_wp * s2 * s2 * s_wp + bp_sub * exp_neg(kp2 * h_sub)) * qr
         # nu_dot = M^-1 (...), written out (an inner loop would stop the vectorisation)
         m = R_MI * LANES + l
         S[(R_DX + 6) * LANES + l] = (
@@ -344,6 +463,68 @@ def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
     return ys[lo] + (ys[hi] - ys[lo]) / (xs[hi] - xs[lo]) * (x - xs[lo])
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def fin_drive(f_cmd: float, f_act: float, y1: float, y2: float, flow: float, dt: float, p: np.ndarray):
+    """One control period of one side fin's drive and thrust build-up (``p[P_FDYN]`` = 1).
+
+    The drive moves the fin's frequency towards the command at most ``fin_slew * dt`` per period
+    (held over the period). The thrust follows the fin's motion through the build-up of its
+    circulation: a circulation-equivalent frequency ``g`` follows the fin's frequency ``f`` through
+    Wagner's indicial function in the fin's travel ``s`` (semichords; the fin's centre of pressure
+    travels 4 A f per second, plus the flow past the fin), in Jones' two-state form; the thrust is
+    speed x circulation, ``T(f) g / f``. Returns (f, y1, y2, g_mean): the new frequency, the two lag
+    states and the period's mean of ``g``. With ``p[P_FDYN]`` = 0 the command acts at once.
+    """
+    if p[P_FDYN] == 0.0:
+        return f_cmd, f_cmd, f_cmd, f_cmd
+    step = p[P_SLEW] * dt
+    f = f_act + min(max(f_cmd - f_act, -step), step)
+    ds = (4.0 * p[P_STROKE] * f + flow + p[P_WAKE]) * dt / p[P_SEMI]
+    e1 = math.exp(-WAGNER_B1 * ds)
+    e2 = math.exp(-WAGNER_B2 * ds)
+    # mean of exp(-b s) over the period: (1 - e^(-b ds)) / (b ds)
+    m1 = (1.0 - e1) / (WAGNER_B1 * ds)
+    m2 = (1.0 - e2) / (WAGNER_B2 * ds)
+    g = (1.0 - WAGNER_A1 - WAGNER_A2) * f + WAGNER_A1 * (f + (y1 - f) * m1) + WAGNER_A2 * (f + (y2 - f) * m2)
+    return f, f + (y1 - f) * e1, f + (y2 - f) * e2, g
+
+
+@njit(cache=True, error_model="numpy")
+def fin_drive_batch(
+    lo: int, hi: int, active: np.ndarray, f_cmd: np.ndarray, state: np.ndarray, vc_n: np.ndarray,
+    freq: np.ndarray, lag: np.ndarray, tbar: np.ndarray, envp: np.ndarray, p: np.ndarray,
+    f_grid: np.ndarray, t_grid: np.ndarray, dt: float,
+) -> None:  # fmt: skip
+    """The fin drives of the active vehicles lo..hi-1 for the coming period: from the commands
+    ``f_cmd`` (N, 2) Hz, update the actual frequencies ``freq`` (N, 2), the lag states ``lag``
+    (N, 4) and the mean thrusts at rest in the water ``tbar`` (N, 2), N."""
+    dynamic = p[P_FDYN] != 0.0
+    for e in range(lo, hi):
+        if not active[e]:
+            continue
+        flow = 0.0
+        if dynamic:
+            # the hull's speed through the water, |R nu_1 - v_c| (the wake leaves at this speed too)
+            x = state[e]
+            sphi, cphi = sincos(x[3])
+            sth, cth = sincos(x[4])
+            spsi, cpsi = sincos(x[5])
+            R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
+            dn = R00 * x[6] + R01 * x[7] + R02 * x[8] - vc_n[e, 0]
+            de = R10 * x[6] + R11 * x[7] + R12 * x[8] - vc_n[e, 1]
+            dd = R20 * x[6] + R21 * x[7] + R22 * x[8] - vc_n[e, 2]
+            flow = math.sqrt(dn * dn + de * de + dd * dd)
+        for k in range(2):
+            f, y1, y2, g = fin_drive(f_cmd[e, k], freq[e, k], lag[e, 2 * k], lag[e, 2 * k + 1], flow, dt, p)
+            freq[e, k] = f
+            lag[e, 2 * k] = y1
+            lag[e, 2 * k + 1] = y2
+            t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
+            if dynamic:
+                t = t * (g / f) if f > 0.0 else 0.0
+            tbar[e, k] = t
+
+
 @njit(cache=True, inline="always")
 def load_block(
     S: np.ndarray,
@@ -352,18 +533,20 @@ def load_block(
     state: np.ndarray,
     phase: np.ndarray,
     freq: np.ndarray,
+    tbar: np.ndarray,
     delta: np.ndarray,
     vc_n: np.ndarray,
     envp: np.ndarray,
     M_lanes: np.ndarray,
-    f_grid: np.ndarray,
-    t_grid: np.ndarray,
+    p: np.ndarray,
 ) -> None:
     """Copy vehicles lo..hi-1 (at most LANES, ``lo`` a multiple of LANES) into the block buffer.
 
     ``M_lanes`` holds M^-1 of every vehicle already in block layout (see
     ``Simulator.M_lanes``): row ``lo // LANES`` is copied as it is.
     """
+    # inflow of zero thrust U_0 = 2 A f / St_0 (the fin's Strouhal number 2 A f / U at zero thrust)
+    iu_scale = p[P_ST0] / (2.0 * p[P_STROKE])
     for i in range(12):  # rows outer, lanes inner: a transposing copy the compiler vectorises
         for l in range(hi - lo):
             S[(R_X + i) * LANES + l] = state[lo + l, i]
@@ -371,12 +554,12 @@ def load_block(
         for l in range(hi - lo):
             S[(R_PH + k) * LANES + l] = phase[lo + l, k]
             S[(R_FR + k) * LANES + l] = freq[lo + l, k]
+            S[(R_TB + k) * LANES + l] = tbar[lo + l, k]
+            S[(R_IU + k) * LANES + l] = iu_scale / max(freq[lo + l, k], 1e-3)
         for l in range(hi - lo):  # polynomial sin/cos: vectorised across the lanes
             sd, cd = sincos(delta[lo + l, k])
             S[(R_CD + k) * LANES + l] = cd
             S[(R_SD + k) * LANES + l] = sd
-        for l in range(hi - lo):
-            S[(R_TB + k) * LANES + l] = envp[lo + l, E_THRUST] * table_lookup(freq[lo + l, k], f_grid, t_grid)
     for i in range(3):
         for l in range(hi - lo):
             S[(R_VC + i) * LANES + l] = vc_n[lo + l, i]
@@ -434,22 +617,19 @@ def integrate_block(
 @njit(cache=True, inline="always")
 def store_block(
     S: np.ndarray, lo: int, hi: int, active: np.ndarray, state: np.ndarray, phase: np.ndarray, dt: float,
-    ripple: float, fin_force_z: np.ndarray,
+    fin_force_z: np.ndarray,
 ) -> None:  # fmt: skip
     """Write the integrated lanes back (active vehicles only), advance the fin phases.
 
     ``fin_force_z`` receives the body-axis Z force of both side fins' thrust at the end
-    of the period (eq. 5), N.
+    of the period (eq. 5; the last right-hand side, at the period's end), N.
     """
-    # phases at the end of the period and the fins' Z force, vectorised across the lanes
+    # phases at the end of the period, vectorised across the lanes
     for l in range(hi - lo):
-        fz = 0.0
         for k in range(2):
             ph = S[(R_PH + k) * LANES + l] + TWO_PI * S[(R_FR + k) * LANES + l] * dt
             ph -= TWO_PI * math.floor(ph / TWO_PI)  # wrap to [0, 2 pi)
             S[(R_PHN + k) * LANES + l] = ph
-            fz += side_fin_thrust_now(S[(R_TB + k) * LANES + l], ph, ripple) * S[(R_SD + k) * LANES + l]
-        S[R_FZ * LANES + l] = fz
     for l in range(hi - lo):
         e = lo + l
         if not active[e]:
@@ -463,38 +643,37 @@ def store_block(
 
 @njit(cache=True, inline="always")
 def step_batch(
+    lo: int,
+    hi: int,
     active: np.ndarray,
     state: np.ndarray,
     phase: np.ndarray,
     freq: np.ndarray,
+    tbar: np.ndarray,
     delta: np.ndarray,
-    tail: np.ndarray,
     vc_n: np.ndarray,
     envp: np.ndarray,
+    M_lanes: np.ndarray,
+    tail: np.ndarray,
     M_RB: np.ndarray,
     M_A0: np.ndarray,
-    M_lanes: np.ndarray,
     p: np.ndarray,
-    f_grid: np.ndarray,
-    t_grid: np.ndarray,
     dt: float,
     n_sub: int,
     fin_force_z: np.ndarray,
-    lo: int,
-    hi: int,
     S: np.ndarray,
 ) -> None:
     """Advance vehicles lo..hi-1 (the ``active`` ones) by one control period, in blocks of LANES.
 
-    Shapes: ``state`` (N, 12), ``phase``/``freq``/``delta`` (N, 2), ``vc_n`` (N, 3),
-    ``envp`` (N, N_ENVP), ``M_lanes`` (ceil(N / LANES), 36 LANES) M^-1 in block layout,
-    ``fin_force_z`` (N,) output; ``S`` a
-    zero-initialised scratch buffer of BLOCK_SIZE. Each vehicle's arithmetic does not depend on which
-    others share its block, so any partition gives the same result.
+    Arguments in groups: the vehicles; their state (``state`` (N, 12), ``phase`` (N, 2)); the
+    period's actuation (``freq`` and ``tbar`` (N, 2) from :func:`fin_drive_batch`, ``delta`` (N, 2),
+    ``vc_n`` (N, 3)); per-vehicle constants (``envp`` (N, N_ENVP), ``M_lanes``
+    (ceil(N / LANES), 36 LANES) M^-1 in block layout); shared constants; the output ``fin_force_z``
+    (N,) and ``S``, a zero-initialised scratch buffer of BLOCK_SIZE. Each vehicle's arithmetic does
+    not depend on which others share its block, so any partition gives the same result.
     """
-    ripple = p[P_RIPPLE]
     for b in range(lo, hi, LANES):
         bh = min(b + LANES, hi)
-        load_block(S, b, bh, state, phase, freq, delta, vc_n, envp, M_lanes, f_grid, t_grid)
+        load_block(S, b, bh, state, phase, freq, tbar, delta, vc_n, envp, M_lanes, p)
         integrate_block(S, bh - b, tail, M_RB, M_A0, p, dt, n_sub)
-        store_block(S, b, bh, active, state, phase, dt, ripple, fin_force_z)
+        store_block(S, b, bh, active, state, phase, dt, fin_force_z)

@@ -52,6 +52,15 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
     "fin_plate_cd": (0.0, 10.0, False),
     "r1": (0.0, 20.0, False),
     "r2": (0.0, 20.0, False),
+    "fin_stroke": (0.0, 1.0, True),
+    "fin_slew_rate": (0.0, 1000.0, True),
+    "fin_wake_speed": (0.0, 10.0, True),
+    "inflow_strouhal": (0.0, 2.0, False),
+    "inflow_cap": (1.0, 10.0, False),
+    "body_lift_coefficient": (0.0, 10.0, False),
+    "body_lift_center": (0.5, 1.0, False),
+    "tail_fin_area": (0.0, 1.0, False),
+    "tail_fin_lift_slope": (0.0, 2 * math.pi, False),
 }
 
 
@@ -86,8 +95,11 @@ class VehicleParams:
         linear: low-speed viscous terms (skin friction, fin wake) [2, 10, 10 kg/s,
             0.5, 2, 2 N m s]; they dominate only below a few cm/s.
     Side fins (eqs. 12-16)
-        r3: 0.07 m, side-fin pivots ahead of the CG (fin module forward of the
-            batteries, docs/design.md); sets how strongly fin work pitches the vehicle.
+        r3: -0.07 m, x of the side-fin pivots: 0.07 m *aft* of the CG. The paper's
+            eq. (15), M_l = r3 Z_l, read with its own r x F convention (eqs. 8, 11, 14:
+            the tail at x = -r5 gives N_t = -r5 Y_t, the left fin at y = -r4 gives
+            N_l = r4 X_l) needs the fins at x = -r3 (docs/design.md, "The side fins'
+            position"). Sets how strongly fin work pitches the vehicle.
         r4: 0.13 m, pivot distance from the hull axis (hull radius + fin root).
         fin_area: 0.015 m^2 per side fin (0.15 m x 0.10 m membrane).
         fin_plate_cd: 1.2, drag coefficient of the fin plate facing the flow
@@ -103,6 +115,45 @@ class VehicleParams:
     Tail (eqs. 9-11)
         r1: 0.55 m, CG to tail-module pivot; r2: 0.25 m pivot to tail-fin rotation
         centre; r5 = r1 + r2 with a straight tail module (lambda = 0).
+    Fin drive and unsteady thrust (not in the paper, which steps the frequency at once)
+        fin_slew_rate: 9 Hz/s, the largest rate at which the drive changes the stroke
+            frequency: 0 -> 3 Hz in 1/3 s (6 control periods, one stroke at 3 Hz). Assumed for
+            the class of geared servo that drives such fins (0.1-0.2 s per 60 deg unloaded);
+            not measured on ABPP2.
+        fin_stroke: 0.06 m, excursion (amplitude) of the fin's centre of pressure, the
+            thrust table's A; its centre of pressure travels 4 A f per second.
+        fin_wake_speed: 0.1 m/s, floor of the flow that carries the shed wake away from
+            the fin (self-induced drift of the starting vortex), so that a stopped fin's
+            circulation decays even in still water.
+        Thrust build-up: Wagner's indicial function (Jones' fit, kernel.WAGNER_*) in the
+            fin's travel in semichords of ``fin_chord`` (0.10 m): half the steady thrust at
+            once, 88 % after 10 semichords (0.6 s at a steady 3 Hz in still water).
+    Thrust against inflow (the thrust tables hold thrust at rest in the water)
+        inflow_strouhal: 0.12, Strouhal number 2 A f / U of zero thrust. The thrust falls
+            linearly with the fin's own speed V through the water along its thrust axis,
+            T (1 - V / U_0), U_0 = 2 A f / St_0, as an advance-ratio law for flapping foils;
+            heaving and pitching foils produce thrust from St ~ 0.1-0.15 up (Triantafyllou
+            et al. 1993; Anderson et al. 1998). 3 Hz: U_0 = 3 m/s.
+        inflow_cap: 1.5, largest factor the law gives with reverse inflow (V < 0).
+    Hull and tail lift (Prestero 2001, REMUS; terms in |u_r| times the local cross-flow)
+        body_lift_coefficient: 1.2, c_ydbeta of the hull's lift, Y = -1/2 rho d^2 c_ydbeta
+            |u| v (Prestero's value for REMUS, from Hoerner; the same L/d class).
+        body_lift_center: 0.65, the hull lift's centre of pressure as a fraction of the
+            length from the leading end (Prestero: 0.65 L from the nose); for flow from
+            astern it moves to 0.65 L from the tail.
+        tail_fin_area: 0.03 m^2, the vertical caudal fin at the tail-fin point, the tail
+            fin of the thrust table (REMUS's two vertical fins, 2 x 0.00665 m^2, scaled by
+            (1.6 / 1.33)^2 in length give 0.019 m^2, the same order); lift in sway and yaw
+            only (no horizontal tail surface).
+        tail_fin_lift_slope: 3.12 /rad, Prestero's fin lift slope.
+    Free surface (piercing hull; the waterplane is an ellipse, a' = a s, b' = R s,
+    s = sqrt(1 - (z/R)^2), z the depth of the hull axis, R the hull radius)
+        waterplane stiffness: roll pi/4 rho g a' b'^3, pitch pi/4 rho g a'^3 b' (N m/rad);
+            about 42 N m/rad in pitch when floating, beside B BG = 10.7.
+        radiation damping: strip theory with the long-wave 2-D Haskind relation
+            (B' = rho omega beam^2 per length for a piercing section) plus a submerged
+            section's term (rho omega (2 pi k R(x)^2)^2 e^(-2 k h), Ogilvie 1963), at each
+            mode's natural frequency when floating (``radiation``).
     """
 
     length: float = 1.6
@@ -127,7 +178,7 @@ class VehicleParams:
         2.0,
     )
     # side fins
-    r3: float = 0.07
+    r3: float = -0.07
     r4: float = 0.13
     fin_height: float = 0.0
     fin_area: float = 0.015
@@ -136,6 +187,17 @@ class VehicleParams:
     # tail
     r1: float = 0.55
     r2: float = 0.25
+    # fin drive and unsteady, inflow-dependent thrust
+    fin_stroke: float = 0.06
+    fin_slew_rate: float = 9.0
+    fin_wake_speed: float = 0.1
+    inflow_strouhal: float = 0.12
+    inflow_cap: float = 1.5
+    # hull and tail lift
+    body_lift_coefficient: float = 1.2
+    body_lift_center: float = 0.65
+    tail_fin_area: float = 0.03
+    tail_fin_lift_slope: float = 3.12
     # thrust tables (CSV, frequency Hz -> mean thrust N)
     side_fin_table: str = field(default=str(SIDE_FIN_TABLE))
     tail_fin_table: str = field(default=str(TAIL_FIN_TABLE))
@@ -219,6 +281,11 @@ class VehicleModel:
     r_tail: np.ndarray
     side_thrust: ThrustTable
     tail_thrust: ThrustTable
+    body_lift: float
+    body_lift_x: float
+    tail_lift: float
+    tail_lift_x: float
+    radiation: dict[str, float]
 
     @classmethod
     def from_params(cls, p: VehicleParams) -> VehicleModel:
@@ -280,6 +347,11 @@ class VehicleModel:
         r_fin_left = np.array([p.r3, -p.r4, z_fin])
         r_fin_right = np.array([p.r3, p.r4, z_fin])
         r_tail = np.array([-(p.r1 + p.r2), 0.0, -p.cb_above_cg])
+        # hull lift at body_lift_center of the length from the leading end; tail-fin lift at the tail fin
+        body_lift = half_rho * (2 * b) ** 2 * p.body_lift_coefficient
+        body_lift_x = a - p.body_lift_center * p.length
+        tail_lift = half_rho * p.tail_fin_area * p.tail_fin_lift_slope
+        radiation = _radiation_constants(p, a, b, W, B, M, p.cb_above_cg)
         return cls(
             params=p,
             M_RB=M_RB,
@@ -298,6 +370,11 @@ class VehicleModel:
             r_tail=r_tail,
             side_thrust=_table("side_fin_table", p.side_fin_table),
             tail_thrust=_table("tail_fin_table", p.tail_fin_table),
+            body_lift=body_lift,
+            body_lift_x=body_lift_x,
+            tail_lift=tail_lift,
+            tail_lift_x=float(r_tail[0]),
+            radiation=radiation,
         )
 
     def max_stable_substep(self, added_mass_scale: float = 1.0, buoyancy_margin: float | None = None) -> float:
@@ -307,20 +384,33 @@ class VehicleModel:
         an oscillation of angular frequency ``omega`` while ``omega h < 2.83``; this keeps 2.5.
         The rates are those of each degree of freedom alone (the diagonal of ``M``): linear plus
         linearised quadratic damping at 3 m/s or 3 rad/s (the observation's bounds), the roll and
-        pitch restoring moment ``B * BG`` and, at the surface, the waterplane's heave stiffness
-        ``rho g pi a b``. ``added_mass_scale`` and ``buoyancy_margin`` are the extremes that
-        domain randomisation may draw (less added mass and more buoyancy are faster).
+        pitch restoring moment ``B * BG`` plus the waterplane's, the heave stiffness at the surface,
+        the hull and tail lift at 3 m/s and the largest radiation damping. ``added_mass_scale`` and
+        ``buoyancy_margin`` are the extremes that domain randomisation may draw (less added mass and
+        more buoyancy are faster).
         """
         M_diag = np.diag(self.M_RB) + added_mass_scale * np.diag(self.M_A)
+        prm = self.params
         rates = (self.d_lin + 2.0 * self.d_quad * 3.0) / M_diag
+        # hull and tail lift at 3 m/s of surge: damping of sway/heave and yaw/pitch
+        lift = self.body_lift + self.tail_lift
+        lift_rot = self.body_lift * self.body_lift_x**2 + self.tail_lift * self.tail_lift_x**2
+        rates = np.maximum(rates, 3.0 * np.array([0.0, lift, lift, 0.0, lift_rot, lift_rot]) / M_diag)
+        # radiation damping with the whole section in the waterplane (its largest value)
+        rad = self.radiation
+        a = 0.5 * prm.length
+        R = self.hull_radius
+        b33 = prm.rho * rad["omega_heave"] * (16.0 / 3.0 * a * R**2 + rad["heave_sub"])
+        b55 = prm.rho * rad["omega_pitch"] * (16.0 / 15.0 * a**3 * R**2 + rad["pitch_sub"])
+        rates = np.maximum(rates, np.array([0.0, 0.0, b33, 0.0, b55, 0.0]) / M_diag)
         margin = self.buoyancy - self.weight if buoyancy_margin is None else buoyancy_margin
         B = self.weight + max(margin, 0.0)
-        bg = self.params.cb_above_cg
-        a = 0.5 * self.params.length
+        bg = prm.cb_above_cg
+        rho_g = prm.rho * GRAVITY
         omegas = [
-            math.sqrt(B * bg / M_diag[3]),
-            math.sqrt(B * bg / M_diag[4]),
-            math.sqrt(self.params.rho * GRAVITY * math.pi * a * self.hull_radius / M_diag[2]),
+            math.sqrt((B * bg + 0.25 * math.pi * rho_g * a * R**3) / M_diag[3]),
+            math.sqrt((B * bg + 0.25 * math.pi * rho_g * a**3 * R) / M_diag[4]),
+            math.sqrt(max(rho_g * math.pi * a * R, B * 2.0 / (math.pi * R)) / M_diag[2]),
         ]
         fastest = max(float(np.max(rates)), max(omegas))
         return 2.5 / fastest if fastest > 0 else math.inf
@@ -334,6 +424,55 @@ class VehicleModel:
         if a == 0:
             return abs(net_force) / b if b > 0 else math.inf
         return (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+
+def submerged_area_fraction(depth_axis: float, radius: float) -> float:
+    """Submerged fraction of a horizontal circular section whose centre is at ``depth_axis`` (m)."""
+    c = min(max(-depth_axis / radius, -1.0), 1.0)
+    return (math.acos(c) - c * math.sqrt(1.0 - c * c)) / math.pi
+
+
+def floating_axis_depth(weight: float, buoyancy: float, radius: float) -> float:
+    """Depth (m) of the hull axis at which the level, floating hull displaces its weight."""
+    target = weight / buoyancy
+    lo, hi = -radius, radius
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if submerged_area_fraction(mid, radius) < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _radiation_constants(
+    p: VehicleParams, a: float, b: float, W: float, B: float, M: np.ndarray, bg: float
+) -> dict[str, float]:
+    """Natural frequencies of heave and pitch when floating, and the radiation damping's strip terms.
+
+    Heave stiffness: the buoyancy's slope B d(frac)/dz at the floating depth; pitch stiffness:
+    B BG plus the waterplane's pi/4 rho g a'^3 b'. Wave numbers k = omega^2 / g (deep water).
+    The submerged hull's strip terms: heave rho omega (2 pi k)^2 int R(x)^4 dx = (64/15) pi^2 k^2 a b^4,
+    pitch (64/105) pi^2 k^2 a^3 b^4 (times rho omega and e^(-2 k h) in the kernel).
+    """
+    if B <= W:  # not floating: no floating modes (the surface terms need a floating hull)
+        return {"omega_heave": 0.0, "omega_pitch": 0.0, "k_heave": 0.0, "k_pitch": 0.0,
+                "heave_sub": 0.0, "pitch_sub": 0.0}  # fmt: skip
+    z = floating_axis_depth(W, B, b)
+    s = math.sqrt(max(0.0, 1.0 - (z / b) ** 2))
+    k_heave = B * (2.0 / math.pi) * s / b
+    k_pitch = B * bg + 0.25 * math.pi * p.rho * GRAVITY * (a * s) ** 3 * (b * s)
+    omega_h = math.sqrt(k_heave / M[2, 2])
+    omega_p = math.sqrt(k_pitch / M[4, 4])
+    kh, kp = omega_h**2 / GRAVITY, omega_p**2 / GRAVITY
+    return {
+        "omega_heave": omega_h,
+        "omega_pitch": omega_p,
+        "k_heave": kh,
+        "k_pitch": kp,
+        "heave_sub": 64.0 / 15.0 * math.pi**2 * kh**2 * a * b**4,
+        "pitch_sub": 64.0 / 105.0 * math.pi**2 * kp**2 * a**3 * b**4,
+    }
 
 
 def _table(name: str, path: str) -> ThrustTable:

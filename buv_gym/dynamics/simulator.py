@@ -14,18 +14,33 @@ import math
 import numpy as np
 
 from buv_gym.dynamics import kernel as K
-from buv_gym.dynamics.params import VehicleModel, VehicleParams
+from buv_gym.dynamics.params import GRAVITY, VehicleModel, VehicleParams
 
 CONTROL_DT = 1.0 / 18.0  # s, the paper's control period
 DEFAULT_SUBSTEPS = 2
 NEUTRAL_ANGLE_STEP = math.radians(2.0)  # the motor controller's quantisation
 MAX_FIN_FREQUENCY = 3.0  # Hz
+# The paper's assumptions: Simulator(..., **PAPER_PHYSICS) (the env's preset="paper")
+PAPER_PHYSICS = {"fin_dynamics": False, "hull_lift": False, "inflow_thrust": False, "surface_effects": False}
 
 
-def pack_constants(model: VehicleModel, fin_ripple: bool = True, free_surface: bool = True) -> np.ndarray:
-    """The packed constant vector ``p`` the kernel reads (layout: ``kernel.P_*``)."""
+def pack_constants(
+    model: VehicleModel,
+    fin_ripple: bool = True,
+    free_surface: bool = True,
+    fin_dynamics: bool = True,
+    hull_lift: bool = True,
+    inflow_thrust: bool = True,
+    surface_effects: bool = True,
+) -> np.ndarray:
+    """The packed constant vector ``p`` the kernel reads (layout: ``kernel.CONSTANTS``).
+
+    Each switch off sets its terms' coefficients to zero (or, for the fin drive, a flag), which
+    gives the same numbers as a kernel without those terms.
+    """
+    prm = model.params
     p = np.zeros(K.N_CONST)
-    p[K.P_RHO] = model.params.rho
+    p[K.P_RHO] = prm.rho
     p[K.P_HULL_R] = model.hull_radius
     p[K.P_DLIN : K.P_DLIN + 6] = model.d_lin
     p[K.P_DQUAD : K.P_DQUAD + 6] = model.d_quad
@@ -34,10 +49,31 @@ def pack_constants(model: VehicleModel, fin_ripple: bool = True, free_surface: b
     p[K.P_FIN_L : K.P_FIN_L + 3] = model.r_fin_left
     p[K.P_FIN_R : K.P_FIN_R + 3] = model.r_fin_right
     p[K.P_TAIL : K.P_TAIL + 3] = model.r_tail
-    p[K.P_FIN_AREA] = model.params.fin_area
-    p[K.P_FIN_CD] = model.params.fin_plate_cd
+    p[K.P_FIN_AREA] = prm.fin_area
+    p[K.P_FIN_CD] = prm.fin_plate_cd
     p[K.P_RIPPLE] = 1.0 if fin_ripple else 0.0
     p[K.P_SURFACE] = 1.0 if free_surface else 0.0
+    p[K.P_FDYN] = 1.0 if fin_dynamics else 0.0
+    p[K.P_SLEW] = prm.fin_slew_rate
+    p[K.P_STROKE] = prm.fin_stroke
+    p[K.P_SEMI] = 0.5 * prm.fin_chord
+    p[K.P_WAKE] = prm.fin_wake_speed
+    p[K.P_ST0] = prm.inflow_strouhal if inflow_thrust else 0.0
+    p[K.P_INCAP] = prm.inflow_cap
+    p[K.P_KB] = model.body_lift if hull_lift else 0.0
+    p[K.P_XB] = model.body_lift_x
+    p[K.P_KT] = model.tail_lift if hull_lift else 0.0
+    p[K.P_XT] = model.tail_lift_x
+    p[K.P_A] = 0.5 * prm.length
+    surf = free_surface and surface_effects
+    p[K.P_RHOG_WP] = prm.rho * GRAVITY if surf else 0.0
+    rad = model.radiation
+    p[K.P_RADH] = prm.rho * rad["omega_heave"] if surf else 0.0
+    p[K.P_RADH_SUB] = rad["heave_sub"]
+    p[K.P_RADH_K] = rad["k_heave"]
+    p[K.P_RADP] = prm.rho * rad["omega_pitch"] if surf else 0.0
+    p[K.P_RADP_SUB] = rad["pitch_sub"]
+    p[K.P_RADP_K] = rad["k_pitch"]
     return p
 
 
@@ -71,11 +107,19 @@ def float_depth(model: VehicleModel) -> float:
 class Simulator:
     """N vehicles stepped together; arrays are batch-first.
 
-    Attributes: ``state`` (N, 12) = [eta, nu] in m, rad, m/s, rad/s; ``phase`` (N, 2)
-    side-fin phases (rad); ``envp`` (N, 4) per-vehicle [W N, B N, thrust scale,
-    added-mass scale]; ``M_lanes`` the per-vehicle inverse mass matrix in the kernel's
+    Attributes: ``state`` (N, 12) = [eta, nu] in m, rad, m/s, rad/s; the fin actuators
+    ``phase`` (N, 2) side-fin phases (rad), ``freq`` (N, 2) the fins' actual frequencies (Hz),
+    ``lag`` (N, 4) the thrust build-up's two states per fin (Hz), ``tbar`` (N, 2) the last
+    period's mean thrust at rest in the water (N); ``envp`` (N, 4) per-vehicle [W N, B N, thrust
+    scale, added-mass scale]; ``M_lanes`` the per-vehicle inverse mass matrix in the kernel's
     block layout (``M_inv`` gives it as (N, 6, 6) matrices). A vehicle's added mass is the
     nominal ``M_A0`` times its scale (domain randomisation).
+
+    Model switches (all on by default; ``PAPER_PHYSICS`` turns off what the paper leaves out):
+    ``fin_dynamics`` (the drive's slew and the thrust's build-up; off: the command acts at once),
+    ``hull_lift`` (hull and tail-fin lift), ``inflow_thrust`` (thrust falls with the inflow),
+    ``surface_effects`` (waterplane stiffness and radiation damping), ``fin_ripple``,
+    ``free_surface`` (buoyancy of the submerged fraction).
     """
 
     def __init__(
@@ -86,6 +130,10 @@ class Simulator:
         n_substeps: int = DEFAULT_SUBSTEPS,
         fin_ripple: bool = True,
         free_surface: bool = True,
+        fin_dynamics: bool = True,
+        hull_lift: bool = True,
+        inflow_thrust: bool = True,
+        surface_effects: bool = True,
     ) -> None:
         if not (isinstance(n, (int, np.integer)) and n >= 1):
             raise ValueError(f"n must be an integer >= 1, got {n!r}")
@@ -98,7 +146,9 @@ class Simulator:
         self.n = int(n)
         self.dt = float(dt)
         self.n_substeps = int(n_substeps)
-        self.p = pack_constants(self.model, fin_ripple, free_surface)
+        self.p = pack_constants(
+            self.model, fin_ripple, free_surface, fin_dynamics, hull_lift, inflow_thrust, surface_effects
+        )
         self.f_grid = np.ascontiguousarray(self.model.side_thrust.frequency)
         self.t_grid = np.ascontiguousarray(self.model.side_thrust.thrust)
         self.tail_f_grid = self.model.tail_thrust.frequency
@@ -109,6 +159,9 @@ class Simulator:
         self._all = np.ones(self.n, dtype=np.bool_)
         self.state = np.zeros((self.n, 12))
         self.phase = np.zeros((self.n, 2))
+        self.freq = np.zeros((self.n, 2))
+        self.lag = np.zeros((self.n, 4))
+        self.tbar = np.zeros((self.n, 2))
         self.envp = np.zeros((self.n, K.N_ENVP))
         # M^-1 per vehicle in the kernel's block layout: row b, entry (6 i + j) * LANES + lane
         self.M_lanes = np.zeros(((self.n + K.LANES - 1) // K.LANES, 36 * K.LANES))
@@ -172,6 +225,9 @@ class Simulator:
         else:
             self.state[index] = state
         self.phase[index] = 0.0
+        self.freq[index] = 0.0  # the fins at rest
+        self.lag[index] = 0.0
+        self.tbar[index] = 0.0
 
     # -- stepping -----------------------------------------------------------------
     @property
@@ -196,22 +252,26 @@ class Simulator:
     ) -> np.ndarray:
         """Advance every vehicle by one control period.
 
-        ``freq`` (N, 2) side-fin frequencies in Hz, clipped to 0..3 Hz; ``delta``
-        (N, 2) neutral angles in rad (default: trim-compensated); ``current``
-        (N, 3) NED current in m/s (default none). Returns the side fins' body-axis Z
-        force (N,) at the end of the period.
+        ``freq`` (N, 2) commanded side-fin frequencies in Hz, clipped to 0..3 Hz (the fins
+        follow through their drive, ``self.freq``); ``delta`` (N, 2) neutral angles in rad
+        (default: trim-compensated); ``current`` (N, 3) NED current in m/s (default none).
+        Returns the side fins' body-axis Z force (N,) at the end of the period.
         """
-        freq = np.clip(_finite_array("freq", freq, (self.n, 2)), 0.0, MAX_FIN_FREQUENCY)
+        f_cmd = np.ascontiguousarray(np.clip(_finite_array("freq", freq, (self.n, 2)), 0.0, MAX_FIN_FREQUENCY))
         if delta is None:
             delta = np.repeat(self.neutral_angle()[:, None], 2, axis=1)
         delta = np.ascontiguousarray(_finite_array("delta", delta, (self.n, 2), broadcast=True))
         if current is None:
             current = np.zeros((self.n, 3))
         current = np.ascontiguousarray(_finite_array("current", current, (self.n, 3), broadcast=True))
+        K.fin_drive_batch(
+            0, self.n, self._all, f_cmd, self.state, current, self.freq, self.lag, self.tbar, self.envp, self.p,
+            self.f_grid, self.t_grid, self.dt,
+        )  # fmt: skip
         K.step_batch(
-            self._all, self.state, self.phase, np.ascontiguousarray(freq), delta, self.tail, current, self.envp,
-            self.M_RB, self.M_A0, self.M_lanes, self.p, self.f_grid, self.t_grid, self.dt, self.n_substeps,
-            self.fin_force_z, 0, self.n, self.block,
+            0, self.n, self._all, self.state, self.phase, self.freq, self.tbar, delta, current, self.envp,
+            self.M_lanes, self.tail, self.M_RB, self.M_A0, self.p, self.dt, self.n_substeps, self.fin_force_z,
+            self.block,
         )  # fmt: skip
         return self.fin_force_z.copy()
 
@@ -230,15 +290,26 @@ class Simulator:
         delta: np.ndarray,
         current: np.ndarray | None = None,
         index: int = 0,
+        tbar: np.ndarray | None = None,
     ) -> np.ndarray:
-        """The kernel's state derivative (12,) for vehicle ``index``, for reference solvers."""
+        """The kernel's state derivative (12,) for vehicle ``index``, for reference solvers.
+
+        ``freq`` are the fins' actual frequencies (Hz) and ``tbar`` their mean thrusts at rest in the
+        water (N); without ``tbar``, the steady thrust of ``freq`` (the table times the thrust scale).
+        """
         freq = np.asarray(freq, dtype=np.float64).reshape(1, 2)
         delta = np.asarray(delta, dtype=np.float64).reshape(1, 2)
+        if tbar is None:
+            scale = self.envp[index, K.E_THRUST]
+            tb = np.array([[scale * K.table_lookup(float(f), self.f_grid, self.t_grid) for f in freq[0]]])
+        else:
+            tb = np.asarray(tbar, dtype=np.float64).reshape(1, 2)
         S = np.zeros(K.BLOCK_SIZE)
         K.load_block(
             S, 0, 1, np.asarray(x, dtype=np.float64).reshape(1, 12), np.asarray(phase, dtype=np.float64).reshape(1, 2),
-            freq, delta, np.zeros((1, 3)) if current is None else np.asarray(current, dtype=np.float64).reshape(1, 3),
-            self.envp[index : index + 1], self._lanes_of(index), self.f_grid, self.t_grid,
+            freq, tb, delta,
+            np.zeros((1, 3)) if current is None else np.asarray(current, dtype=np.float64).reshape(1, 3),
+            self.envp[index : index + 1], self._lanes_of(index), self.p,
         )  # fmt: skip
         for i in range(12):
             S[(K.R_XS + i) * K.LANES] = S[(K.R_X + i) * K.LANES]

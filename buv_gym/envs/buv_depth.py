@@ -52,11 +52,16 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     frequency every 1/18 s. The fins' neutral angle follows the vehicle's trim in
     2 deg steps so that their thrust stays vertical (the paper's low-level rule,
     ``trim_compensation=False`` switches it off). Physics: a 6-DOF Fossen model with
-    rigid-body and added-mass Coriolis, quadratic and linear damping, restoring
-    forces with a free surface, fin thrust that ripples at twice the fin frequency
-    and a sea current (a Gauss-Markov horizontal speed, uniform in depth, and an
-    optional vertical part that vanishes at the free surface; docs/design.md),
-    integrated with RK4 (``buv_gym.dynamics``).
+    rigid-body and added-mass Coriolis, quadratic and linear damping, hull and
+    tail-fin lift, restoring forces with a free surface (waterplane stiffness and
+    wave-radiation damping where the hull pierces it), side fins driven through a
+    slew-limited drive whose thrust builds up over the fin's travel (Wagner), falls
+    with the inflow and ripples at twice the fin frequency, and a sea current (a
+    Gauss-Markov horizontal speed, uniform in depth, and an optional vertical part
+    that vanishes at the free surface; docs/design.md), integrated with RK4
+    (``buv_gym.dynamics``). ``preset="paper"`` restores the paper's assumptions
+    (the commanded frequency and its steady thrust act at once, no lift, no
+    waterplane effects).
     Depth is positive down (NED); the surface is depth 0.
 
     ## Action Space
@@ -89,9 +94,17 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | 4     | trim                 | measured pitch angle theta (> 0: bow up)   | -pi/2 | pi/2  | rad   |
     | 5     | pitch_rate           | q                                          | -3    | 3     | rad/s |
     | 6     | surge_speed          | u                                          | -3    | 3     | m/s   |
-    | 7     | fin_frequency_left   | frequency applied in the last step         | 0     | 3     | Hz    |
-    | 8     | fin_frequency_right  | frequency applied in the last step         | 0     | 3     | Hz    |
+    | 7     | fin_frequency_left   | the fin's actual frequency (its drive's state) | 0 | 3     | Hz    |
+    | 8     | fin_frequency_right  | the fin's actual frequency (its drive's state) | 0 | 3     | Hz    |
     | 9     | depth_error_integral | integral of depth_error over the episode   | -I    | I     | m s   |
+
+    The fin frequencies are what the fins really do: the drive moves each fin's
+    frequency towards the command by at most ``vehicle.fin_slew_rate * dt`` per step
+    (0.5 Hz at the defaults), so the observation carries the actuator's state; a
+    reset starts the fins at rest (0 Hz, no circulation built up). With
+    ``fin_dynamics=False`` they equal the command. ``info`` has the commands
+    (``fin_command_left/right``) and the period's mean thrust at rest in the water
+    (``fin_thrust_mean``, N).
 
     The error integral (clipped to ``I = integral_limit``) lets a memoryless policy
     remove steady-state error when the buoyancy margin, the thrust or the current is
@@ -104,8 +117,8 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     (each term in ``info``), with ``e`` the true depth error in m and ``f`` in Hz:
 
     * ``reward_tracking = w_track * (1 - min(|e|, depth_error_scale) / depth_error_scale)``, in [0, w_track]
-    * ``reward_effort = -w_effort * mean_fins((f / 3)^2)``
-    * ``reward_smoothness = -w_smooth * mean_fins(|f - f_prev|) / 3``
+    * ``reward_effort = -w_effort * mean_fins((f / 3)^2)``, ``f`` the fins' actual frequency
+    * ``reward_smoothness = -w_smooth * mean_fins(|c - c_prev|) / 3``, ``c`` the commanded frequency
     * ``reward_termination = -termination_penalty`` on the step that terminates, else 0
 
     The tracking term is non-negative so that ending an episode early never pays.
@@ -150,6 +163,11 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | trim_compensation | True | bool | neutral angle follows the trim (False: the paper's "notC") |
     | neutral_angle_step_deg | 2.0 | [0, 45] | deg, quantisation of the neutral angle (0: none) |
     | fin_ripple | True | bool | instantaneous fin thrust (False: cycle-averaged) |
+    | fin_dynamics | True | bool | the fin drive's slew limit and the thrust's build-up (False: the command and its steady thrust act at once, the paper's assumption) |
+    | hull_lift | True | bool | hull and tail-fin lift on the cross-flow (False: none) |
+    | inflow_thrust | True | bool | thrust falls with the fin's inflow along its thrust axis (False: the table's thrust at rest) |
+    | surface_effects | True | bool | waterplane roll/pitch stiffness and wave-radiation damping at the surface (False: none) |
+    | preset | (none) | "full", "paper" | sets the four switches above that are not given: "full" all on, "paper" all off |
     | current_speed | 0.0 | None or [0, 0.5] | m/s, mean horizontal current; None draws it in [0, 0.5] per episode; 0 is still water (no Gauss-Markov fluctuation either) |
     | current_direction | None | None or [-1000, 1000] | rad, direction the current flows to (NED); None draws it per episode |
     | current_vertical | 0.0 | [0, 0.5] | m/s, deep vertical current drawn in [-v, v] per episode (positive down) |
@@ -188,7 +206,10 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Version History
 
     * v0: initial release; every argument, action, seed and reset option checked,
-      the state's divergence caught (no NaN or inf out of the env).
+      the state's divergence caught (no NaN or inf out of the env). Fidelity update:
+      fin drive and thrust build-up (observed fin frequencies are the actual ones),
+      inflow-dependent thrust, hull and tail lift, waterplane and radiation damping,
+      the side fins aft of the CG; ``preset="paper"`` gives the earlier model.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}

@@ -17,6 +17,17 @@ CURRENT_SPEED_BOUND = 0.5  # m/s, the paper's maximal sea current
 PAPER_SETPOINTS = ((0.0, 2.0), (30.0, 1.0))  # (time s, depth m): 0 -> 2 m, then 2 -> 1 m at 30 s
 MAX_SETPOINTS = 16
 
+# The model's switches beyond the paper, and the named presets of them. "full" is the default of
+# BUVDepth-v0; "paper" is the paper's own assumptions: the fin frequency acts at once with the
+# cycle-averaged law of a fin that has beaten for many cycles, thrust independent of the inflow,
+# no hull or tail lift, and no waterplane stiffness or radiation damping (buoyancy still follows
+# the submerged fraction, so that the vehicle floats).
+PHYSICS_SWITCHES = ("fin_dynamics", "hull_lift", "inflow_thrust", "surface_effects")
+PRESETS: dict[str, dict[str, bool]] = {
+    "full": dict.fromkeys(PHYSICS_SWITCHES, True),
+    "paper": dict.fromkeys(PHYSICS_SWITCHES, False),
+}
+
 
 # Bounds that keep the physics and the reward meaningful (and every output finite):
 MIN_DT, MAX_DT = 1e-3, 0.5  # s, control period
@@ -63,6 +74,10 @@ class TaskConfig:
     trim_compensation: bool = True
     neutral_angle_step_deg: float = 2.0
     fin_ripple: bool = True
+    fin_dynamics: bool = True
+    hull_lift: bool = True
+    inflow_thrust: bool = True
+    surface_effects: bool = True
     current_speed: float | None = 0.0
     current_direction: float | None = None
     current_vertical: float = 0.0
@@ -119,7 +134,7 @@ class TaskConfig:
                 f"episode_duration / step_interval must be <= {MAX_SETPOINTS} (the random schedule's setpoints), "
                 f"got {self.episode_duration} / {self.step_interval}"
             )
-        for name in ("independent_fins", "trim_compensation", "fin_ripple"):
+        for name in ("independent_fins", "trim_compensation", "fin_ripple", *PHYSICS_SWITCHES):
             put(name, flag(name, getattr(self, name)))
         put("neutral_angle_step_deg", number("neutral_angle_step_deg", self.neutral_angle_step_deg, 0.0, 45.0))
         if self.current_speed is not None:
@@ -179,13 +194,23 @@ class TaskConfig:
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> TaskConfig:
-        """Build from env kwargs; unknown names raise, ``vehicle`` may be a dict of overrides."""
+        """Build from env kwargs; unknown names raise, ``vehicle`` may be a dict of overrides.
+
+        ``preset`` (a name of PRESETS) sets the physics switches that are not given explicitly.
+        """
+        kwargs = dict(kwargs)
+        if "preset" in kwargs:
+            preset = kwargs.pop("preset")
+            if not isinstance(preset, str) or preset not in PRESETS:
+                raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+            for name, value in PRESETS[preset].items():
+                kwargs.setdefault(name, value)
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(kwargs) - known)
         if unknown:
             raise TypeError(
                 f"BUVDepth-v0 got unknown argument(s) {', '.join(map(repr, unknown))}; "
-                f"valid arguments: {', '.join(sorted(known))}"
+                f"valid arguments: {', '.join(sorted(known | {'preset'}))}"
             )
         vehicle = kwargs.get("vehicle")
         if isinstance(vehicle, Mapping):

@@ -57,11 +57,38 @@ TERMINATION_REASONS = ("", "depth_envelope", "trim_limit", "nonfinite_state")
 # vehicle's real speeds are below 3 m/s and 3 rad/s (the observation's bounds)
 DIVERGED_SPEED = 100.0
 
-# packed config layout for the compiled step
-C_COMP, C_QSTEP, C_MU, C_SIGMA, C_VMAX, C_DNOISE, C_TNOISE = 0, 1, 2, 3, 4, 5, 6
-C_WTRACK, C_WEFF, C_WSMOOTH, C_ESCALE, C_TPEN, C_MAXDEPTH, C_MAXTRIM = 7, 8, 9, 10, 11, 12, 13
-C_ILIM, C_FMAX, C_INDEP, C_VLAYER = 14, 15, 16, 17
-N_CFG = 18
+# The task's packed constant vector ``cfg`` (written once by DepthTask), one (name, width, unit) table.
+TASK_CONSTANTS: tuple[tuple[str, int, str], ...] = (
+    ("trim_compensation", 1, "-, 1: neutral angle follows the trim"),
+    ("neutral_angle_step", 1, "rad, the quantiser's step (0: continuous)"),
+    ("current_gm_mu", 1, "1/s"),
+    ("current_gm_sigma", 1, "m/s^1.5"),
+    ("current_speed_bound", 1, "m/s"),
+    ("depth_noise_std", 1, "m"),
+    ("trim_noise_std", 1, "rad"),
+    ("w_track", 1, "-"),
+    ("w_effort", 1, "-"),
+    ("w_smooth", 1, "-"),
+    ("depth_error_scale", 1, "m"),
+    ("termination_penalty", 1, "-"),
+    ("max_depth", 1, "m"),
+    ("max_trim", 1, "rad"),
+    ("integral_limit", 1, "m s"),
+    ("max_fin_frequency", 1, "Hz"),
+    ("independent_fins", 1, "-, 1: two actions"),
+    ("current_vertical_layer", 1, "m"),
+)
+_C, N_CFG = K.layout(TASK_CONSTANTS)
+C_COMP, C_QSTEP = _C["trim_compensation"], _C["neutral_angle_step"]
+C_MU, C_SIGMA = _C["current_gm_mu"], _C["current_gm_sigma"]
+C_VMAX, C_DNOISE, C_TNOISE = _C["current_speed_bound"], _C["depth_noise_std"], _C["trim_noise_std"]
+C_WTRACK, C_WEFF, C_WSMOOTH = _C["w_track"], _C["w_effort"], _C["w_smooth"]
+C_ESCALE, C_TPEN, C_MAXDEPTH, C_MAXTRIM = (
+    _C["depth_error_scale"], _C["termination_penalty"], _C["max_depth"], _C["max_trim"]
+)  # fmt: skip
+C_ILIM, C_FMAX, C_INDEP, C_VLAYER = (
+    _C["integral_limit"], _C["max_fin_frequency"], _C["independent_fins"], _C["current_vertical_layer"]
+)  # fmt: skip
 
 
 def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -130,6 +157,8 @@ def observe_batch(
     sp_count: np.ndarray,
     integral: np.ndarray,
     freq: np.ndarray,
+    f_cmd: np.ndarray,
+    tbar: np.ndarray,
     meas: np.ndarray,
     noise: np.ndarray,
     noise_idx: np.ndarray,
@@ -150,7 +179,7 @@ def observe_batch(
         meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
         meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
         _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
-        _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms)
+        _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
 
 
 INFO_KEYS = (
@@ -161,8 +190,11 @@ INFO_KEYS = (
     "trim",
     "fin_frequency_left",
     "fin_frequency_right",
+    "fin_command_left",
+    "fin_command_right",
     "neutral_angle",
     "fin_force_z",
+    "fin_thrust_mean",
     "current_north",
     "current_east",
     "current_down",
@@ -171,11 +203,12 @@ INFO_KEYS = (
     *REWARD_TERMS,
 )
 N_INFO = len(INFO_KEYS)
+I_TERMS = INFO_KEYS.index(REWARD_TERMS[0])  # the reward terms' first row
 PARALLEL_MIN_ENVS = 512  # below this, one thread steps all vehicles (threads cost ~50-100 us a step)
 
 
 @njit(cache=True, inline="always")
-def _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms):
+def _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms):
     """Row ``e`` of the info array, in the order of INFO_KEYS."""
     x = state[e]
     info[0, e] = t[e]
@@ -185,15 +218,18 @@ def _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms):
     info[4, e] = x[4]
     info[5, e] = freq[e, 0]
     info[6, e] = freq[e, 1]
-    info[7, e] = delta[e, 0]
-    info[8, e] = fin_z[e]
-    info[9, e] = vc[e, 0]
-    info[10, e] = vc[e, 1]
-    info[11, e] = vc[e, 2]
-    info[12, e] = x[0]
-    info[13, e] = x[1]
+    info[7, e] = f_cmd[e, 0]
+    info[8, e] = f_cmd[e, 1]
+    info[9, e] = delta[e, 0]
+    info[10, e] = fin_z[e]
+    info[11, e] = tbar[e, 0] + tbar[e, 1]
+    info[12, e] = vc[e, 0]
+    info[13, e] = vc[e, 1]
+    info[14, e] = vc[e, 2]
+    info[15, e] = x[0]
+    info[16, e] = x[1]
     for k in range(4):
-        info[14 + k, e] = terms[e, k]
+        info[I_TERMS + k, e] = terms[e, k]
 
 
 @njit(cache=True, inline="always")
@@ -206,16 +242,16 @@ def vertical_profile(depth: float, layer: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
-    """Vehicle ``e``'s actuation for this step: fin frequencies, neutral angle, current; effort terms."""
+def _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms):
+    """Vehicle ``e``'s commands for this step: fin frequencies, neutral angle, current; smoothness term."""
     fmax = cfg[C_FMAX]
     # action clipped to [-1, 1] -> 0..fmax Hz; the neutral angle follows the trim
     f0 = 0.5 * (min(max(action[e, 0], -1.0), 1.0) + 1.0) * fmax
     f1 = 0.5 * (min(max(action[e, 1], -1.0), 1.0) + 1.0) * fmax if cfg[C_INDEP] != 0.0 else f0
-    df0 = abs(f0 - freq[e, 0])
-    df1 = abs(f1 - freq[e, 1])
-    freq[e, 0] = f0
-    freq[e, 1] = f1
+    df0 = abs(f0 - f_cmd[e, 0])
+    df1 = abs(f1 - f_cmd[e, 1])
+    f_cmd[e, 0] = f0
+    f_cmd[e, 1] = f1
     d = K.trim_compensated_angle(state[e, 4], cfg[C_COMP] != 0.0, cfg[C_QSTEP])
     delta[e, 0] = d
     delta[e, 1] = d
@@ -223,13 +259,12 @@ def _actuate(e, action, state, freq, delta, cur, vc, cfg, terms):
     vc[e, 0] = V * cur[e, 2]
     vc[e, 1] = V * cur[e, 3]
     vc[e, 2] = cur[e, 4] * vertical_profile(state[e, 2], cfg[C_VLAYER])
-    terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((f0 / fmax) ** 2 + (f1 / fmax) ** 2)
     terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
 
 
 @njit(cache=True, error_model="numpy")
-def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc,
-                 noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt):  # fmt: skip
+def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
+                 cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt):  # fmt: skip
     """After the physics: current update, sensors, observation, reward and episode end of the
     active vehicles lo..hi-1.
 
@@ -237,6 +272,7 @@ def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_dept
     ``info`` is a new array every step; a vehicle that does not step (inactive) or ends on a
     non-finite state keeps its values from ``info_prev``.
     """
+    fmax = cfg[C_FMAX]
     for e in range(lo, hi):
         if not active[e]:
             for k in range(N_INFO):
@@ -251,6 +287,8 @@ def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_dept
             V = cur[e, 0]
             V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
             cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
+        # effort: the fins' actual frequencies over the period
+        terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((freq[e, 0] / fmax) ** 2 + (freq[e, 1] / fmax) ** 2)
         m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
         m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
         finite = math.isfinite(m0) and math.isfinite(m1)
@@ -286,31 +324,82 @@ def _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_dept
             terms[e, 3] = -cfg[C_TPEN]
         terms[e, T_TOTAL] = ((terms[e, 0] + terms[e, 1]) + terms[e, 2]) + terms[e, 3]
         if finite:
-            _fill_info(e, info, state, t, obs, freq, delta, fin_z, vc, terms)
+            _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
         else:
             for k in range(N_INFO):
                 info[k, e] = info_prev[k, e]
             info[0, e] = t[e]
             for k in range(4):
-                info[14 + k, e] = terms[e, k]
+                info[I_TERMS + k, e] = terms[e, k]
+
+
+# task_step's arguments after (lo, hi), in groups: (name, shape, unit, writer). The order of this
+# table is the order of the arguments (DepthTask.kernel_args builds them from it; tested).
+KERNEL_ARGS: tuple[tuple[str, str, str, str], ...] = (
+    # the step's input
+    ("active", "(N,)", "bool: the vehicles that step", "caller"),
+    ("action", "(N, act_dim)", "-1..1", "caller"),
+    # vehicle state: changed by every step
+    ("state", "(N, 12)", "eta, nu: m, rad, m/s, rad/s", "physics"),
+    ("phase", "(N, 2)", "rad, fin phases", "physics"),
+    ("freq", "(N, 2)", "Hz, the fins' actual frequencies (observed)", "fin drive"),
+    ("lag", "(N, 4)", "Hz, thrust build-up states, two per fin", "fin drive"),
+    ("tbar", "(N, 2)", "N, mean thrust at rest in the water over the period", "fin drive"),
+    ("f_cmd", "(N, 2)", "Hz, commanded frequencies", "actuation"),
+    ("delta", "(N, 2)", "rad, neutral angles", "actuation"),
+    ("cur", "(N, 5)", "m/s: speed, episode mean, cos dir, sin dir, vertical", "sensing (Gauss-Markov)"),
+    ("vc", "(N, 3)", "m/s, current in NED over the period", "actuation"),
+    ("t", "(N,)", "s, episode time", "sensing"),
+    ("integral", "(N,)", "m s, depth-error integral", "sensing"),
+    ("meas", "(N, 2)", "m, rad: measured depth and trim", "sensing"),
+    ("noise_idx", "(N,)", "next row of the noise block", "sensing"),
+    # the setpoint schedule, per episode
+    ("sp_times", "(N, MAX_SETPOINTS)", "s", "reset"),
+    ("sp_depths", "(N, MAX_SETPOINTS)", "m", "reset"),
+    ("sp_count", "(N,)", "setpoints in use", "reset"),
+    # per-vehicle constants drawn at reset
+    ("noise", "(N, NOISE_BLOCK, N_NOISE)", "standard normals", "reset, refills"),
+    ("envp", "(N, N_ENVP)", "kernel.VEHICLE_CONSTANTS", "reset"),
+    ("M_lanes", "(ceil(N / LANES), 36 LANES)", "M^-1 in block layout", "reset"),
+    # shared constants
+    ("cfg", "(N_CFG,)", "TASK_CONSTANTS", "init"),
+    ("low", "(OBS_DIM,)", "observation bounds", "init"),
+    ("high", "(OBS_DIM,)", "observation bounds", "init"),
+    ("tail", "(3,)", "N, -, -: tail thrust, cos beta, sin beta", "init"),
+    ("M_RB", "(6, 6)", "rigid-body mass matrix", "init"),
+    ("M_A0", "(6, 6)", "nominal added-mass matrix", "init"),
+    ("p", "(N_CONST,)", "kernel.CONSTANTS", "init"),
+    ("f_grid", "(n,)", "Hz, side-fin thrust table", "init"),
+    ("t_grid", "(n,)", "N, side-fin thrust table", "init"),
+    ("dt", "scalar", "s, control period", "init"),
+    ("n_sub", "scalar", "RK4 substeps per period", "init"),
+    # outputs
+    ("obs", "(N, OBS_DIM)", "OBS_NAMES", "sensing"),
+    ("fin_z", "(N,)", "N, side fins' thrust Z force", "physics"),
+    ("terms", "(N, 5)", "REWARD_TERMS and their sum", "actuation, sensing"),
+    ("term", "(N,)", "TERMINATION_REASONS index", "sensing"),
+    ("info", "(N_INFO, N)", "INFO_KEYS, this step's new array", "sensing"),
+    ("info_prev", "(N_INFO, N)", "the last step's info (read)", "caller"),
+)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def task_step(lo, hi, active, action, state, phase, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
-              cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, tail, envp, M_RB,
-              M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub, block):  # fmt: skip
-    """One control step of the active vehicles lo..hi-1: actuation, physics in blocks, sensing.
+def task_step(lo, hi, active, action, state, phase, freq, lag, tbar, f_cmd, delta, cur, vc, t, integral, meas,
+              noise_idx, sp_times, sp_depths, sp_count, noise, envp, M_lanes, cfg, low, high, tail, M_RB, M_A0, p,
+              f_grid, t_grid, dt, n_sub, obs, fin_z, terms, term, info, info_prev, block):  # fmt: skip
+    """One control step of the active vehicles lo..hi-1: commands, fin drive, physics in blocks, sensing.
 
-    ``block`` is a zero-initialised scratch buffer of ``kernel.BLOCK_SIZE`` (one per thread);
-    ``info`` this step's new info array and ``info_prev`` the last step's.
+    Arguments: the vehicle range, then KERNEL_ARGS in order, then ``block``, a zero-initialised
+    scratch buffer of ``kernel.BLOCK_SIZE`` (one per thread).
     """
     for e in range(lo, hi):
         if active[e]:
-            _actuate(e, action, state, freq, delta, cur, vc, cfg, terms)
-    K.step_batch(active, state, phase, freq, delta, tail, vc, envp, M_RB, M_A0, M_lanes, p, f_grid, t_grid, dt, n_sub,
-                 fin_z, lo, hi, block)  # fmt: skip
-    _sense_range(lo, hi, active, state, freq, delta, fin_z, t, sp_times, sp_depths, sp_count, integral, cur, vc, noise,
-                 noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt)  # fmt: skip
+            _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms)
+    K.fin_drive_batch(lo, hi, active, f_cmd, state, vc, freq, lag, tbar, envp, p, f_grid, t_grid, dt)
+    K.step_batch(lo, hi, active, state, phase, freq, tbar, delta, vc, envp, M_lanes, tail, M_RB, M_A0, p, dt, n_sub,
+                 fin_z, block)  # fmt: skip
+    _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
+                 cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt)  # fmt: skip
 
 
 def _as_action_array(action: Any) -> np.ndarray:
@@ -504,7 +593,11 @@ class DepthTask:
         self._single = single and n == 1
         if n > 1:
             check_memory(n)
-        self.sim = Simulator(cfg.vehicle, n=n, dt=cfg.dt, n_substeps=cfg.n_substeps, fin_ripple=cfg.fin_ripple)
+        self.sim = Simulator(
+            cfg.vehicle, n=n, dt=cfg.dt, n_substeps=cfg.n_substeps, fin_ripple=cfg.fin_ripple,
+            fin_dynamics=cfg.fin_dynamics, hull_lift=cfg.hull_lift, inflow_thrust=cfg.inflow_thrust,
+            surface_effects=cfg.surface_effects,
+        )  # fmt: skip
         self._check_stability()
         self.sim.set_tail(cfg.tail_fin_frequency, cfg.tail_fin_angle)
         if self.sim.model.buoyancy <= self.sim.model.weight:
@@ -531,7 +624,8 @@ class DepthTask:
         c[C_VLAYER] = cfg.current_vertical_layer
 
         self.t = np.zeros(n)
-        self.freq = np.zeros((n, 2))
+        self.freq = self.sim.freq  # the fins' actual frequencies (the simulator's fin drive state)
+        self.f_cmd = np.zeros((n, 2))  # the commanded frequencies
         self.delta = np.full((n, 2), math.pi / 2)
         self.fin_z = np.zeros(n)
         self.sp_times = np.zeros((n, MAX_SETPOINTS))
@@ -562,6 +656,19 @@ class DepthTask:
         self._default_plan = ResetPlan(
             cfg.schedule(), cfg.current_speed, cfg.current_direction, cfg.current_vertical_fixed
         )
+        # task_step's arguments that are the same arrays every step, in KERNEL_ARGS order
+        sim = self.sim
+        sources = {
+            "action": self._action, "state": sim.state, "phase": sim.phase, "freq": sim.freq, "lag": sim.lag,
+            "tbar": sim.tbar, "f_cmd": self.f_cmd, "delta": self.delta, "cur": self.cur, "vc": self.vc, "t": self.t,
+            "integral": self.integral, "meas": self.meas, "noise_idx": self.noise_idx, "sp_times": self.sp_times,
+            "sp_depths": self.sp_depths, "sp_count": self.sp_count, "noise": self.noise, "envp": sim.envp,
+            "M_lanes": sim.M_lanes, "cfg": self.packed, "low": self._low64, "high": self._high64, "tail": sim.tail,
+            "M_RB": sim.M_RB, "M_A0": sim.M_A0, "p": sim.p, "f_grid": sim.f_grid, "t_grid": sim.t_grid,
+            "dt": sim.dt, "n_sub": sim.n_substeps, "obs": self.obs, "fin_z": self.fin_z, "terms": self.terms,
+            "term": self.term,
+        }  # fmt: skip
+        self._kernel_fixed = tuple(sources[name] for name, *_ in KERNEL_ARGS[1:-2])
 
     def _check_stability(self) -> None:
         """Refuse an RK4 substep too coarse for this vehicle's fastest mode (it would blow up)."""
@@ -669,7 +776,7 @@ class DepthTask:
             self.noise_idx[e] = 0
             self.t[e] = 0.0
             self.integral[e] = 0.0
-            self.freq[e] = 0.0
+            self.f_cmd[e] = 0.0  # the fins at rest (sim.reset stopped their drive)
             self.delta[e] = math.pi / 2
             self.fin_z[e] = 0.0
             share = float(vertical_profile(float(s[2]), cfg.current_vertical_layer))
@@ -682,8 +789,8 @@ class DepthTask:
                 self.info[...] = prev
         observe_batch(
             idx, sim.state, self.t, self.sp_times, self.sp_depths, self.sp_count, self.integral,
-            self.freq, self.meas, self.noise, self.noise_idx, self.packed, self.obs, self._low64,
-            self._high64, self.delta, self.fin_z, self.vc, self.terms, self.info,
+            self.freq, self.f_cmd, self.sim.tbar, self.meas, self.noise, self.noise_idx, self.packed, self.obs,
+            self._low64, self._high64, self.delta, self.fin_z, self.vc, self.terms, self.info,
         )  # fmt: skip
 
     # -- step -----------------------------------------------------------------------
@@ -743,15 +850,8 @@ class DepthTask:
             self._draw_noise(e)
 
     def kernel_args(self, active: np.ndarray, info_prev: np.ndarray) -> tuple[Any, ...]:
-        """The arguments of :func:`task_step` after (lo, hi) and before the scratch block."""
-        sim = self.sim
-        return (
-            active, self._action, sim.state, sim.phase, self.freq, self.delta, self.fin_z, self.t, self.sp_times,
-            self.sp_depths, self.sp_count, self.integral, self.cur, self.vc, self.noise, self.noise_idx,
-            self.packed, self.obs, self._low64, self._high64, self.meas, self.terms, self.term, self.info,
-            info_prev, sim.tail, sim.envp, sim.M_RB, sim.M_A0, sim.M_lanes, sim.p, sim.f_grid, sim.t_grid,
-            sim.dt, sim.n_substeps,
-        )  # fmt: skip
+        """The arguments of :func:`task_step` after (lo, hi) and before the scratch block (KERNEL_ARGS)."""
+        return (active, *self._kernel_fixed, self.info, info_prev)
 
     def _draw_noise(self, e: int) -> None:
         """A new block of standard normals for vehicle ``e``, for the noise sources in use."""
