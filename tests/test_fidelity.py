@@ -305,3 +305,10 @@ def test_kernel_argument_table_is_task_steps_signature():
     assert len(args) == len(names)
     assert args[names.index("state")] is task.sim.state and args[names.index("freq")] is task.sim.freq
     assert args[names.index("cfg")] is task.packed and args[-1] is task.info
+
+
+def test_branch_free_exponential_matches_libm():
+    xs = np.linspace(0.0, 20.0, 20001)
+    rel = np.array([K.exp_neg(x) for x in xs]) / np.exp(-xs) - 1.0
+    assert np.abs(rel).max() < 1e-9
+    assert K.exp_neg(35.0) == K.exp_neg(20.0) == pytest.approx(math.exp(-20.0), rel=1e-9)

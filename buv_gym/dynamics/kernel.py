@@ -254,16 +254,22 @@ BLOCK_SIZE = N_ROWS * LANES
 
 @njit(cache=True, inline="always", error_model="numpy")
 def exp_neg(x: float) -> float:
-    """exp(-x) for x >= 0, branch-free (so loops over vehicles vectorise); relative error < 2e-9.
+    """exp(-x) for x >= 0, branch-free (so loops over vehicles vectorise); relative error < 1e-9 for
+    x <= 20, and x is clipped to 20 (exp(-20) = 2e-9 of the surface value: nothing here needs less).
 
-    exp(-x) = (e^(-x/64))^64: a degree-5 Taylor polynomial of the small exponent, squared six times;
-    x is clipped to 60 (exp(-60) ~ 1e-26, zero for every use here).
+    exp(-x) = (e^(-x/256))^256: a degree-6 Taylor polynomial of the small exponent, squared eight
+    times (written out: a loop here can stop the vectorisation).
     """
-    y = min(x, 60.0) * (1.0 / 64.0)
-    t = 1.0 - y * (1.0 - y * (0.5 - y * (1.0 / 6.0 - y * (1.0 / 24.0 - y * (1.0 / 120.0)))))
-    for _ in range(6):
-        t = t * t
-    return t
+    y = min(x, 20.0) * (1.0 / 256.0)
+    t = 1.0 - y * (1.0 - y * (0.5 - y * (1.0 / 6.0 - y * (1.0 / 24.0 - y * (1.0 / 120.0 - y * (1.0 / 720.0))))))
+    t = t * t
+    t = t * t
+    t = t * t
+    t = t * t
+    t = t * t
+    t = t * t
+    t = t * t
+    return t * t
 
 
 @njit(cache=True, error_model="numpy")
