@@ -256,8 +256,10 @@ def test_presets_set_the_switches_unless_given():
     cfg = TaskConfig.from_kwargs(preset="paper", hull_lift=True)
     assert cfg.hull_lift and not cfg.fin_dynamics
     assert set(PRESETS) == {"full", "paper"}
-    with pytest.raises(ValueError, match="unknown preset 'fancy'"):
-        TaskConfig.from_kwargs(preset="fancy")
+    assert TaskConfig.from_kwargs(preset=None) == TaskConfig()
+    for bad in ("fancy", 1, ["paper"]):
+        with pytest.raises(ValueError, match="unknown preset"):
+            TaskConfig.from_kwargs(preset=bad)
     with pytest.raises(ValueError, match="fin_dynamics"):
         TaskConfig(fin_dynamics="yes")  # type: ignore[arg-type]
 

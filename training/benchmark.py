@@ -54,9 +54,9 @@ METRICS: dict[str, tuple[str, str]] = {
     "Overshoot": ("%", "largest overshoot over the episode's steps"),
     "SettlingTime": ("s", "mean 5 % settling time of the steps (NaN: not settled)"),
     "SteadyStateError": ("m", "mean |error| over the last 5 s of each step"),
-    "FinEffort": ("-", "mean (f / 3 Hz)^2"),
-    "FinTotalVariation": ("Hz", "sum |f(k) - f(k-1)| over the episode"),
-    "SwitchesPerSecond": ("1/s", "0 <-> 3 Hz transitions per second"),
+    "FinEffort": ("-", "mean (f / 3 Hz)^2, f the fin's actual frequency"),
+    "FinTotalVariation": ("Hz", "sum |c(k) - c(k-1)| over the episode, c the commanded frequency"),
+    "SwitchesPerSecond": ("1/s", "0 <-> 3 Hz transitions of the command per second"),
     "MaxAbsTrim": ("deg", "largest |trim|"),
     "HorizontalDrift": ("m", "largest horizontal distance from the start"),
 }

@@ -167,7 +167,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | hull_lift | True | bool | hull and tail-fin lift on the cross-flow (False: none) |
     | inflow_thrust | True | bool | thrust falls with the fin's inflow along its thrust axis (False: the table's thrust at rest) |
     | surface_effects | True | bool | waterplane roll/pitch stiffness and wave-radiation damping at the surface (False: none) |
-    | preset | (none) | "full", "paper" | sets the four switches above that are not given: "full" all on, "paper" all off |
+    | preset | None | None, "full", "paper" | sets the four switches above that are not given: "full" all on, "paper" all off (None: no preset) |
     | current_speed | 0.0 | None or [0, 0.5] | m/s, mean horizontal current; None draws it in [0, 0.5] per episode; 0 is still water (no Gauss-Markov fluctuation either) |
     | current_direction | None | None or [-1000, 1000] | rad, direction the current flows to (NED); None draws it per episode |
     | current_vertical | 0.0 | [0, 0.5] | m/s, deep vertical current drawn in [-v, v] per episode (positive down) |

@@ -196,11 +196,12 @@ class TaskConfig:
     def from_kwargs(cls, **kwargs: Any) -> TaskConfig:
         """Build from env kwargs; unknown names raise, ``vehicle`` may be a dict of overrides.
 
-        ``preset`` (a name of PRESETS) sets the physics switches that are not given explicitly.
+        ``preset`` (a name of PRESETS, or None for none) sets the physics switches that are not given
+        explicitly.
         """
         kwargs = dict(kwargs)
-        if "preset" in kwargs:
-            preset = kwargs.pop("preset")
+        preset = kwargs.pop("preset", None)
+        if preset is not None:
             if not isinstance(preset, str) or preset not in PRESETS:
                 raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
             for name, value in PRESETS[preset].items():
