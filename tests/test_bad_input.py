@@ -60,7 +60,12 @@ def test_out_of_range_action_is_clipped():
         ({"current_speed": 0.7}, ValueError, r"current_speed must be in \[0, 0.5\]"),
         ({"current_vertical": 0.6}, ValueError, "current_vertical"),
         ({"scenario": "zigzag"}, ValueError, "unknown scenario 'zigzag'"),
-        ({"max_depth": 1.0}, ValueError, "beyond max_depth"),
+        ({"max_depth": 1.0}, ValueError, "outside the valid setpoints"),
+        ({"scenario": "constant", "target_depth": 0.0}, ValueError, r"target_depth must be in \[0.165, 9.0\]"),
+        ({"scenario": "constant", "target_depth": 9.5}, ValueError, r"target_depth must be in \[0.165, 9.0\]"),
+        ({"setpoint_margin": 10.0}, ValueError, "setpoint_margin"),
+        ({"max_depth": 1.0, "setpoint_margin": 0.9}, ValueError, "no setpoint is valid"),
+        ({"setpoint_interpolation": "spline"}, ValueError, "setpoint_interpolation must be one of"),
         ({"depth_range": (3.0, 1.0)}, ValueError, "low <= high"),
         ({"n_substeps": 0}, ValueError, "n_substeps"),
         ({"trim_compensation": "yes"}, ValueError, "trim_compensation must be True or False"),
@@ -192,7 +197,20 @@ def _state(e):
         (1.5, None, TypeError, "seed must be an integer"),
         (-1, None, ValueError, "seed must be an integer in"),
         (True, None, TypeError, "seed must be an integer"),
-        (5, {"target_depth": 7.0}, ValueError, r"target_depth must be in \[0, 6\]"),
+        (5, {"target_depth": 7.0}, ValueError, r"target_depth must be in \[0.165, 5.4\]"),
+        (5, {"target_depth": 5.5}, ValueError, r"target_depth must be in \[0.165, 5.4\]"),
+        (5, {"target_depth": 0.0}, ValueError, r"target_depth must be in \[0.165, 5.4\]"),
+        (5, {"setpoints": [(0.0, 2.0), (10.0, 0.1)]}, ValueError, r"setpoints\[1\] depth must be in \[0.165, 5.4\]"),
+        (5, {"setpoints": [(0.0, 2.0)], "setpoint_generator": {"name": "ramp"}}, ValueError, "not both"),
+        (5, {"setpoint_generator": {"name": "zigzag"}}, ValueError, "unknown setpoint generator"),
+        (5, {"setpoint_generator": {"name": "ramp", "start": 1.0}}, ValueError, "ramp"),
+        (5, {"setpoint_interpolation": "cubic"}, ValueError, "setpoint_interpolation must be one of"),
+        (5, {"initial_state": {"depth": 6.0}}, ValueError, "initial_state depth"),
+        (5, {"initial_state": {"trim": 1.0}}, ValueError, "initial_state trim"),
+        (5, {"initial_state": {"nu": [0, 0, 0]}}, ValueError, "initial_state nu must be 6 numbers"),
+        (5, {"initial_state": {"fin_frequency": 4.0}}, ValueError, "initial_state fin_frequency"),
+        (5, {"initial_state": {"height": 1.0}}, ValueError, "unknown initial_state key"),
+        (5, {"initial_state": [1.0]}, ValueError, "initial_state must be a mapping"),
         (5, {"scenario": "zigzag"}, ValueError, "unknown scenario"),
     ],
 )
@@ -215,7 +233,9 @@ def test_reset_options_use_this_envs_own_envelope():
     e = gym.make(ENV_ID, max_depth=6.0, depth_range=(1.0, 4.0))
     obs, _ = e.reset(seed=0, options={"scenario": "random_steps"})  # the defaults' (1, 5) range is not used
     assert 1.0 <= obs[2] <= 4.0
-    e.reset(seed=0, options={"target_depth": 5.5})
+    e.reset(seed=0, options={"target_depth": 5.4})  # max_depth 6 less its 10 % setpoint margin
+    with pytest.raises(ValueError, match="target_depth"):
+        e.reset(seed=0, options={"target_depth": 5.5})
     with pytest.raises(ValueError, match="setpoints"):
         e.reset(seed=0, options={"setpoints": [(0.0, 7.0)]})
 

@@ -209,7 +209,7 @@ def test_random_steps_and_constant_scenarios_and_reset_options():
 
 
 def test_leaving_the_depth_envelope_terminates_with_penalty():
-    env = gym.make(ENV_ID, max_depth=1.0, scenario="constant", target_depth=1.0)
+    env = gym.make(ENV_ID, max_depth=1.0, scenario="constant", target_depth=0.9)
     env.reset(seed=0)
     for _ in range(MAX_EPISODE_STEPS):
         obs, _r, term, trunc, info = env.step(np.array([1.0], dtype=np.float32))

@@ -238,16 +238,16 @@ KWARGS = {
         st.sampled_from(SCENARIOS),
         st.one_of(st.text(max_size=4).filter(lambda s: s not in SCENARIOS), st.just(3)),
     ),
-    "target_depth": (floats(0.5, 9.0), bad_range(0.0, 1000.0)),
+    "target_depth": (floats(0.5, 8.5), bad_range(0.0, 1000.0)),
     # beyond max_depth is refused only where a random schedule draws from it (test_random_schedule_envelope)
-    "depth_range": (pair(0.5, 9.0), bad_pair(0.0, 10.0).filter(lambda v: v != (0.0, 21.0))),
+    "depth_range": (pair(0.5, 8.5), bad_pair(0.0, 10.0).filter(lambda v: v != (0.0, 21.0))),
     "step_interval": (floats(5.0, 60.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -1.0]))),
     "episode_duration": (floats(10.0, 80.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -5.0, 1e7, 2000.0]))),
     "max_depth": (floats(9.5, 100.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -1.0, 2000.0, 1.0, 10**400]))),
     "setpoints": (
         st.one_of(
             st.none(),
-            st.lists(st.floats(0.5, 9.0), min_size=1, max_size=16).map(
+            st.lists(st.floats(0.5, 8.5), min_size=1, max_size=16).map(
                 lambda ds: [(5.0 * k, d) for k, d in enumerate(ds)]
             ),
         ),
@@ -399,21 +399,32 @@ def test_random_schedule_envelope():
 
 # -- reset seeds and options -------------------------------------------------------------------------
 MAX_DEPTH, DEPTH_RANGE = 6.0, (1.0, 4.0)  # an env whose own envelope differs from the defaults
+VALID_SETPOINTS = (0.165, 5.4)  # below the floating depth .. max_depth less its 10 % margin
 
 
 def setpoint_lists():
     times = st.lists(st.floats(0.1, 100.0), max_size=4, unique=True).map(sorted)
-    depths = st.lists(st.floats(0.0, MAX_DEPTH), min_size=5, max_size=5)
+    depths = st.lists(st.floats(*VALID_SETPOINTS), min_size=5, max_size=5)
     return st.builds(lambda ts, ds: [(0.0, ds[0]), *zip(ts, ds[1:], strict=False)], times, depths)
 
 
 OPTIONS = {
     "scenario": (st.sampled_from(SCENARIOS), st.sampled_from(["zigzag", 3, None])),
-    "target_depth": (st.floats(0.0, MAX_DEPTH), st.sampled_from([MAX_DEPTH + 1.0, -1.0, math.nan, "2"])),
+    "target_depth": (st.floats(*VALID_SETPOINTS), st.sampled_from([MAX_DEPTH + 1.0, -1.0, 0.0, 5.5, math.nan, "2"])),
     "setpoints": (
         setpoint_lists(),
         st.sampled_from(
-            [[], [(1.0, 2.0)], [(0.0, 2.0), (0.0, 3.0)], [(0.0, 7.0)], "deep", [(0.0, math.nan)], [(0.0,)]]
+            [
+                [],
+                [(1.0, 2.0)],
+                [(0.0, 2.0), (0.0, 3.0)],
+                [(0.0, 7.0)],
+                [(0.0, 0.0)],
+                [(0.0, 5.5)],
+                "deep",
+                [(0.0, math.nan)],
+                [(0.0,)],
+            ]
         ),
     ),
     "current_speed": (st.one_of(st.none(), st.floats(0.0, 0.5)), st.sampled_from([0.6, -0.1, math.inf, "slow"])),

@@ -154,10 +154,12 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | argument | default | accepted | meaning |
     |---|---|---|---|
     | scenario | "paper" | "paper", "random_steps", "constant" | setpoint schedule: "paper" (2 m, then 1 m at 30 s), "random_steps" (new depth in ``depth_range`` every ``step_interval``), "constant" (``target_depth``) |
-    | target_depth | 2.0 | [0, max_depth] where used | m, the "constant" scenario's depth |
-    | setpoints | None | 1..16 (time, depth) pairs, first at 0 s, times increasing, depths in [0, max_depth] | explicit schedule [(time s, depth m), ...]; overrides ``scenario`` |
-    | depth_range | (1.0, 5.0) | low <= high in [0, 1000], inside [0, max_depth] where a random schedule uses it | m, range of random setpoints |
-    | step_interval | 30.0 | (0, 1e6], episode_duration / step_interval <= 16 | s, time between random setpoints |
+    | target_depth | 2.0 | a valid setpoint where used | m, the "constant" scenario's depth |
+    | setpoints | None | 1..100000 (time, depth) pairs (a list or an (n, 2) array), first at 0 s, times strictly increasing, depths valid setpoints | explicit setpoint trajectory [(time s, depth m), ...]; overrides ``scenario`` |
+    | setpoint_interpolation | "step" | "step", "linear" | between the trajectory's points: hold each point ("step") or move linearly to the next ("linear"); the last point is held |
+    | setpoint_margin | None | None or [0, max_depth) | m: the deepest valid setpoint is ``max_depth - setpoint_margin`` (None: 10 % of max_depth, 1 m at the default); the shallowest is 0.05 m below the floating depth (0.165 m for the nominal vehicle) |
+    | depth_range | (1.0, 5.0) | low <= high in [0, 1000], valid setpoints where a random schedule uses it | m, range of random setpoints |
+    | step_interval | 30.0 | (0, 1e6], episode_duration / step_interval <= 100000 | s, time between random setpoints |
     | episode_duration | 60.0 | (0, 1e6] | s, span the random schedule covers |
     | independent_fins | False | bool | one action per side fin |
     | trim_compensation | True | bool | neutral angle follows the trim (False: the paper's "notC") |
@@ -195,13 +197,31 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``reset(seed=..., options=...)``: ``seed`` is None or an integer >= 0 (Python or
     NumPy; ``TypeError`` for other kinds, ``ValueError`` if negative); ``options`` is
-    None or a mapping with the keys ``scenario``, ``setpoints``, ``target_depth``
-    (implies "constant" unless a scenario is given; ``setpoints`` overrides both),
-    ``current_speed``, ``current_direction`` and ``current_vertical_fixed`` for one
-    episode, each checked against
-    this env's own arguments (its ``max_depth``, ``depth_range``). Seed and options
-    are checked before anything changes: a rejected reset leaves the state and the
-    random generator as they were.
+    None or a mapping with the keys, for one episode:
+
+    * ``scenario``, ``target_depth`` (implies "constant" unless a scenario is given),
+      ``setpoints`` (a trajectory of up to 100,000 (time s, depth m) points; overrides
+      both) or ``setpoint_generator`` (a named trajectory: ``{"name": NAME, ...}`` with
+      NAME one of ramp, staircase, sinusoid, random_smooth; ``buv_gym.envs.setpoints``), and
+      ``setpoint_interpolation`` ("step" or "linear"). Every setpoint must lie in the
+      valid range (``setpoint_margin``): a step of the trajectory costs O(1) per env step.
+    * ``initial_state``: ``{"depth": m, "trim": rad, "nu": [u, v, w, p, q, r],
+      "fin_frequency": Hz or (left, right)}``, each optional (default: floating at rest,
+      level, fins still); the depth in [0, max_depth), the trim within +-max_trim_deg, each
+      velocity within +-3 m/s or rad/s, fins in [0, 3] Hz with their thrust built up.
+      ``init_noise`` is added on top.
+    * ``current_speed``, ``current_direction`` and ``current_vertical_fixed``.
+
+    Each is checked against this env's own arguments (its valid setpoints, ``max_depth``,
+    ``max_trim_deg``). Seed and options are checked before anything changes: a rejected
+    reset leaves the state and the random generator as they were. In the vector env the
+    options apply to every sub-env; its autoresets use the env's own arguments.
+
+    ``get_state()`` copies the whole state (vehicle, fin drive, per-vehicle parameters,
+    current, setpoint trajectory, noise blocks and random generators, last observation
+    and info); ``set_state(snapshot)`` restores it, and stepping on gives bit-identical
+    results. The vector env's ``set_state(snapshot, dst, src)`` also copies vehicles
+    between sub-envs or from a one-vehicle snapshot into many (a planner's rollouts).
 
     ## Version History
 
@@ -238,6 +258,15 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
             self._history = {k: [] for k in ("time", "depth", "setpoint", "freq", "x", "trim")}
             self._record()
         return self.task.obs[0].astype(np.float32), self._info()
+
+    def get_state(self) -> dict[str, Any]:
+        """A copy of the vehicle's and the task's state (``DepthTask.get_state``); :meth:`set_state`
+        puts it back (the TimeLimit wrapper's step count is not part of it)."""
+        return self.task.get_state()
+
+    def set_state(self, snapshot: dict[str, Any]) -> None:
+        """Restore a :meth:`get_state` snapshot; stepping on from it gives bit-identical results."""
+        self.task.set_state(snapshot)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = self.task.check_action(action)

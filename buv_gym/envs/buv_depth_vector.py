@@ -131,6 +131,25 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._autoreset = terminations | truncations
         return task.obs.astype(np.float32), rewards, terminations, truncations, self._infos()
 
+    def get_state(self) -> dict[str, Any]:
+        """A copy of every sub-env's state (``DepthTask.get_state``) with its step count and pending
+        autoreset; :meth:`set_state` puts it back, and stepping on gives bit-identical results."""
+        out = self.task.get_state()
+        out["elapsed"] = self._elapsed.copy()
+        out["autoreset"] = self._autoreset.copy()
+        return out
+
+    def set_state(self, snapshot: dict[str, Any], dst: Any = None, src: Any = None) -> None:
+        """Put sub-envs ``src`` of ``snapshot`` into sub-envs ``dst`` (see ``DepthTask.set_state``)."""
+        self.task.set_state(snapshot, dst, src)
+        d = np.arange(self.num_envs) if dst is None else np.asarray(dst, dtype=np.int64).reshape(-1)
+        if src is None:
+            s = np.zeros(d.size, dtype=np.int64) if int(snapshot["n"]) == 1 else d
+        else:
+            s = np.asarray(src, dtype=np.int64).reshape(-1)
+        self._elapsed[d] = snapshot["elapsed"][s]
+        self._autoreset[d] = snapshot["autoreset"][s]
+
     def _infos(self) -> dict[str, Any]:
         infos = self.task.info_arrays()
         term = self.task.term

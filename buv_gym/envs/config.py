@@ -8,14 +8,18 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from buv_gym.dynamics.params import VehicleParams
+import numpy as np
+
+from buv_gym.dynamics.params import VehicleModel, VehicleParams
 from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS
-from buv_gym.validation import flag, integer, number, number_pair
+from buv_gym.validation import flag, integer, is_real, number, number_pair
 
 SCENARIOS = ("paper", "random_steps", "constant")
 CURRENT_SPEED_BOUND = 0.5  # m/s, the paper's maximal sea current
 PAPER_SETPOINTS = ((0.0, 2.0), (30.0, 1.0))  # (time s, depth m): 0 -> 2 m, then 2 -> 1 m at 30 s
-MAX_SETPOINTS = 16
+MAX_SETPOINTS = 100_000  # points of one setpoint trajectory (an hour at 36 points per second)
+INTERPOLATIONS = ("step", "linear")
+SURFACE_SETPOINT_MARGIN = 0.05  # m: the shallowest setpoint lies this far below the floating depth
 
 # The model's switches beyond the paper, and the named presets of them. "full" is the default of
 # BUVDepth-v0; "paper" is the paper's own assumptions: the fin frequency acts at once with the
@@ -38,26 +42,77 @@ MAX_INTEGRAL_LIMIT = 1e6  # m s: the observation bound stays finite in float32
 MAX_DURATION = 1e6  # s, episode_duration and step_interval
 
 
-def validate_setpoints(value: Any, max_depth: float) -> tuple[tuple[float, float], ...]:
-    """A setpoint schedule: (time s, depth m) pairs, first at t = 0, times increasing."""
+def floating_depth(vehicle: VehicleParams) -> float:
+    """Depth (m) of the CG of the level vehicle floating at rest (0 if it does not float)."""
+    from buv_gym.dynamics.params import floating_axis_depth
+
+    model = VehicleModel.from_params(vehicle)
+    if model.buoyancy <= model.weight:
+        return 0.0
+    return floating_axis_depth(model.weight, model.buoyancy, model.hull_radius) - float(model.r_b[2])
+
+
+def setpoint_bounds(max_depth: float, margin: float, vehicle: VehicleParams) -> tuple[float, float]:
+    """The depths (m) a setpoint may take: from SURFACE_SETPOINT_MARGIN below the floating depth (the
+    vehicle cannot hold a shallower depth: it floats there with its fins off) to ``margin`` above the
+    envelope's bottom ``max_depth`` (an overshoot there would end the episode)."""
+    return round(floating_depth(vehicle) + SURFACE_SETPOINT_MARGIN, 3), max_depth - margin
+
+
+def validate_setpoints(value: Any, lo: float, hi: float, name: str = "setpoints") -> tuple[tuple[float, float], ...]:
+    """A setpoint trajectory: 1..MAX_SETPOINTS (time s, depth m) pairs, the first at t = 0, times
+    strictly increasing, depths in [lo, hi]. Lists, tuples and (n, 2) arrays are accepted."""
     if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
-        raise ValueError(f"setpoints must be a list of (time_s, depth_m) pairs, got {value!r}")
+        raise ValueError(f"{name} must be a list of (time_s, depth_m) pairs, got {value!r}")
     items = list(value)
     if not items or len(items) > MAX_SETPOINTS:
-        raise ValueError(f"setpoints must hold 1..{MAX_SETPOINTS} pairs, got {len(items)}")
-    pairs = []
-    for i, item in enumerate(items):
-        if isinstance(item, (str, bytes)) or not hasattr(item, "__len__") or len(item) != 2:
-            raise ValueError(f"setpoints[{i}] must be a (time_s, depth_m) pair, got {item!r}")
-        t = number(f"setpoints[{i}] time", item[0], 0.0, MAX_DURATION)
-        d = number(f"setpoints[{i}] depth", item[1], 0.0, max_depth)
-        pairs.append((t, d))
-    if pairs[0][0] != 0.0:
-        raise ValueError(f"setpoints: the first setpoint must be at time 0, got {pairs[0][0]}")
-    for i in range(1, len(pairs)):
-        if pairs[i][0] <= pairs[i - 1][0]:
-            raise ValueError(f"setpoints: times must be strictly increasing (setpoints[{i}])")
-    return tuple(pairs)
+        raise ValueError(f"{name} must hold 1..{MAX_SETPOINTS} pairs, got {len(items)}")
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fiu" and value.shape == (len(items), 2):
+        arr = value.astype(np.float64)
+    else:
+        for i, item in enumerate(items):
+            if (
+                isinstance(item, (str, bytes))
+                or not hasattr(item, "__len__")
+                or len(item) != 2
+                or not (is_real(item[0]) and is_real(item[1]))
+            ):
+                if isinstance(item, (str, bytes)) or not hasattr(item, "__len__") or len(item) != 2:
+                    raise ValueError(f"{name}[{i}] must be a (time_s, depth_m) pair, got {item!r}")
+                number(f"{name}[{i}] time", item[0])
+                number(f"{name}[{i}] depth", item[1])
+        try:
+            arr = np.array([(float(a), float(b)) for a, b in items], dtype=np.float64)
+        except OverflowError:
+            raise ValueError(f"{name} must be finite numbers") from None
+    bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
+    if bad.size:
+        raise ValueError(f"{name}[{bad[0]}] must be finite, got {tuple(arr[bad[0]].tolist())}")
+    t, d = arr[:, 0], arr[:, 1]
+    bad = np.flatnonzero((t < 0.0) | (t > MAX_DURATION))
+    if bad.size:
+        raise ValueError(f"{name}[{bad[0]}] time must be in [0, {MAX_DURATION:g}] s, got {t[bad[0]]}")
+    bad = np.flatnonzero((d < lo) | (d > hi))
+    if bad.size:
+        raise ValueError(
+            f"{name}[{bad[0]}] depth must be in [{lo}, {hi}] m (from just below the floating depth to "
+            f"setpoint_margin above max_depth), got {d[bad[0]]}"
+        )
+    if t[0] != 0.0:
+        raise ValueError(f"{name}: the first setpoint must be at time 0, got {t[0]}")
+    bad = np.flatnonzero(np.diff(t) <= 0.0)
+    if bad.size:
+        raise ValueError(f"{name}: times must be strictly increasing ({name}[{bad[0] + 1}])")
+    return tuple((float(t), float(d)) for t, d in arr)
+
+
+def check_depth_bounds(name: str, value: float, lo: float, hi: float) -> float:
+    if not lo <= value <= hi:
+        raise ValueError(
+            f"{name} must be in [{lo}, {hi}] m (from just below the floating depth to setpoint_margin above "
+            f"max_depth), got {value}"
+        )
+    return value
 
 
 @dataclass(frozen=True)
@@ -67,6 +122,8 @@ class TaskConfig:
     scenario: str = "paper"
     target_depth: float = 2.0
     setpoints: tuple[tuple[float, float], ...] | None = None
+    setpoint_interpolation: str = "step"
+    setpoint_margin: float | None = None
     depth_range: tuple[float, float] = (1.0, 5.0)
     step_interval: float = 30.0
     episode_duration: float = 60.0
@@ -115,18 +172,18 @@ class TaskConfig:
         put("scenario", str(self.scenario))
         put("max_depth", number("max_depth", self.max_depth, 0.0, 1000.0, lo_open=True))
         put("target_depth", number("target_depth", self.target_depth, 0.0, 1000.0))
-        if self.setpoints is not None:
-            put("setpoints", validate_setpoints(self.setpoints, self.max_depth))
+        if self.setpoint_margin is None:
+            put("setpoint_margin", round(0.1 * self.max_depth, 6))  # 1 m at the default envelope
+        else:
+            put("setpoint_margin", number("setpoint_margin", self.setpoint_margin, 0.0, self.max_depth, hi_open=True))
+        if not isinstance(self.setpoint_interpolation, str) or self.setpoint_interpolation not in INTERPOLATIONS:
+            raise ValueError(
+                f"setpoint_interpolation must be one of {', '.join(INTERPOLATIONS)}, "
+                f"got {self.setpoint_interpolation!r}"
+            )
         if self.depth_range is None:
             raise ValueError("depth_range must be a (low, high) pair of depths in m, got None")
-        # a random schedule draws its depths from depth_range: they must lie inside the envelope
-        random_schedule = self.scenario == "random_steps" and self.setpoints is None
         put("depth_range", number_pair("depth_range", self.depth_range, 0.0, 1e3))
-        if random_schedule and self.depth_range[1] > self.max_depth:
-            raise ValueError(
-                f"depth_range {self.depth_range} m must lie within [0, max_depth = {self.max_depth}] m "
-                "(the random schedule draws its setpoints from it)"
-            )
         put("step_interval", number("step_interval", self.step_interval, 0.0, MAX_DURATION, lo_open=True))
         put("episode_duration", number("episode_duration", self.episode_duration, 0.0, MAX_DURATION, lo_open=True))
         if self.episode_duration / self.step_interval > MAX_SETPOINTS:
@@ -185,12 +242,37 @@ class TaskConfig:
         put("tail_fin_angle", number("tail_fin_angle", self.tail_fin_angle, -math.pi / 2, math.pi / 2))
         if not isinstance(self.vehicle, VehicleParams):
             raise ValueError(f"vehicle must be a VehicleParams or a dict of its fields, got {self.vehicle!r}")
-        fixed = self.schedule()
-        if fixed is not None and max(d for _, d in fixed) > self.max_depth:
+        # the setpoints a vehicle can hold: below its floating depth, a margin above the envelope's bottom
+        lo, hi = self.setpoint_bounds()
+        if lo > hi:
             raise ValueError(
-                f"the {self.scenario!r} schedule goes to {max(d for _, d in fixed)} m, "
-                f"beyond max_depth = {self.max_depth} m"
+                f"no setpoint is valid: max_depth - setpoint_margin = {hi} m is above the shallowest holdable "
+                f"depth {lo} m"
             )
+        if self.setpoints is not None:
+            put("setpoints", validate_setpoints(self.setpoints, lo, hi))
+        elif self.scenario == "constant":
+            check_depth_bounds("target_depth", self.target_depth, lo, hi)
+        elif self.scenario == "random_steps":
+            # a random schedule draws its depths from depth_range: they must be valid setpoints
+            if self.depth_range[0] < lo or self.depth_range[1] > hi:
+                raise ValueError(
+                    f"depth_range {self.depth_range} m must lie within [{lo}, {hi}] m (from just below the floating "
+                    f"depth to setpoint_margin = {self.setpoint_margin} m above max_depth = {self.max_depth} m; the "
+                    "random schedule draws its setpoints from it)"
+                )
+        else:
+            for _, d in self.schedule() or ():
+                if not lo <= d <= hi:
+                    raise ValueError(
+                        f"the {self.scenario!r} schedule goes to {d} m, outside the valid setpoints [{lo}, {hi}] m "
+                        f"(max_depth = {self.max_depth} m, setpoint_margin = {self.setpoint_margin} m)"
+                    )
+
+    def setpoint_bounds(self) -> tuple[float, float]:
+        """The valid setpoint depths (m) of this config (see :func:`setpoint_bounds`)."""
+        margin = self.setpoint_margin if self.setpoint_margin is not None else 0.1 * self.max_depth
+        return setpoint_bounds(self.max_depth, margin, self.vehicle)
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> TaskConfig:

@@ -14,6 +14,7 @@ current, domain randomisation, sensor and current noise) from its own generator
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -30,7 +31,15 @@ from numba import njit
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.fossen import sincos
 from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
-from buv_gym.envs.config import CURRENT_SPEED_BOUND, MAX_SETPOINTS, TaskConfig
+from buv_gym.envs.config import (
+    CURRENT_SPEED_BOUND,
+    INTERPOLATIONS,
+    MAX_SETPOINTS,
+    TaskConfig,
+    check_depth_bounds,
+    validate_setpoints,
+)
+from buv_gym.envs.setpoints import generate as setpoint_generator
 from buv_gym.validation import number
 
 NOISE_BLOCK = 256
@@ -101,22 +110,32 @@ def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, inline="always")
-def _setpoint(t: float, times: np.ndarray, depths: np.ndarray, count: int) -> float:
-    sp = depths[0]
-    for k in range(1, count):
-        if t + 1e-9 >= times[k]:
-            sp = depths[k]
-    return sp
+def _setpoint(
+    e: int, t: float, times: np.ndarray, depths: np.ndarray, count: np.ndarray, cursor: np.ndarray, mode: np.ndarray
+) -> float:
+    """Vehicle ``e``'s setpoint at time ``t``: its trajectory's point at or before ``t`` ("step", mode 0)
+    or the line to the next point ("linear", mode 1; held after the last point).
+
+    ``cursor[e]`` is the index of the last point reached; time only grows within an episode, so it
+    moves forward a point at a time: O(1) per step whatever the trajectory's length.
+    """
+    i = cursor[e]
+    n = count[e]
+    while i + 1 < n and t + 1e-9 >= times[e, i + 1]:
+        i += 1
+    cursor[e] = i
+    if mode[e] == 1 and i + 1 < n:
+        t0 = times[e, i]
+        frac = min(max((t - t0) / (times[e, i + 1] - t0), 0.0), 1.0)
+        return depths[e, i] + frac * (depths[e, i + 1] - depths[e, i])
+    return depths[e, i]
 
 
 @njit(cache=True, inline="always")
 def _observe(
     e: int,
     state: np.ndarray,
-    t: np.ndarray,
-    sp_times: np.ndarray,
-    sp_depths: np.ndarray,
-    sp_count: np.ndarray,
+    sp: float,
     integral: np.ndarray,
     freq: np.ndarray,
     meas: np.ndarray,
@@ -125,7 +144,6 @@ def _observe(
     high: np.ndarray,
 ) -> None:
     x = state[e]
-    sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
     # depth rate in NED: third row of R times the body velocity
     sphi, cphi = sincos(x[3])
     sth, cth = sincos(x[4])
@@ -155,6 +173,8 @@ def observe_batch(
     sp_times: np.ndarray,
     sp_depths: np.ndarray,
     sp_count: np.ndarray,
+    sp_idx: np.ndarray,
+    sp_mode: np.ndarray,
     integral: np.ndarray,
     freq: np.ndarray,
     f_cmd: np.ndarray,
@@ -178,7 +198,8 @@ def observe_batch(
         noise_idx[e] += 1
         meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
         meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
-        _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
+        sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
+        _observe(e, state, sp, integral, freq, meas, obs, low, high)
         _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
 
 
@@ -263,8 +284,9 @@ def _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms):
 
 
 @njit(cache=True, error_model="numpy")
-def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
-                 cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt):  # fmt: skip
+def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
+                 sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev,
+                 dt):  # fmt: skip
     """After the physics: current update, sensors, observation, reward and episode end of the
     active vehicles lo..hi-1.
 
@@ -302,11 +324,11 @@ def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_t
         if finite:
             meas[e, 0] = m0
             meas[e, 1] = m1
-            sp = _setpoint(t[e], sp_times[e], sp_depths[e], sp_count[e])
+            sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
             err_meas = sp - meas[e, 0]
             lim = cfg[C_ILIM]
             integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
-            _observe(e, state, t, sp_times, sp_depths, sp_count, integral, freq, meas, obs, low, high)
+            _observe(e, state, sp, integral, freq, meas, obs, low, high)
             err = abs(sp - state[e, 2])
             scale = cfg[C_ESCALE]
             terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
@@ -353,10 +375,12 @@ KERNEL_ARGS: tuple[tuple[str, str, str, str], ...] = (
     ("integral", "(N,)", "m s, depth-error integral", "sensing"),
     ("meas", "(N, 2)", "m, rad: measured depth and trim", "sensing"),
     ("noise_idx", "(N,)", "next row of the noise block", "sensing"),
-    # the setpoint schedule, per episode
-    ("sp_times", "(N, MAX_SETPOINTS)", "s", "reset"),
-    ("sp_depths", "(N, MAX_SETPOINTS)", "m", "reset"),
-    ("sp_count", "(N,)", "setpoints in use", "reset"),
+    ("sp_idx", "(N,)", "the setpoint trajectory's last point reached", "sensing"),
+    # the setpoint trajectory, per episode (capacity: the longest in use, grown on demand)
+    ("sp_times", "(N, capacity)", "s", "reset"),
+    ("sp_depths", "(N, capacity)", "m", "reset"),
+    ("sp_count", "(N,)", "points in use", "reset"),
+    ("sp_mode", "(N,)", "0: step, 1: linear interpolation", "reset"),
     # per-vehicle constants drawn at reset
     ("noise", "(N, NOISE_BLOCK, N_NOISE)", "standard normals", "reset, refills"),
     ("envp", "(N, N_ENVP)", "kernel.VEHICLE_CONSTANTS", "reset"),
@@ -385,8 +409,8 @@ KERNEL_ARGS: tuple[tuple[str, str, str, str], ...] = (
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def task_step(lo, hi, active, action, state, phase, freq, lag, tbar, f_cmd, delta, cur, vc, t, integral, meas,
-              noise_idx, sp_times, sp_depths, sp_count, noise, envp, M_lanes, cfg, low, high, tail, M_RB, M_A0, p,
-              f_grid, t_grid, dt, n_sub, obs, fin_z, terms, term, info, info_prev, block):  # fmt: skip
+              noise_idx, sp_idx, sp_times, sp_depths, sp_count, sp_mode, noise, envp, M_lanes, cfg, low, high, tail,
+              M_RB, M_A0, p, f_grid, t_grid, dt, n_sub, obs, fin_z, terms, term, info, info_prev, block):  # fmt: skip
     """One control step of the active vehicles lo..hi-1: commands, fin drive, physics in blocks, sensing.
 
     Arguments: the vehicle range, then KERNEL_ARGS in order, then ``block``, a zero-initialised
@@ -398,8 +422,9 @@ def task_step(lo, hi, active, action, state, phase, freq, lag, tbar, f_cmd, delt
     K.fin_drive_batch(lo, hi, active, f_cmd, state, vc, freq, lag, tbar, envp, p, f_grid, t_grid, dt)
     K.step_batch(lo, hi, active, state, phase, freq, tbar, delta, vc, envp, M_lanes, tail, M_RB, M_A0, p, dt, n_sub,
                  fin_z, block)  # fmt: skip
-    _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, integral,
-                 cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev, dt)  # fmt: skip
+    _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
+                 sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info,
+                 info_prev, dt)  # fmt: skip
 
 
 def _as_action_array(action: Any) -> np.ndarray:
@@ -532,38 +557,60 @@ def step_threads() -> int:
 RESET_OPTIONS = (
     "scenario",
     "setpoints",
+    "setpoint_interpolation",
+    "setpoint_generator",
     "target_depth",
+    "initial_state",
     "current_speed",
     "current_direction",
     "current_vertical_fixed",
 )
+INITIAL_STATE_KEYS = ("depth", "trim", "nu", "fin_frequency")
+MAX_START_SPEED = 3.0  # m/s or rad/s: the observation's bounds
+
+
+@dataclasses.dataclass(frozen=True)
+class InitialState:
+    """A checked ``initial_state`` reset option: CG depth (m), trim (rad), body velocities
+    nu = (u, v, w, p, q, r) (m/s, rad/s) and both fins' frequency (Hz, circulation built up)."""
+
+    depth: float | None = None
+    trim: float = 0.0
+    nu: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    fin_frequency: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclasses.dataclass(frozen=True)
 class ResetPlan:
-    """A checked ``reset(options=...)``: the setpoint schedule (None: drawn per episode), the
-    current's mean speed and direction and its deep vertical speed (None: drawn per episode)."""
+    """A checked ``reset(options=...)``: the setpoint trajectory (None: drawn per episode) and its
+    interpolation, the current's mean speed and direction and its deep vertical speed (None: drawn
+    per episode), and the initial state (None: floating at rest)."""
 
     schedule: tuple[tuple[float, float], ...] | None
     current_speed: float | None
     current_direction: float | None
     current_vertical_fixed: float | None = None
+    interpolation: str = "step"
+    initial_state: InitialState | None = None
 
 
 # Memory a vehicle needs (bytes): the task's and the simulator's per-vehicle arrays (the noise
 # blocks dominate), the vector env's copies of observation and info, and a margin for the
 # autoreset and wrapper copies. Checked before allocating, so that an impossible ``num_envs`` fails
 # with a message instead of the machine swapping or the process being killed.
-BYTES_PER_VEHICLE = 2 * 8 * (NOISE_BLOCK * N_NOISE + 2 * MAX_SETPOINTS + 3 * N_INFO + 3 * OBS_DIM + 36 + 64)
+SETPOINT_CAPACITY = 16  # trajectory points per vehicle allocated at first; grown on demand
+BYTES_PER_VEHICLE = 2 * 8 * (NOISE_BLOCK * N_NOISE + 2 * SETPOINT_CAPACITY + 3 * N_INFO + 3 * OBS_DIM + 36 + 64)
 
 
-def check_memory(n: int) -> None:
-    """Raise ValueError naming ``num_envs`` if ``n`` vehicles cannot fit in the memory available now."""
-    need = n * BYTES_PER_VEHICLE
+def check_memory(n: int, points: int = SETPOINT_CAPACITY) -> None:
+    """Raise ValueError naming ``num_envs`` if ``n`` vehicles with setpoint trajectories of ``points``
+    points cannot fit in the memory available now."""
+    need = n * (BYTES_PER_VEHICLE + 2 * 8 * max(0, points - SETPOINT_CAPACITY))
     avail = _available_memory()
     if need > avail:
+        what = f"num_envs = {n}" if points <= SETPOINT_CAPACITY else f"num_envs = {n} with {points} setpoints each"
         raise ValueError(
-            f"num_envs = {n} needs about {need / 2**30:.1f} GiB, more than the {avail / 2**30:.1f} GiB of memory "
+            f"{what} needs about {need / 2**30:.1f} GiB, more than the {avail / 2**30:.1f} GiB of memory "
             "available; use fewer environments"
         )
 
@@ -606,6 +653,7 @@ class DepthTask:
                 f"got {cfg.vehicle.buoyancy_margin}"
             )
         self.float_depth = self.sim.float_depth()
+        self._bounds: tuple[float, float] | None = None
         self.act_dim = 2 if cfg.independent_fins else 1
         self.obs_low, self.obs_high = observation_bounds(cfg)
         self._low64 = self.obs_low.astype(np.float64)
@@ -628,9 +676,11 @@ class DepthTask:
         self.f_cmd = np.zeros((n, 2))  # the commanded frequencies
         self.delta = np.full((n, 2), math.pi / 2)
         self.fin_z = np.zeros(n)
-        self.sp_times = np.zeros((n, MAX_SETPOINTS))
-        self.sp_depths = np.zeros((n, MAX_SETPOINTS))
+        self.sp_times = np.zeros((n, SETPOINT_CAPACITY))
+        self.sp_depths = np.zeros((n, SETPOINT_CAPACITY))
         self.sp_count = np.ones(n, dtype=np.int64)
+        self.sp_idx = np.zeros(n, dtype=np.int64)
+        self.sp_mode = np.zeros(n, dtype=np.int64)
         self.integral = np.zeros(n)
         # current per vehicle: [speed, episode mean speed, cos dir, sin dir, vertical]
         self.cur = np.zeros((n, 5))
@@ -654,15 +704,21 @@ class DepthTask:
         self._blocks: list[np.ndarray] = [self.sim.block]  # zeroed scratch buffers, one per stepping thread
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
         self._default_plan = ResetPlan(
-            cfg.schedule(), cfg.current_speed, cfg.current_direction, cfg.current_vertical_fixed
-        )
-        # task_step's arguments that are the same arrays every step, in KERNEL_ARGS order
+            cfg.schedule(), cfg.current_speed, cfg.current_direction, cfg.current_vertical_fixed,
+            cfg.setpoint_interpolation,
+        )  # fmt: skip
+        self._bind_kernel_args()
+
+    def _bind_kernel_args(self) -> None:
+        """task_step's arguments that are the same arrays every step, in KERNEL_ARGS order (rebuilt when
+        an array is replaced: a longer setpoint trajectory)."""
         sim = self.sim
         sources = {
             "action": self._action, "state": sim.state, "phase": sim.phase, "freq": sim.freq, "lag": sim.lag,
             "tbar": sim.tbar, "f_cmd": self.f_cmd, "delta": self.delta, "cur": self.cur, "vc": self.vc, "t": self.t,
-            "integral": self.integral, "meas": self.meas, "noise_idx": self.noise_idx, "sp_times": self.sp_times,
-            "sp_depths": self.sp_depths, "sp_count": self.sp_count, "noise": self.noise, "envp": sim.envp,
+            "integral": self.integral, "meas": self.meas, "noise_idx": self.noise_idx, "sp_idx": self.sp_idx,
+            "sp_times": self.sp_times, "sp_depths": self.sp_depths, "sp_count": self.sp_count, "sp_mode": self.sp_mode,
+            "noise": self.noise, "envp": sim.envp,
             "M_lanes": sim.M_lanes, "cfg": self.packed, "low": self._low64, "high": self._high64, "tail": sim.tail,
             "M_RB": sim.M_RB, "M_A0": sim.M_A0, "p": sim.p, "f_grid": sim.f_grid, "t_grid": sim.t_grid,
             "dt": sim.dt, "n_sub": sim.n_substeps, "obs": self.obs, "fin_z": self.fin_z, "terms": self.terms,
@@ -688,9 +744,11 @@ class DepthTask:
         """Check ``reset(options=...)`` and resolve it, changing nothing (a rejected reset is a no-op).
 
         Options: ``scenario``, ``target_depth`` (implies "constant" unless a scenario is given),
-        ``setpoints`` (overrides both), ``current_speed``, ``current_direction``,
-        ``current_vertical_fixed``; each validated against this env's own configuration (its
-        ``max_depth``, ``depth_range``, ...).
+        ``setpoints`` (a trajectory of (time s, depth m) pairs; overrides both), ``setpoint_generator``
+        (a named trajectory, :mod:`buv_gym.envs.setpoints`), ``setpoint_interpolation`` ("step" or
+        "linear"), ``initial_state`` (a mapping of ``depth``, ``trim``, ``nu``, ``fin_frequency``),
+        ``current_speed``, ``current_direction``, ``current_vertical_fixed``; each validated against
+        this env's own configuration (its valid setpoint range, ``max_depth``, ``max_trim_deg``, ...).
         """
         if options is None:
             return self._default_plan
@@ -702,17 +760,31 @@ class DepthTask:
             raise ValueError(
                 f"unknown reset option(s) {', '.join(map(repr, unknown))}; valid options: {', '.join(RESET_OPTIONS)}"
             )
+        if "setpoints" in opts and "setpoint_generator" in opts:
+            raise ValueError("reset options: give setpoints or setpoint_generator, not both")
         cfg = self.cfg
+        lo, hi = self.setpoint_bounds
+        interpolation = cfg.setpoint_interpolation  # the env's own, unless a generator or the option says
+        schedule: tuple[tuple[float, float], ...] | None
         if "setpoints" in opts:
-            schedule = dataclasses.replace(cfg, setpoints=opts["setpoints"]).schedule()
+            schedule = validate_setpoints(opts["setpoints"], lo, hi)
+        elif "setpoint_generator" in opts:
+            points, interpolation = setpoint_generator(opts["setpoint_generator"])
+            schedule = validate_setpoints(points, lo, hi, name="setpoint_generator's trajectory")
         elif "scenario" in opts or "target_depth" in opts:
             scenario = opts.get("scenario", "constant")
             target = opts.get("target_depth", cfg.target_depth)
             if "target_depth" in opts:
-                target = number("target_depth", target, 0.0, cfg.max_depth)
+                target = check_depth_bounds("target_depth", number("target_depth", target), lo, hi)
             schedule = dataclasses.replace(cfg, scenario=scenario, target_depth=target, setpoints=None).schedule()
         else:
             schedule = cfg.schedule()
+        if "setpoint_interpolation" in opts:
+            interpolation = opts["setpoint_interpolation"]
+            if not isinstance(interpolation, str) or interpolation not in INTERPOLATIONS:
+                raise ValueError(
+                    f"setpoint_interpolation must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}"
+                )
         speed = opts.get("current_speed", cfg.current_speed)
         if speed is not None:
             speed = number("current_speed", speed, 0.0, CURRENT_SPEED_BOUND)
@@ -722,7 +794,60 @@ class DepthTask:
         down = opts.get("current_vertical_fixed", cfg.current_vertical_fixed)
         if down is not None:
             down = number("current_vertical_fixed", down, -CURRENT_SPEED_BOUND, CURRENT_SPEED_BOUND)
-        return ResetPlan(schedule, speed, direction, down)
+        start = self._initial_state(opts["initial_state"]) if opts.get("initial_state") is not None else None
+        return ResetPlan(schedule, speed, direction, down, interpolation, start)
+
+    def _initial_state(self, value: Any) -> InitialState:
+        """A checked ``initial_state`` option (see :class:`InitialState`)."""
+        if not isinstance(value, Mapping):
+            raise ValueError(f"initial_state must be a mapping of {', '.join(INITIAL_STATE_KEYS)}, got {value!r}")
+        bad = sorted(set(value) - set(INITIAL_STATE_KEYS), key=repr)
+        if bad:
+            raise ValueError(
+                f"unknown initial_state key(s) {', '.join(map(repr, bad))}; valid keys: {', '.join(INITIAL_STATE_KEYS)}"
+            )
+        cfg = self.cfg
+        depth = value.get("depth")
+        if depth is not None:
+            depth = number("initial_state depth", depth, 0.0, cfg.max_depth, hi_open=True)
+        max_trim = math.radians(cfg.max_trim_deg)
+        trim = number("initial_state trim", value.get("trim", 0.0), -max_trim, max_trim, lo_open=True, hi_open=True)
+        nu = value.get("nu", (0.0,) * 6)
+        if isinstance(nu, (str, bytes, Mapping)) or not hasattr(nu, "__len__") or len(nu) != 6:
+            raise ValueError(f"initial_state nu must be 6 numbers (u, v, w m/s; p, q, r rad/s), got {nu!r}")
+        names = ("u", "v", "w", "p", "q", "r")
+        nu_t = tuple(
+            number(f"initial_state nu[{i}] ({names[i]})", x, -MAX_START_SPEED, MAX_START_SPEED)
+            for i, x in enumerate(nu)
+        )
+        f = value.get("fin_frequency", 0.0)
+        if isinstance(f, (str, bytes, Mapping)) or not hasattr(f, "__len__"):
+            f = (f, f)
+        if len(f) != 2:
+            raise ValueError(f"initial_state fin_frequency must be a number or a (left, right) pair in Hz, got {f!r}")
+        fins = tuple(number("initial_state fin_frequency", x, 0.0, MAX_FIN_FREQUENCY) for x in f)
+        return InitialState(depth, trim, nu_t, fins)  # type: ignore[arg-type]
+
+    @property
+    def setpoint_bounds(self) -> tuple[float, float]:
+        """The depths (m) a setpoint may take (:meth:`TaskConfig.setpoint_bounds`)."""
+        if self._bounds is None:
+            self._bounds = self.cfg.setpoint_bounds()
+        return self._bounds
+
+    def _ensure_setpoint_capacity(self, points: int) -> None:
+        """Room for trajectories of ``points`` points per vehicle (the arrays grow, never shrink)."""
+        cap = self.sp_times.shape[1]
+        if points <= cap:
+            return
+        new_cap = max(points, min(2 * cap, MAX_SETPOINTS))
+        check_memory(self.n, new_cap)
+        for name in ("sp_times", "sp_depths"):
+            old = getattr(self, name)
+            arr = np.zeros((self.n, new_cap))
+            arr[:, :cap] = old
+            setattr(self, name, arr)
+        self._bind_kernel_args()
 
     def reset_envs(
         self, idx: Sequence[int] | np.ndarray, plan: ResetPlan | None = None, *, new_info: bool = True
@@ -740,27 +865,40 @@ class DepthTask:
         cur_speed_opt, cur_dir_opt = plan.current_speed, plan.current_direction
         idx = np.asarray(idx, dtype=np.int64)
         sim = self.sim
+        n_random = max(1, math.ceil(cfg.episode_duration / cfg.step_interval - 1e-9))
+        self._ensure_setpoint_capacity(n_random if schedule is None else len(schedule))
+        start = plan.initial_state
+        fixed = np.asarray(schedule, dtype=np.float64) if schedule is not None else None
+        mode = 1 if plan.interpolation == "linear" else 0
         for e in idx:
             rng = self.rngs[e]
             s = np.zeros(12)
             s[2] = self.float_depth
+            if start is not None:
+                if start.depth is not None:
+                    s[2] = start.depth
+                s[4] = start.trim
+                s[6:12] = start.nu
             if cfg.init_noise > 0:
                 w, th, q = rng.uniform(-1.0, 1.0, size=3) * cfg.init_noise
-                s[8], s[4], s[10] = w, th, q
+                s[8] += w
+                s[4] += th
+                s[10] += q
             sim.reset(s, index=e)
-            if schedule is None:
-                n_sp = max(1, math.ceil(cfg.episode_duration / cfg.step_interval - 1e-9))
+            if fixed is None:
                 lo, hi = cfg.depth_range
-                depths = rng.uniform(lo, hi, size=n_sp)
-                pairs = tuple((k * cfg.step_interval, float(d)) for k, d in enumerate(depths))
+                depths = rng.uniform(lo, hi, size=n_random)
+                pts = np.column_stack((np.arange(n_random) * cfg.step_interval, depths))
             else:
-                pairs = schedule
-            self.sp_count[e] = len(pairs)
-            self.sp_times[e] = 0.0
-            self.sp_depths[e] = 0.0
-            for k, (tk, dk) in enumerate(pairs):
-                self.sp_times[e, k] = tk
-                self.sp_depths[e, k] = dk
+                pts = fixed
+            m = pts.shape[0]
+            self.sp_count[e] = m
+            self.sp_idx[e] = 0
+            self.sp_mode[e] = mode
+            self.sp_times[e, :m] = pts[:, 0]
+            self.sp_depths[e, :m] = pts[:, 1]
+            self.sp_times[e, m:] = 0.0
+            self.sp_depths[e, m:] = 0.0
             speed = rng.uniform(0.0, CURRENT_SPEED_BOUND) if cur_speed_opt is None else cur_speed_opt
             direction = rng.uniform(-math.pi, math.pi) if cur_dir_opt is None else cur_dir_opt
             if plan.current_vertical_fixed is not None:
@@ -777,6 +915,13 @@ class DepthTask:
             self.t[e] = 0.0
             self.integral[e] = 0.0
             self.f_cmd[e] = 0.0  # the fins at rest (sim.reset stopped their drive)
+            if start is not None and any(start.fin_frequency):
+                # fins already beating at this frequency, their circulation built up
+                f = np.asarray(start.fin_frequency)
+                self.f_cmd[e] = f
+                sim.freq[e] = f
+                sim.lag[e] = np.repeat(f, 2)
+                sim.tbar[e] = sim.envp[e, K.E_THRUST] * sim.model.side_thrust(f)
             self.delta[e] = math.pi / 2
             self.fin_z[e] = 0.0
             share = float(vertical_profile(float(s[2]), cfg.current_vertical_layer))
@@ -788,9 +933,9 @@ class DepthTask:
             if len(idx) < self.n:
                 self.info[...] = prev
         observe_batch(
-            idx, sim.state, self.t, self.sp_times, self.sp_depths, self.sp_count, self.integral,
-            self.freq, self.f_cmd, self.sim.tbar, self.meas, self.noise, self.noise_idx, self.packed, self.obs,
-            self._low64, self._high64, self.delta, self.fin_z, self.vc, self.terms, self.info,
+            idx, sim.state, self.t, self.sp_times, self.sp_depths, self.sp_count, self.sp_idx, self.sp_mode,
+            self.integral, self.freq, self.f_cmd, self.sim.tbar, self.meas, self.noise, self.noise_idx, self.packed,
+            self.obs, self._low64, self._high64, self.delta, self.fin_z, self.vc, self.terms, self.info,
         )  # fmt: skip
 
     # -- step -----------------------------------------------------------------------
@@ -887,3 +1032,69 @@ class DepthTask:
         out["nonfinite"] = code == 3
         out["termination_reason"] = TERMINATION_REASONS[code]
         return out
+
+    # -- batch state save / restore -----------------------------------------------------
+    # Per-vehicle arrays (vehicle first) copied by get_state / set_state: (owner, attribute).
+    _STATE_ARRAYS = (
+        ("sim", "state"), ("sim", "phase"), ("sim", "freq"), ("sim", "lag"), ("sim", "tbar"), ("sim", "envp"),
+        ("task", "f_cmd"), ("task", "delta"), ("task", "cur"), ("task", "vc"), ("task", "t"), ("task", "integral"),
+        ("task", "meas"), ("task", "noise"), ("task", "noise_idx"), ("task", "sp_idx"), ("task", "sp_count"),
+        ("task", "sp_mode"), ("task", "obs"), ("task", "fin_z"), ("task", "terms"), ("task", "term"),
+        ("task", "_action"),
+    )  # fmt: skip
+
+    def get_state(self) -> dict[str, Any]:
+        """A copy of every vehicle's physical and task state: the vehicle state, the fin drive, the
+        per-vehicle parameters (domain randomisation, M^-1), the current, the setpoint trajectory and
+        its cursor, the sensors' noise blocks and each vehicle's random generator, the last
+        observation, reward terms and info. :meth:`set_state` puts it back; stepping on from it gives
+        bit-identical results."""
+        out: dict[str, Any] = {"n": self.n}
+        for owner, name in self._STATE_ARRAYS:
+            src = self.sim if owner == "sim" else self
+            out[name] = getattr(src, name).copy()
+        cap = int(self.sp_count.max())
+        out["sp_times"] = self.sp_times[:, :cap].copy()
+        out["sp_depths"] = self.sp_depths[:, :cap].copy()
+        out["M_inv"] = self.sim.M_lanes.reshape(-1, 36, K.LANES).transpose(0, 2, 1).reshape(-1, 36)[: self.n].copy()
+        out["info"] = np.array(self.info).T.copy()  # (N, N_INFO)
+        out["rng"] = [copy.deepcopy(r.bit_generator.state) for r in self.rngs]
+        return out
+
+    def set_state(
+        self, snapshot: Mapping[str, Any], dst: Sequence[int] | np.ndarray | None = None,
+        src: Sequence[int] | np.ndarray | None = None,
+    ) -> None:  # fmt: skip
+        """Put vehicles ``src`` of ``snapshot`` (:meth:`get_state`, of this task or another of the same
+        configuration) into this task's vehicles ``dst`` (default: all). ``src`` defaults to the same
+        indices, or to vehicle 0 for every ``dst`` when the snapshot holds one vehicle (a planner copying
+        one vehicle into many)."""
+        dst_i = np.arange(self.n) if dst is None else np.asarray(dst, dtype=np.int64).reshape(-1)
+        n_src = int(snapshot["n"])
+        if src is None:
+            src_i = np.zeros(dst_i.size, dtype=np.int64) if n_src == 1 else dst_i
+        else:
+            src_i = np.asarray(src, dtype=np.int64).reshape(-1)
+        if src_i.size != dst_i.size:
+            raise ValueError(f"set_state: {src_i.size} source vehicles for {dst_i.size} destinations")
+        if dst_i.size and (dst_i.min() < 0 or dst_i.max() >= self.n or src_i.min() < 0 or src_i.max() >= n_src):
+            raise ValueError(f"set_state: vehicle index out of range (this task: {self.n}, snapshot: {n_src})")
+        if snapshot["state"].shape[1:] != self.sim.state.shape[1:] or snapshot["obs"].shape[1:] != self.obs.shape[1:]:
+            raise ValueError("set_state: the snapshot is of a task with another layout")
+        for owner, name in self._STATE_ARRAYS:
+            target = getattr(self.sim if owner == "sim" else self, name)
+            target[dst_i] = snapshot[name][src_i]
+        self._ensure_setpoint_capacity(snapshot["sp_times"].shape[1])
+        cap = snapshot["sp_times"].shape[1]
+        self.sp_times[dst_i] = 0.0
+        self.sp_depths[dst_i] = 0.0
+        self.sp_times[dst_i, :cap] = snapshot["sp_times"][src_i]
+        self.sp_depths[dst_i, :cap] = snapshot["sp_depths"][src_i]
+        lanes = self.sim.M_lanes.reshape(-1, 36, K.LANES)
+        lanes[dst_i // K.LANES, :, dst_i % K.LANES] = snapshot["M_inv"][src_i]
+        info = np.array(self.info)  # a new info array: the ones handed out stay as they were
+        info[:, dst_i] = snapshot["info"][src_i].T
+        self.info = self._new_info()
+        self.info[...] = info
+        for d, s in zip(dst_i.tolist(), src_i.tolist(), strict=True):
+            self.rngs[d].bit_generator.state = copy.deepcopy(snapshot["rng"][s])
