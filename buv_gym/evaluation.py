@@ -17,6 +17,8 @@ import numpy as np
 from buv_gym import ENV_ID
 from buv_gym import metrics as M
 
+MIN_SEGMENT = 10.0  # s: a constant setpoint held at least this long is a step and a hold
+
 TRACE_KEYS = (
     "time",
     "depth",
@@ -68,11 +70,14 @@ def run_episodes(
         obs, info = venv.reset(seed=seed, options=dict(options) if options else None)
         if hasattr(policy, "reset"):
             policy.reset()
+        if hasattr(policy, "attach"):  # a planner that reads the true state (baselines.Oracle)
+            policy.attach(venv.unwrapped)
         rows = [{k: np.asarray(info[k], dtype=np.float64).copy() for k in TRACE_KEYS}]
         rewards = [np.zeros(n_episodes)]
         length = np.full(n_episodes, -1)
         terminated = np.zeros(n_episodes, dtype=bool)
         truncated = np.zeros(n_episodes, dtype=bool)
+        reasons = np.full(n_episodes, "", dtype=object)
         state = None
         start = np.ones(n_episodes, dtype=bool)
         k = 0
@@ -87,6 +92,8 @@ def run_episodes(
             length[ended] = k
             terminated |= term & ended
             truncated |= trunc & ended
+            for i in np.flatnonzero(term & ended):
+                reasons[i] = str(info["termination_reason"][i])
         out = []
         for e in range(n_episodes):
             n = length[e] + 1
@@ -96,6 +103,7 @@ def run_episodes(
             traj["fin_force_z_mean"] = traj["fin_thrust_mean"] * np.sin(traj["neutral_angle"])
             traj["fin_force_z_mean"][0] = 0.0
             traj["terminated"] = np.array([terminated[e]])
+            traj["termination_reason"] = np.array([reasons[e]], dtype=object)
             traj["truncated"] = np.array([truncated[e]])
             out.append(traj)
         return out
@@ -122,7 +130,11 @@ def setpoint_segments(traj: Mapping[str, np.ndarray]) -> list[tuple[int, int]]:
 
 
 def segment_metrics(
-    traj: Mapping[str, np.ndarray], hold_fraction: float = 0.5, ss_window: float = 5.0, f_max: float = 3.0
+    traj: Mapping[str, np.ndarray],
+    hold_fraction: float = 0.5,
+    ss_window: float = 5.0,
+    f_max: float = 3.0,
+    min_duration: float = MIN_SEGMENT,
 ) -> list[dict[str, float]]:
     """Metrics of each constant-setpoint segment (a step from the depth at its start).
 
@@ -131,12 +143,16 @@ def segment_metrics(
     over the last ``ss_window`` s, fin activity over the whole segment and over its
     last ``hold_fraction`` (``Hold*``), Z ripple (RMS of the instantaneous minus the
     cycle-averaged fin Z force, N) in the hold part, max |trim| (deg) and the
-    horizontal drift of the segment (m).
+    horizontal drift of the segment (m), and hold quality (:func:`buv_gym.metrics.hold_quality`:
+    HoldRMSE, HoldPeakToPeak, SettledAt, TimeOutsideBand). Only segments of at least
+    ``min_duration`` s count (a moving setpoint is a run of short segments: tracked, not held).
     """
     t_all = traj["time"]
     dt = float(np.median(np.diff(t_all))) if t_all.size > 1 else math.nan
     out = []
     for a, b in setpoint_segments(traj):
+        if (b - a) * dt < min_duration:
+            continue
         # sample a is the first observation of the new setpoint; the policy acts on it
         s = a
         t = t_all[s:b] - t_all[s]
@@ -172,6 +188,7 @@ def segment_metrics(
         dx = traj["x"][a:b] - traj["x"][s]
         dy = traj["y"][a:b] - traj["y"][s]
         row["HorizontalDrift"] = float(np.hypot(dx, dy).max())
+        row.update(M.hold_quality(t, y, yf, hold_fraction=hold_fraction))
         out.append(row)
     return out
 

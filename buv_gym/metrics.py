@@ -156,3 +156,47 @@ def settling_times(
         f"SettlingTime{round(100 * b)}": step_info(t, y, yfinal, y0, settling_threshold=b)["SettlingTime"]
         for b in bands
     }
+
+
+HOLD_BAND = 0.05  # m: the band of hold quality
+SETTLED_FOR = 2.0  # s: inside the band this long counts as settled
+
+
+def hold_quality(
+    t: np.ndarray, y: np.ndarray, setpoint: float, band: float = HOLD_BAND, settled_for: float = SETTLED_FOR,
+    hold_fraction: float = 0.5,
+) -> dict[str, float]:  # fmt: skip
+    """How well a constant ``setpoint`` (m) is held over one segment (times ``t`` s, depths ``y`` m).
+
+    HoldRMSE and HoldPeakToPeak (m): the RMS of the error and the range of the depth over the hold
+    window, the last ``hold_fraction`` of the segment. SettledAt (s from the segment's start): the
+    first time from which the error stays within +-``band`` for at least ``settled_for`` s (NaN: never).
+    TimeOutsideBand (s): the time after SettledAt spent outside +-``band`` (NaN if never settled).
+    Each sample counts for one sample interval.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    nan = dict.fromkeys(("HoldRMSE", "HoldPeakToPeak", "SettledAt", "TimeOutsideBand"), math.nan)
+    if t.size < 2:
+        return nan
+    dt = float(np.median(np.diff(t)))
+    err = y - setpoint
+    h = int((1.0 - hold_fraction) * t.size)
+    out = {
+        "HoldRMSE": float(np.sqrt(np.mean(err[h:] ** 2))),
+        "HoldPeakToPeak": float(np.ptp(y[h:])),
+        "SettledAt": math.nan,
+        "TimeOutsideBand": math.nan,
+    }
+    inside = np.abs(err) <= band
+    need = max(1, round(settled_for / dt))
+    # runs of consecutive samples inside the band: the first that lasts `need` samples
+    run = 0
+    for k in range(t.size):
+        run = run + 1 if inside[k] else 0
+        if run >= need:
+            start = k - need + 1
+            out["SettledAt"] = float(t[start] - t[0])
+            out["TimeOutsideBand"] = float(np.count_nonzero(~inside[start:]) * dt)
+            break
+    return out

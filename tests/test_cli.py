@@ -115,7 +115,9 @@ def test_out_of_range_numbers_give_one_line_naming_the_option(argv, fragment, ca
         (["--schedules", "surface_to_9m"], "unknown schedule(s) surface_to_9m; choose from surface_to_1m"),
         (["--no-baselines", "--no-pretrained"], "nothing to evaluate"),
         (["--model", "=x.zip"], "--model takes NAME=PATH"),
-        (["--model", "a=x.zip", "a=y.zip"], "--model names 'a' twice"),
+        (["--model", "a=x.zip", "a=x.zip"], "--model a: x.zip given twice"),
+        (["--model", "a=nothing*here.zip"], "no file matches"),
+        (["--suite", "test", "--schedules", "surface_to_1m"], "--schedules selects schedules of the train suite"),
     ],
 )
 def test_benchmark_selection_mistakes(argv, fragment, tmp_path, capsys):

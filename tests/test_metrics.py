@@ -98,3 +98,23 @@ def test_settling_time_nan_when_still_outside_at_the_end():
     t = np.arange(0, 5, 0.1)
     y = np.minimum(t / 10, 1)
     assert math.isnan(M.step_info(t, y, 1.0)["SettlingTime"])
+
+
+def test_hold_quality_by_hand():
+    from buv_gym.metrics import hold_quality
+
+    t = np.arange(0, 20.0, 0.5)  # 40 samples, 0.5 s apart
+    y = np.full(40, 2.0)
+    y[:6] = [3.0, 2.6, 2.3, 2.1, 2.04, 2.02]  # enters the 5 cm band at sample 4 (t = 2 s)
+    y[20] = 2.08  # one excursion after settling (0.5 s outside)
+    y[30:32] = [1.9, 2.1]  # two more (1 s), inside the hold window (the last 20 samples)
+    q = hold_quality(t, y, 2.0)
+    assert q["SettledAt"] == 2.0
+    assert q["TimeOutsideBand"] == 1.5
+    hold = y[20:] - 2.0
+    assert q["HoldRMSE"] == pytest.approx(np.sqrt(np.mean(hold**2)))
+    assert q["HoldPeakToPeak"] == pytest.approx(0.2)
+    # never inside the band for 2 s: not settled
+    q = hold_quality(t, 2.0 + 0.1 * np.sin(t * 3), 2.0)
+    assert math.isnan(q["SettledAt"]) and math.isnan(q["TimeOutsideBand"])
+    assert q["HoldPeakToPeak"] == pytest.approx(np.ptp(0.1 * np.sin(t[20:] * 3)))

@@ -54,13 +54,13 @@ def test_benchmark_files_and_determinism(tiny_run, tmp_path):
     kw = dict(n_seeds=1, schedules=["surface_to_2m", "4m_to_1m"], progress=False)
     rows_a, md = run_benchmark(tmp_path / "a", models={"tiny": tiny_run / "final_model.zip"}, **kw)
     rows_b, _ = run_benchmark(tmp_path / "b", models=None, **kw)
-    assert {r["controller"] for r in rows_a} == {"PID", "SMC", "tiny"}
-    assert len(rows_a) == 3 * 2 * 3 * 2  # controllers x schedules x currents x randomisation
+    assert {r["controller"] for r in rows_a} == {"PID", "SMC", "tiny", "Hover (trivial)"}
+    assert len(rows_a) == 4 * 2 * 3 * 2  # controllers (with the trivial reference) x schedules x currents x DR
     for name in ("results.csv", "report.md", "metrics_comparison.png", "depth_surface_to_2m.png"):
         assert (tmp_path / "a" / name).is_file(), name
     assert "| IAE | m s |" in md
     # PID and SMC rows are the same in both runs: the suite is seeded
-    base_a = [r for r in rows_a if r["controller"] in ("PID", "SMC")]
+    base_a = [r for r in rows_a if r["controller"] in ("PID", "SMC", "Hover (trivial)")]
     assert base_a == rows_b
     with open(tmp_path / "b" / "results.csv") as fh:
         assert len(list(csv.DictReader(fh))) == len(rows_b)

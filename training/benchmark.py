@@ -16,35 +16,24 @@ import contextlib
 import csv
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from buv_gym.evaluation import episode_metrics, run_episodes, segment_metrics
-
-SCHEDULES: dict[str, tuple[tuple[float, float], ...]] = {
-    "surface_to_1m": ((0.0, 1.0),),
-    "surface_to_2m": ((0.0, 2.0),),
-    "surface_to_3m": ((0.0, 3.0),),
-    "surface_to_4m": ((0.0, 4.0),),
-    "surface_to_5m": ((0.0, 5.0),),
-    "2m_to_4m": ((0.0, 2.0), (30.0, 4.0)),
-    "4m_to_1m": ((0.0, 4.0), (30.0, 1.0)),
-    "1m_to_3m": ((0.0, 1.0), (30.0, 3.0)),
-    "5m_to_2m": ((0.0, 5.0), (30.0, 2.0)),
-}
-CURRENTS = (0.0, 0.25, 0.5)
-RANDOMISATION = {
-    "buoyancy_margin_range": (9.0, 15.0),
-    "thrust_scale_range": (0.85, 1.15),
-    "added_mass_scale_range": (0.9, 1.1),
-    "depth_noise_std": 0.005,
-    "trim_noise_std": 0.002,
-}
-N_SEEDS = 5
-BASE_SEED = 20_000
+from training.suites import (  # noqa: F401  (re-exported: the suites' home is training/suites.py)
+    BASE_SEED,
+    CURRENTS,
+    N_SEEDS,
+    RANDOMISATION,
+    SCHEDULES,
+    SUITES_DIR,
+    Scenario,
+    Suite,
+    suite_by_name,
+    train_suite,
+)
 
 # metric name -> (column, unit, description); lower is better for every one
 METRICS: dict[str, tuple[str, str]] = {
@@ -54,6 +43,10 @@ METRICS: dict[str, tuple[str, str]] = {
     "Overshoot": ("%", "largest overshoot over the episode's steps"),
     "SettlingTime": ("s", "mean 5 % settling time of the steps (NaN: not settled)"),
     "SteadyStateError": ("m", "mean |error| over the last 5 s of each step"),
+    "HoldRMSE": ("m", "RMS depth error over the hold window (the last half of each step of 10 s or more)"),
+    "HoldPeakToPeak": ("m", "range of the depth over the hold window, mean over the steps"),
+    "TimeOutsideBand": ("s", "time outside +-5 cm after first settling in the band (2 s inside), summed over steps"),
+    "Unsettled": ("-", "steps never settled in the +-5 cm band"),
     "FinEffort": ("-", "mean (f / 3 Hz)^2, f the fin's actual frequency"),
     "FinTotalVariation": ("Hz", "sum |c(k) - c(k-1)| over the episode, c the commanded frequency"),
     "SwitchesPerSecond": ("1/s", "0 <-> 3 Hz transitions of the command per second"),
@@ -62,40 +55,11 @@ METRICS: dict[str, tuple[str, str]] = {
 }
 
 
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    schedule: tuple[tuple[float, float], ...]
-    current: float
-    randomised: bool
-    seed: int
-    preset: str = "full"
-
-    @property
-    def key(self) -> str:
-        return f"{self.name}|current={self.current}|dr={int(self.randomised)}"
-
-    def env_kwargs(self) -> dict[str, Any]:
-        kw: dict[str, Any] = {
-            "scenario": "constant", "current_speed": self.current, "current_direction": None, "preset": self.preset
-        }  # fmt: skip
-        if self.randomised:
-            kw.update(RANDOMISATION)
-        return kw
-
-
 def scenario_suite(
     n_seeds: int = N_SEEDS, schedules: Iterable[str] | None = None, preset: str = "full"
 ) -> list[Scenario]:
-    """The fixed suite; each (schedule, current, randomisation) group holds ``n_seeds`` seeds.
-
-    ``preset``: the env's physics preset (``"full"``, the default model, or ``"paper"``).
-    """
-    names = list(schedules) if schedules is not None else list(SCHEDULES)
-    out = []
-    for g, (name, current, dr) in enumerate((n, c, d) for n in names for c in CURRENTS for d in (False, True)):
-        out.append(Scenario(name, SCHEDULES[name], current, dr, BASE_SEED + 100 * g, preset))
-    return out
+    """The train suite's cases (:func:`training.suites.train_suite`)."""
+    return list(train_suite(n_seeds, schedules, preset).scenarios)
 
 
 class SB3Policy:
@@ -141,11 +105,17 @@ class SB3Policy:
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
-def episode_row(traj: Mapping[str, np.ndarray]) -> dict[str, float]:
-    """The benchmark metrics of one episode."""
+def episode_row(traj: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """The benchmark metrics of one episode (definitions: METRICS)."""
     ep = episode_metrics(traj)
     segs = segment_metrics(traj)
     st = [s["SettlingTime5"] for s in segs]
+
+    def seg_mean(key: str) -> float:
+        vals = [s[key] for s in segs if math.isfinite(s[key])]
+        return float(np.mean(vals)) if vals else math.nan
+
+    settled = [s for s in segs if math.isfinite(s["SettledAt"])]
     return {
         "IAE": ep["IAE"],
         "ITAE": ep["ITAE"],
@@ -153,6 +123,10 @@ def episode_row(traj: Mapping[str, np.ndarray]) -> dict[str, float]:
         "Overshoot": max(s["Overshoot"] for s in segs) if segs else math.nan,
         "SettlingTime": float(np.mean(st)) if st and all(math.isfinite(x) for x in st) else math.nan,
         "SteadyStateError": float(np.mean([abs(s["SteadyStateError"]) for s in segs])) if segs else math.nan,
+        "HoldRMSE": seg_mean("HoldRMSE"),
+        "HoldPeakToPeak": seg_mean("HoldPeakToPeak"),
+        "TimeOutsideBand": float(sum(s["TimeOutsideBand"] for s in settled)) if segs else math.nan,
+        "Unsettled": float(len(segs) - len(settled)) if segs else math.nan,
         "FinEffort": ep["FinEffort"],
         "FinTotalVariation": ep["TotalVariation"],
         "SwitchesPerSecond": ep["SwitchesPerSecond"],
@@ -160,6 +134,7 @@ def episode_row(traj: Mapping[str, np.ndarray]) -> dict[str, float]:
         "HorizontalDrift": ep["HorizontalDrift"],
         "Return": ep["Return"],
         "Terminated": float(traj["terminated"][0]),
+        "TerminationReason": str(traj["termination_reason"][0]) if "termination_reason" in traj else "",
     }
 
 
@@ -179,7 +154,7 @@ def evaluate(
             policy = factory()
             for sc in suite:
                 trajs = run_episodes(
-                    policy, n_seeds, env_kwargs=sc.env_kwargs(), seed=sc.seed, options={"setpoints": sc.schedule}
+                    policy, n_seeds, env_kwargs=sc.env_kwargs(), seed=sc.seed, options=sc.reset_options()
                 )
                 for i, tr in enumerate(trajs):
                     row = {"controller": pname, "scenario": sc.name, "current": sc.current,
@@ -356,34 +331,189 @@ def _constant(policy: Any) -> Callable[[], Any]:
     return factory
 
 
+TRIVIAL = "Hover (trivial)"
+ORACLE = "Oracle (MPPI)"
+REFERENCES = {"test": SUITES_DIR / "test_references.csv"}
+KEEP_TRACES = 2  # episodes kept per case for the plots
+
+
 def run_benchmark(
     out: Path,
-    models: Mapping[str, str | Path | Any] | None = None,
+    models: Mapping[str, Any] | None = None,
     include_baselines: bool = True,
     n_seeds: int = N_SEEDS,
     schedules: Iterable[str] | None = None,
     progress: bool = True,
     header: str = "",
     preset: str = "full",
+    suite: str = "train",
+    oracle: bool = False,
+    oracle_kwargs: Mapping[str, Any] | None = None,
 ) -> tuple[list[dict[str, Any]], str]:
-    """Evaluate PID, SMC and ``models`` (name -> SB3 model path or loaded policy); write results into ``out``."""
-    from baselines import PID, SMC
+    """Evaluate PID, SMC, the trivial hover controller, ``models`` (name -> an SB3 model path, a list of
+    paths (one run per training seed) or loaded policies) and, with ``oracle``, the MPPI oracle on a
+    suite (``train``, ``test`` or a suite file); write results.csv, report.md and plots into ``out``.
 
-    policies: dict[str, Callable[[], Any]] = {}
+    Without ``oracle``, the normalised scores use the stored oracle references of the suite
+    (``REFERENCES``) where they exist."""
+    from baselines import PID, SMC, Hover, Oracle
+
+    the_suite = suite_by_name(suite, preset, n_seeds, schedules)
+    n_seeds = the_suite.seeds
+    runs: dict[str, list[tuple[str, Callable[[], Any]]]] = {}
     if include_baselines:
-        policies["PID"] = PID
-        policies["SMC"] = SMC
+        runs["PID"] = [("", PID)]
+        runs["SMC"] = [("", SMC)]
     for name, model in (models or {}).items():
+        items = model if isinstance(model, (list, tuple)) else [model]
         # loaded now: a bad file fails before any work
-        policies[name] = _constant(model if hasattr(model, "predict") else SB3Policy(model))
-    if not policies:
+        runs[name] = [
+            (str(m) if len(items) > 1 else "", _constant(m if hasattr(m, "predict") else SB3Policy(m))) for m in items
+        ]
+    if not runs:
         raise ValueError("nothing to evaluate: no baselines and no models")
-    suite = scenario_suite(n_seeds, schedules, preset)
+    runs[TRIVIAL] = [("", Hover)]
+    oracle_policy = Oracle(**dict(oracle_kwargs or {})) if oracle else None
+    if oracle_policy is not None:
+        runs[ORACLE] = [("", _constant(oracle_policy))]
     out.mkdir(parents=True, exist_ok=True)
-    rows, traces = evaluate(policies, suite, n_seeds, progress=progress, keep_traces=lambda sc: not sc.randomised)
-    controllers = list(policies)
+    rows: list[dict[str, Any]] = []
+    traces: dict[tuple[str, str], list[dict[str, np.ndarray]]] = {}
+    keep = (lambda sc: not sc.randomised) if the_suite.name == "train" else (lambda sc: True)
+    for name, items in runs.items():
+        for run_id, factory in items:
+            r, t = evaluate({name: factory}, the_suite.scenarios, n_seeds, progress=progress, keep_traces=keep)
+            for row in r:
+                row["run"] = run_id
+            rows += r
+            for k, v in t.items():
+                traces.setdefault(k, v[:KEEP_TRACES])
+    controllers = list(runs)
     write_csv(rows, out / "results.csv")
-    md = report_markdown(rows, controllers, header, n_seeds)
+    ref_rows = [r for r in rows if r["controller"] == ORACLE]
+    ref_source = "run with this report"
+    stored = REFERENCES.get(the_suite.name)
+    if not ref_rows and stored is not None and stored.is_file() and preset == "full" and n_seeds == N_SEEDS:
+        ref_rows = [dict(r, controller=ORACLE) for r in read_csv(stored)]
+        ref_source = f"the oracle's IAE stored in {stored.relative_to(SUITES_DIR.parent.parent)}"
+    if oracle_policy is not None:
+        refs = [{k: r[k] for k in ("scenario", "current", "seed", "IAE")} for r in ref_rows]
+        write_csv(refs, out / "oracle_references.csv")
+    md = suite_report(rows, ref_rows, ref_source, controllers, header, the_suite, oracle_policy, traces, out)
     (out / "report.md").write_text(md)
-    write_plots(rows, traces, controllers, suite, out)
+    if the_suite.name == "train":
+        write_plots(rows, traces, controllers, list(the_suite.scenarios), out)
     return rows, md
+
+
+def training_distribution() -> str:
+    """A sentence stating the shipped policy's training distribution (its recorded env kwargs)."""
+    import yaml
+
+    path = SUITES_DIR.parent / "pretrained" / "config.yaml"
+    try:
+        kw = yaml.safe_load(path.read_text()).get("env_kwargs", {})
+    except (OSError, yaml.YAMLError, AttributeError):
+        return "The shipped policy's training distribution is not recorded (training/pretrained/config.yaml)."
+    shown = "; ".join(f"{k} = {v}" for k, v in kw.items())
+    return f"The shipped policy was trained on (training/pretrained/config.yaml, env_kwargs): {shown}."
+
+
+def read_csv(path: Path) -> list[dict[str, Any]]:
+    """Rows of a results.csv-like file, numbers as floats where they parse."""
+    out = []
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            conv: dict[str, Any] = {}
+            for k, v in row.items():
+                try:
+                    conv[k] = float(v)
+                except (TypeError, ValueError):
+                    conv[k] = v
+            out.append(conv)
+    return out
+
+
+def suite_report(
+    rows: Sequence[Mapping[str, Any]],
+    ref_rows: Sequence[Mapping[str, Any]],
+    ref_source: str,
+    controllers: Sequence[str],
+    header: str,
+    suite: Suite,
+    oracle: Any,
+    traces: Mapping[tuple[str, str], list[dict[str, np.ndarray]]],
+    out: Path,
+) -> str:
+    """The report of one suite (training/report.py: scores, family tables, groups, plots)."""
+    from training import report as R
+
+    n_ep = {c: sum(1 for r in rows if r["controller"] == c) for c in controllers}
+    n_runs = {c: len({r.get("run", "") for r in rows if r["controller"] == c}) for c in controllers}
+    lines = [
+        f"# Depth-control benchmark: the {suite.name} suite",
+        "",
+        header,
+        "",
+        f"Suite `{suite.name}` ({suite.source}): {suite.description.rstrip('.')}. "
+        f"{len(suite.scenarios)} cases x {suite.seeds} "
+        f"seeds = {n_ep[controllers[0]] // max(1, n_runs[controllers[0]])} episodes per run; runs per controller: "
+        + ", ".join(f"{c} {n_runs[c]}" for c in controllers)
+        + ".",
+        "",
+        training_distribution(),
+        "",
+    ]
+    if oracle is not None:
+        st = oracle.stats()
+        lines += [
+            f"Oracle: `{oracle!r}`, {st['ms_per_control_step']:.1f} ms of wall time per control step for all the "
+            f"episodes of a case together ({suite.seeds} side by side; {st['planning_env_steps_per_control_step']:.0f} "
+            f"planning env-steps per episode and step), {st['control_steps']:.0f} control steps in all.",
+            "",
+        ]
+    mats = None
+    scored = [c for c in controllers if c not in (R_TRIVIAL := TRIVIAL, ORACLE)]
+    if ref_rows:
+        all_rows = [r for r in rows if r["controller"] != ORACLE] + list(ref_rows)
+        sec, mats = R.score_section(all_rows, [*scored, R_TRIVIAL], R_TRIVIAL, ORACLE, ref_source)
+        lines += sec
+    else:
+        lines += ["No oracle references for this suite: run with `--oracle` for normalised scores.", ""]
+    lines += [
+        "## Metrics by family",
+        "",
+        "Mean +- half-width of the 95 % t-interval over the episodes (all runs pooled: evaluation noise, not "
+        "seed variation); lower is better for every metric. The best is bold only where its interval does not "
+        "overlap the runner-up's. NaN settling times (never within 5 %) are left out; n counts the settled.",
+        "",
+    ]
+    lines += R.family_tables(rows, controllers, METRICS)
+    lines += ["## Where each controller fails", "", "IAE (m s) by group, mean over seeds and currents:", ""]
+    lines += R.group_table(rows, controllers, "IAE")
+    lines += ["", "Hold RMSE (m) by group:", ""]
+    lines += R.group_table(rows, controllers, "HoldRMSE")
+    term = {c: [r for r in rows if r["controller"] == c and r["Terminated"]] for c in controllers}
+    lines += ["", "Episodes that ended early: " + ", ".join(
+        f"{c}: {len(v)}" + (f" ({', '.join(sorted({r['TerminationReason'] for r in v}))})" if v else "")
+        for c, v in term.items())]  # fmt: skip
+    if suite.name == "train":
+        lines += ["", "## IAE by current speed (m s)", "", "| current [m/s] | " + " | ".join(controllers) + " |",
+                  "|---|" + "---|" * len(controllers)]  # fmt: skip
+        for cur in CURRENTS:
+            cells = []
+            for c in controllers:
+                mean, half, _ = mean_ci([r["IAE"] for r in rows if r["controller"] == c and r["current"] == cur])
+                cells.append(f"{mean:.3g} +- {half:.2g}")
+            lines.append(f"| {cur} | " + " | ".join(cells) + " |")
+    plots = R.hold_and_score_plots(rows, traces, [c for c in controllers if c != TRIVIAL], mats, out)
+    if suite.name != "train":
+        keys = list(dict.fromkeys(sc.key for sc in suite.scenarios))
+        plots.append(R.trace_plot(traces, [c for c in controllers if c != TRIVIAL], keys, out))
+    lines += ["", "## Plots", ""] + [f"![{p.stem}]({p.name})" for p in plots]
+    lines += ["", "## Metrics", ""] + [f"- **{m}** [{u}]: {d}" for m, (u, d) in METRICS.items()]
+    lines += [
+        "- **score**: (IAE of the hover controller - IAE) / (IAE of the hover controller - IAE of the oracle), "
+        "per episode (same case and seed)",
+    ]
+    return "\n".join(lines) + "\n"

@@ -137,20 +137,32 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
     from training.models import ModelFileError
 
     out = check_out_dir(args.out)
-    paths: dict[str, str] = {}
+    paths: dict[str, list[str]] = {}
     for item in args.model or []:
-        name, sep, path = item.partition("=")
+        name, sep, spec = item.partition("=")
         if not sep:
-            name, path = Path(item).stem, item
-        if not name.strip() or not path.strip():
-            raise UserError(f"--model takes NAME=PATH or PATH, got {item!r}")
-        if name in paths:
-            raise UserError(f"--model names {name!r} twice; give each model its own NAME=")
-        paths[name] = path
+            name, spec = Path(item).stem, item
+        if not name.strip() or not spec.strip():
+            raise UserError(f"--model takes NAME=PATH[,PATH...] (or a glob), got {item!r}")
+        files: list[str] = []
+        for part in spec.split(","):
+            if any(ch in part for ch in "*?["):
+                matched = sorted(str(p) for p in Path().glob(part)) if not Path(part).is_absolute() else sorted(
+                    str(p) for p in Path("/").glob(part.lstrip("/")))  # fmt: skip
+                if not matched:
+                    raise UserError(f"--model {name}: no file matches {part!r}")
+                files += matched
+            else:
+                files.append(part)
+        paths.setdefault(name, [])
+        for f in files:
+            if f in paths[name]:
+                raise UserError(f"--model {name}: {f} given twice")
+            paths[name].append(f)
     if not args.model and not args.no_pretrained:
         if not PRETRAINED.is_file():
             raise UserError(f"the shipped pretrained policy is missing: {PRETRAINED}")
-        paths["PPO (pretrained)"] = str(PRETRAINED)
+        paths["PPO (pretrained)"] = [str(PRETRAINED)]
     if args.no_baselines and not paths:
         raise UserError("nothing to evaluate: --no-baselines without any --model (and no pretrained policy)")
     if args.schedules is not None and not args.schedules:
@@ -158,10 +170,19 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
     unknown = [s for s in (args.schedules or []) if s not in SCHEDULES]
     if unknown:
         raise UserError(f"unknown schedule(s) {', '.join(unknown)}; choose from {', '.join(SCHEDULES)}")
-    try:
-        models = {name: SB3Policy(path) for name, path in paths.items()}  # every file checked before any work
+    try:  # every file checked before any work
+        models = {name: [SB3Policy(p) for p in ps] if len(ps) > 1 else SB3Policy(ps[0]) for name, ps in paths.items()}
     except ModelFileError as exc:
         raise UserError(str(exc)) from None
+    if args.schedules is not None and args.suite != "train":
+        raise UserError("--schedules selects schedules of the train suite; leave it out with --suite " + args.suite)
+    if args.suite not in ("train", "test"):
+        from training.suites import SuiteError, load_suite
+
+        try:
+            load_suite(args.suite)
+        except SuiteError as exc:
+            raise UserError(str(exc)) from None
     t0 = time.perf_counter()
     root = PRETRAINED.parent.parent.parent
 
@@ -169,9 +190,12 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         p = Path(path).resolve()
         return str(p.relative_to(root)) if p.is_relative_to(root) else str(path)
 
-    names = (["PID (paper gains)", "SMC (paper gains)"] if not args.no_baselines else []) + [
-        f"{name} ({shown(path)})" for name, path in paths.items()
-    ]
+    names = (
+        (["PID (paper gains)", "SMC (paper gains)"] if not args.no_baselines else [])
+        + [f"{name} ({', '.join(shown(p) for p in ps)})" for name, ps in paths.items()]
+        + ["Hover (trivial: fins at the hover frequency)"]
+        + (["Oracle (MPPI)"] if args.oracle else [])
+    )
     header = (
         "Command: `buv-gym " + " ".join(args.argv) + "`. Controllers: " + ", ".join(names) + f". Physics preset: "
         f"`{args.preset}`."
@@ -180,6 +204,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         rows, md = run_benchmark(
             out, models, include_baselines=not args.no_baselines, n_seeds=args.seeds,
             schedules=args.schedules, progress=not args.no_progress, header=header, preset=args.preset,
+            suite=args.suite, oracle=args.oracle,
         )  # fmt: skip
     print(md)
     print(f"{len(rows)} episodes in {time.perf_counter() - t0:.1f} s; results.csv, report.md and plots in {out}")
@@ -261,13 +286,30 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         nargs="*",
         default=None,
         metavar="NAME=PATH",
-        help="SB3 model files to evaluate, NAME=PATH or PATH (default: the shipped pretrained PPO policy)",
+        help="SB3 model files to evaluate: NAME=PATH, NAME=PATH,PATH,... or NAME=GLOB (the runs of one controller, "
+        "one per training seed, aggregated over seeds), or PATH (default: the shipped pretrained PPO policy)",
     )
     b.add_argument(
         "--no-pretrained", action="store_true", help="leave out the shipped pretrained policy (default: included)"
     )
     b.add_argument("--no-baselines", action="store_true", help="leave out PID and SMC (default: included)")
-    b.add_argument("--seeds", type=whole_number(1, 1000), default=5, help="seeds per scenario group (default: 5)")
+    b.add_argument(
+        "--suite",
+        default="train",
+        metavar="SUITE",
+        help="train (the shipped policy's training distribution), test (the held-out suite, "
+        "training/suites/test.yml) or the path of a suite file in that format (default: train)",
+    )
+    b.add_argument(
+        "--oracle",
+        action="store_true",
+        help="also run the MPPI oracle (the score's upper reference; minutes on the test suite) (default: off, "
+        "the test suite's stored references)",
+    )
+    b.add_argument(
+        "--seeds", type=whole_number(1, 1000), default=None,
+        help="seeds per case (default: the suite's, 5)",
+    )  # fmt: skip
     b.add_argument(
         "--schedules",
         nargs="*",

@@ -1,0 +1,155 @@
+"""Benchmark suites (train, the held-out test suite, users' files), the normalised score and its
+statistics over seeds, the trivial and oracle references, and the benchmark command on a suite."""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from baselines import SMC, Hover, Oracle
+from baselines.oracle import hover_frequency
+from buv_gym.dynamics.params import VehicleModel, VehicleParams
+from buv_gym.evaluation import episode_metrics, run_episodes
+from training import report as R
+from training.suites import SUITES_DIR, SuiteError, load_suite, suite_by_name, train_suite
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_test_suite_is_held_out_from_the_training_distribution():
+    suite = suite_by_name("test")
+    assert suite.seeds == 5 and len(suite.scenarios) == 19 and len(suite.groups) == 18
+    train_cfg = yaml.safe_load((ROOT / "training" / "pretrained" / "config.yaml").read_text())
+    kw = train_cfg["env_kwargs"] if "env_kwargs" in train_cfg else train_cfg["BUVDepth-v0"]["env_kwargs"]
+    lo_b, hi_b = kw["buoyancy_margin_range"]
+    by = {sc.name: sc for sc in suite.scenarios}
+    assert by["light_vehicle"].env_extra["buoyancy_margin_range"][1] < lo_b
+    assert by["buoyant_vehicle"].env_extra["buoyancy_margin_range"][0] > hi_b
+    assert by["weak_fins_heavy_water"].env_extra["thrust_scale_range"][1] < kw["thrust_scale_range"][0]
+    assert by["strong_fins_light_water"].env_extra["added_mass_scale_range"][1] < kw["added_mass_scale_range"][0]
+    assert by["depth_noise_2cm"].env_extra["depth_noise_std"] > 3 * kw["depth_noise_std"]
+    assert by["long_rise"].options["initial_state"]["depth"] == 8.0  # starts submerged, beyond 1..5 m
+    assert by["deep_step"].schedule == ((0.0, 8.0),)
+    assert {"ramp", "sinusoid", "random_smooth", "staircase"} <= {
+        sc.options["setpoint_generator"]["name"] for sc in suite.scenarios if "setpoint_generator" in sc.options
+    }
+    assert "vertical" not in str(kw) and by["downwelling"].env_extra["current_vertical_fixed"] == 0.2
+    assert len({sc.seed for sc in suite.scenarios}) == len(suite.scenarios)  # seeded, case by case
+    assert not ({sc.seed for sc in suite.scenarios} & {sc.seed for sc in train_suite().scenarios})
+
+
+def _write(tmp_path: Path, data: object) -> Path:
+    p = tmp_path / "suite.yml"
+    p.write_text(yaml.safe_dump(data) if not isinstance(data, str) else data)
+    return p
+
+
+ONE = {"suite": "mine", "seeds": 1, "groups": [{"name": "hold", "setpoints": [[0.0, 2.0]], "duration": 15}]}
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"colour": "red"}, "unknown key"),
+        ({"groups": []}, "groups must be a non-empty list"),
+        ({"groups": [{"name": "a", "setpoints": [[0.0, 2.0]], "generator": {"name": "ramp"}}]}, "exactly one of"),
+        ({"groups": [{"name": "a", "setpoints": [[0.0, 0.0]]}]}, "group 'a'.*depth must be in"),
+        ({"groups": [{"name": "a", "setpoints": [[0.0, 2.0]]}, {"name": "a", "setpoints": [[0.0, 2.0]]}]}, "twice"),
+        ({"groups": [{"name": "a", "setpoints": [[0.0, 2.0]], "current": 0.7}]}, "current must be"),
+        ({"groups": [{"name": "a", "setpoints": [[0.0, 2.0]], "env_kwargs": {"warp": 1}}]}, "group 'a'.*warp"),
+        ({"groups": [{"name": "a", "generator": {"name": "spiral"}}]}, "unknown setpoint generator"),
+        ({"groups": [{"name": "a", "setpoints": [[0.0, 2.0]], "initial_state": {"depth": 50.0}}]}, "initial_state"),
+        ({"seeds": 0}, "seeds must be"),
+    ],
+)
+def test_a_bad_suite_file_is_refused_naming_the_group_and_key(tmp_path, change, message):
+    with pytest.raises(SuiteError, match=message):
+        load_suite(_write(tmp_path, {**ONE, **change}))
+
+
+def test_suite_file_that_is_not_yaml_or_missing(tmp_path):
+    with pytest.raises(SuiteError, match="not a YAML file"):
+        load_suite(_write(tmp_path, "groups: [unclosed"))
+    with pytest.raises(SuiteError, match="not found"):
+        load_suite(tmp_path / "nope.yml")
+
+
+def test_normalised_score_and_its_statistics_by_hand():
+    rows = []
+    for seed, (h, o, c) in enumerate([(100.0, 20.0, 60.0), (50.0, 10.0, 10.0), (80.0, 40.0, 80.0)]):
+        for name, iae in (("hover", h), ("oracle", o), ("ctrl", c)):
+            rows.append({"controller": name, "scenario": "s", "current": 0.0, "seed": seed, "IAE": iae, "run": ""})
+    scores = R.normalised_scores(rows, "ctrl", "hover", "oracle")
+    np.testing.assert_allclose(scores[""], [0.5, 1.0, 0.0])
+    one = R.aggregate({"ctrl": R.score_matrix(scores)})["ctrl"]
+    assert one[0] == pytest.approx(0.5) and math.isnan(one[1]) and one[3] == 1  # one run: no interval
+    rng = np.random.default_rng(0)
+    two = R.aggregate({"x": rng.uniform(0.4, 0.6, size=(3, 40))})["x"]
+    assert two[1] < two[0] < two[2] and two[3] == 3
+    assert R.probability_of_improvement(np.ones((1, 5)), np.zeros((1, 5))) == 1.0
+    assert R.probability_of_improvement(np.zeros((1, 5)), np.zeros((1, 5))) == 0.5
+
+
+def test_hover_frequency_balances_the_buoyancy_margin():
+    f = hover_frequency()
+    model = VehicleModel.from_params(VehicleParams())
+    assert 2 * float(model.side_thrust(f)) == pytest.approx(model.buoyancy - model.weight, rel=1e-9)
+    assert 1.9 < f < 2.0
+    a, _ = Hover().predict(np.zeros((3, 10)))
+    assert a.shape == (3, 1) and np.all(a == np.float32(2 * f / 3 - 1))
+
+
+def test_the_oracle_plans_with_the_true_simulator_and_beats_smc():
+    kw = dict(scenario="constant", current_speed=0.25, current_direction=None, max_episode_steps=540)
+    opts = {"setpoints": [(0.0, 2.0), (15.0, 1.0)]}
+    oracle = Oracle(horizon=24, samples=32, seed=1)
+    with pytest.raises(RuntimeError, match="attach"):
+        oracle.predict(np.zeros((2, 10)))
+    iae = {}
+    for name, pol in (("SMC", SMC()), ("Oracle", oracle)):
+        iae[name] = np.mean([episode_metrics(t)["IAE"] for t in run_episodes(pol, 2, kw, seed=3, options=opts)])
+    assert iae["Oracle"] < iae["SMC"]
+    st = oracle.stats()
+    assert st["control_steps"] == 540 and st["planning_env_steps_per_control_step"] == 24 * 32
+    assert st["ms_per_control_step"] > 0
+    with pytest.raises(ValueError, match="samples"):
+        Oracle(samples=3)
+
+
+def test_benchmark_on_a_user_suite_with_the_oracle_and_seed_groups(tmp_path, capsys):
+    from buv_gym.cli import main
+
+    suite = _write(tmp_path, {**ONE, "seeds": 2, "groups": [
+        {"name": "hold", "setpoints": [[0.0, 1.5], [8.0, 2.0]], "duration": 16, "current": [0.0, 0.25]}]})  # fmt: skip
+    models = tmp_path / "models"
+    for s in (1, 2):
+        d = models / f"seed{s}"
+        d.mkdir(parents=True)
+        for f in ("ppo_buvdepth.zip", "ppo_buvdepth_vecnormalize.pkl"):
+            shutil.copy(ROOT / "training" / "pretrained" / f, d / f)
+    out = tmp_path / "out"
+    code = main(["benchmark", "--suite", str(suite), "--oracle", "--no-progress", "--out", str(out),
+                 "--model", f"PPO={models}/seed*/ppo_buvdepth.zip"])  # fmt: skip
+    assert code == 0
+    md = (out / "report.md").read_text()
+    assert "## Normalised score" in md and "### Hold quality" in md and "## Where each controller fails" in md
+    row = next(line for line in md.splitlines() if line.startswith("| PPO | 2 |"))  # two runs: an interval
+    assert "[" in row.split("|")[4]
+    assert "| SMC | 1 |" in md and "one run: no interval" in md
+    assert (out / "hold_quality.png").is_file() and (out / "score_distribution.png").is_file()
+    assert (out / "oracle_references.csv").is_file()
+    code = main(["benchmark", "--suite", str(tmp_path / "missing.yml"), "--out", str(tmp_path / "x")])
+    assert code == 2 and "not found" in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
+def test_the_stored_test_references_cover_the_test_suite():
+    path = SUITES_DIR / "test_references.csv"
+    rows = [line.split(",") for line in path.read_text().splitlines()[1:]]
+    suite = suite_by_name("test")
+    cases = {(sc.name, sc.current, sc.seed + i) for sc in suite.scenarios for i in range(suite.seeds)}
+    assert {(r[0], float(r[1]), int(float(r[2]))) for r in rows} == cases

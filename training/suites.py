@@ -1,0 +1,225 @@
+"""Benchmark suites: the training distribution (``train``), the held-out ``test`` suite and users' own.
+
+A suite is a list of :class:`Scenario` cases, each run for ``seeds`` episodes. ``train`` is built in
+code (:func:`train_suite`, the distribution the shipped policy was trained on); ``test`` and any
+user suite are YAML files in the format documented at the top of ``training/suites/test.yml``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+SUITES_DIR = Path(__file__).resolve().parent / "suites"
+SUITE_NAMES = ("train", "test")
+DT = 1.0 / 18.0
+
+# the train suite: setpoint steps of the training distribution (surface/1..5 m), currents, DR off/on
+SCHEDULES: dict[str, tuple[tuple[float, float], ...]] = {
+    "surface_to_1m": ((0.0, 1.0),),
+    "surface_to_2m": ((0.0, 2.0),),
+    "surface_to_3m": ((0.0, 3.0),),
+    "surface_to_4m": ((0.0, 4.0),),
+    "surface_to_5m": ((0.0, 5.0),),
+    "2m_to_4m": ((0.0, 2.0), (30.0, 4.0)),
+    "4m_to_1m": ((0.0, 4.0), (30.0, 1.0)),
+    "1m_to_3m": ((0.0, 1.0), (30.0, 3.0)),
+    "5m_to_2m": ((0.0, 5.0), (30.0, 2.0)),
+}
+CURRENTS = (0.0, 0.25, 0.5)
+RANDOMISATION = {
+    "buoyancy_margin_range": (9.0, 15.0),
+    "thrust_scale_range": (0.85, 1.15),
+    "added_mass_scale_range": (0.9, 1.1),
+    "depth_noise_std": 0.005,
+    "trim_noise_std": 0.002,
+}
+N_SEEDS = 5
+BASE_SEED = 20_000
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One case of a suite: a setpoint trajectory, a current, env kwargs and reset options, a seed.
+
+    ``schedule`` holds (time, depth) points (empty when ``options`` carries a generator);
+    ``options`` more reset options (``setpoint_generator``, ``setpoint_interpolation``,
+    ``initial_state``); ``env_extra`` env kwargs on top of the suite's; ``duration`` in s.
+    """
+
+    name: str
+    schedule: tuple[tuple[float, float], ...]
+    current: float
+    randomised: bool
+    seed: int
+    preset: str = "full"
+    options: Mapping[str, Any] = field(default_factory=dict)
+    env_extra: Mapping[str, Any] = field(default_factory=dict)
+    duration: float = 60.0
+
+    @property
+    def key(self) -> str:
+        return f"{self.name}|current={self.current}|dr={int(self.randomised)}"
+
+    def env_kwargs(self) -> dict[str, Any]:
+        kw: dict[str, Any] = {
+            "scenario": "constant", "current_speed": self.current, "current_direction": None, "preset": self.preset
+        }  # fmt: skip
+        if self.randomised:
+            kw.update(RANDOMISATION)
+        kw.update(self.env_extra)
+        steps = round(self.duration / DT)
+        if steps != 1080:
+            kw["max_episode_steps"] = steps
+        return kw
+
+    def reset_options(self) -> dict[str, Any]:
+        opts = dict(self.options)
+        if self.schedule:
+            opts["setpoints"] = self.schedule
+        return opts
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    description: str
+    scenarios: tuple[Scenario, ...]
+    seeds: int
+    source: str
+
+    @property
+    def groups(self) -> list[str]:
+        return list(dict.fromkeys(sc.name for sc in self.scenarios))
+
+
+def train_suite(n_seeds: int = N_SEEDS, schedules: Iterable[str] | None = None, preset: str = "full") -> Suite:
+    """The training distribution's suite: each (schedule, current, randomisation) case ``n_seeds`` seeds."""
+    names = list(schedules) if schedules is not None else list(SCHEDULES)
+    out = []
+    for g, (name, current, dr) in enumerate((n, c, d) for n in names for c in CURRENTS for d in (False, True)):
+        out.append(Scenario(name, SCHEDULES[name], current, dr, BASE_SEED + 100 * g, preset))
+    return Suite(
+        "train", "the shipped policy's training distribution: setpoint steps from the surface and between 1..5 m, "
+        "currents 0, 0.25 and 0.5 m/s, domain randomisation off and on", tuple(out), n_seeds, "training/suites.py",
+    )  # fmt: skip
+
+
+class SuiteError(ValueError):
+    """A suite file that cannot be used; the message names the file, the group and the key."""
+
+
+_GROUP_KEYS = {"name", "duration", "setpoints", "interpolation", "generator", "initial_state", "current", "env_kwargs"}
+_TOP_KEYS = {"suite", "description", "seeds", "base_seed", "defaults", "groups"}
+
+
+def load_suite(path: str | Path, preset: str = "full", n_seeds: int | None = None) -> Suite:
+    """Read and check a suite file (the ``test.yml`` format). Every case is built once (env config and
+    reset options) so that a bad value fails here, naming the group, not halfway through a benchmark."""
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise SuiteError(f"suite file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise SuiteError(f"{path}: not a YAML file: {str(exc).splitlines()[0]}") from None
+    if not isinstance(data, Mapping):
+        raise SuiteError(f"{path}: a suite file is a mapping with {', '.join(sorted(_TOP_KEYS))}")
+    bad = sorted(set(data) - _TOP_KEYS)
+    if bad:
+        raise SuiteError(f"{path}: unknown key(s) {', '.join(map(str, bad))}; valid: {', '.join(sorted(_TOP_KEYS))}")
+    seeds = n_seeds if n_seeds is not None else _int(path, "seeds", data.get("seeds", N_SEEDS), 1, 1000)
+    base = _int(path, "base_seed", data.get("base_seed", 500_000), 0, 2**31)
+    defaults = data.get("defaults") or {}
+    if not isinstance(defaults, Mapping):
+        raise SuiteError(f"{path}: defaults must be a mapping of env kwargs")
+    groups = data.get("groups")
+    if not isinstance(groups, list) or not groups:
+        raise SuiteError(f"{path}: groups must be a non-empty list")
+    out: list[Scenario] = []
+    names: set[str] = set()
+    for gi, g in enumerate(groups):
+        where = f"{path}: groups[{gi}]"
+        if not isinstance(g, Mapping) or not isinstance(g.get("name"), str) or not g["name"]:
+            raise SuiteError(f"{where} must be a mapping with a name")
+        where = f"{path}: group {g['name']!r}"
+        if g["name"] in names:
+            raise SuiteError(f"{where} appears twice")
+        names.add(g["name"])
+        bad = sorted(set(g) - _GROUP_KEYS)
+        if bad:
+            raise SuiteError(
+                f"{where}: unknown key(s) {', '.join(map(str, bad))}; valid: {', '.join(sorted(_GROUP_KEYS))}"
+            )
+        if ("setpoints" in g) == ("generator" in g):
+            raise SuiteError(f"{where}: give exactly one of setpoints and generator")
+        duration = _num(where, "duration", g.get("duration", 60.0), 1.0, 3600.0)
+        options: dict[str, Any] = {}
+        schedule: tuple[tuple[float, float], ...] = ()
+        if "setpoints" in g:
+            pts = g["setpoints"]
+            if not isinstance(pts, list):
+                raise SuiteError(f"{where}: setpoints must be a list of [time, depth] pairs")
+            schedule = tuple(tuple(p) if isinstance(p, list) else p for p in pts)
+            if "interpolation" in g:
+                options["setpoint_interpolation"] = g["interpolation"]
+        else:
+            if not isinstance(g["generator"], Mapping):
+                raise SuiteError(f"{where}: generator must be a mapping with a name")
+            options["setpoint_generator"] = dict(g["generator"])
+        if g.get("initial_state") is not None:
+            options["initial_state"] = dict(g["initial_state"]) if isinstance(g["initial_state"], Mapping) else g[
+                "initial_state"]  # fmt: skip
+        currents = g.get("current", 0.0)
+        currents = currents if isinstance(currents, list) else [currents]
+        extra = {**defaults, **(g.get("env_kwargs") or {})}
+        for c in currents:
+            speed = _num(where, "current", c, 0.0, 0.5)
+            sc = Scenario(g["name"], schedule, speed, False, base + 100 * len(out), preset, options, extra, duration)
+            _check_case(where, sc)
+            out.append(sc)
+    root = SUITES_DIR.parent.parent
+    shown = str(path.resolve().relative_to(root)) if path.resolve().is_relative_to(root) else str(path)
+    return Suite(str(data.get("suite", path.stem)), str(data.get("description", "")).strip(), tuple(out), seeds, shown)
+
+
+def suite_by_name(
+    name: str, preset: str = "full", n_seeds: int | None = None, schedules: Iterable[str] | None = None
+) -> Suite:
+    """``train``, ``test``, or the path of a suite file."""
+    if name == "train":
+        return train_suite(n_seeds if n_seeds is not None else N_SEEDS, schedules, preset)
+    if name == "test":
+        return load_suite(SUITES_DIR / "test.yml", preset, n_seeds)
+    return load_suite(name, preset, n_seeds)
+
+
+def _check_case(where: str, sc: Scenario) -> None:
+    from buv_gym.envs.config import TaskConfig
+    from buv_gym.envs.task import DepthTask
+
+    kw = sc.env_kwargs()
+    kw.pop("max_episode_steps", None)
+    try:
+        task = DepthTask(TaskConfig.from_kwargs(**kw), 1)
+        task.reset_plan(sc.reset_options())
+    except (TypeError, ValueError) as exc:
+        raise SuiteError(f"{where}: {exc}") from None
+
+
+def _num(where: str, key: str, value: Any, lo: float, hi: float) -> float:
+    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+    if not ok or not lo <= value <= hi:
+        raise SuiteError(f"{where}: {key} must be a number in [{lo:g}, {hi:g}], got {value!r}")
+    return float(value)
+
+
+def _int(where: Path, key: str, value: Any, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise SuiteError(f"{where}: {key} must be a whole number in [{lo}, {hi}], got {value!r}")
+    return value
