@@ -22,6 +22,18 @@ class SMC(DepthController):
         self.phi = check_gain("phi", phi, positive=True)
         self.k_s = check_gain("k_s", k_s, positive=True)
 
+    @classmethod
+    def paper(cls) -> SMC:
+        """The paper's values."""
+        return cls()
+
+    @classmethod
+    def tuned(cls) -> SMC:
+        """The values of the shipped tuning study (``training/tuned/smc_study/best.json``, ``buv-gym tune``)."""
+        from baselines.tuned import tuned_params
+
+        return cls(**tuned_params("smc"))
+
     def sliding_variable(self, e: np.ndarray, de: np.ndarray) -> np.ndarray:
         """The normalised, saturated s(k) of eqs. (18)-(19)."""
         return np.clip((self.lam * e + de) / self.phi, -1.0, 1.0)
@@ -30,4 +42,4 @@ class SMC(DepthController):
         return self.k_s * self.sliding_variable(e, de)
 
     def __repr__(self) -> str:
-        return f"SMC(lam={self.lam}, phi={self.phi}, k_s={self.k_s})"
+        return f"SMC(lam={self.lam:.4g}, phi={self.phi:.4g}, k_s={self.k_s:.4g})"

@@ -172,7 +172,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 COMMANDS = (
     ("reproduce", "Run the paper's scenario with PID, SMC and SMC without trim correction; write its figures."),
-    ("benchmark", "Score PID, SMC and trained models on the seeded scenario suite (needs the train extra)."),
+    ("benchmark", "Score PID, SMC and trained models on a seeded scenario suite (needs the train extra)."),
+    ("tune", "Tune PID/SMC gains or PPO/SAC/TD3 hyperparameters with Optuna, on one machine or many (tune extra)."),
+    ("sweep", "Train a grid of algorithms x seeds over an Optuna study, on one machine or many (tune, train extras)."),
     ("train", "Train a stable-baselines3 depth controller, or resume a run (needs the train extra)."),
     ("bench", "Measure throughput: env steps per second, memory, first use, PPO frames per second."),
 )

@@ -110,7 +110,7 @@ def test_batched_controller_on_vector_env_equals_single_envs(cls):
         (lambda: SMC(k_s="3"), "k_s must be a number"),
         (lambda: PID(kp=-1.0), "kp must be >= 0"),
         (lambda: PID(ki=float("inf")), "ki must be finite"),
-        (lambda: PID(anti_windup=1), "anti_windup must be True or False"),
+        (lambda: PID(anti_windup=1), "anti_windup must be True, False or one of"),
         (lambda: PID(action_dim=3), "action_dim"),
     ],
 )
@@ -122,3 +122,47 @@ def test_invalid_gains_raise(make, message):
 def test_predict_rejects_wrong_observation_shape():
     with pytest.raises(ValueError, match="observation must have shape"):
         PID().predict(np.zeros(4))
+
+
+def _obs(e: float) -> np.ndarray:
+    o = np.zeros(10, dtype=np.float32)
+    o[1] = e
+    return o
+
+
+def test_pid_derivative_filter_and_back_calculation_by_hand():
+    from baselines import PID
+
+    a = 0.1 / (0.1 + 1 / 18)
+    pid = PID(kp=0.0, ki=0.0, kd=1.0, derivative_filter=0.1)
+    pid.predict(_obs(0.0), episode_start=np.array([True]))
+    pid.predict(_obs(1.0))
+    assert pid.last_frequency[0] == pytest.approx((1 - a) * 1.0)  # D = a * 0 + (1 - a) * 1
+    pid.predict(_obs(1.0))
+    assert pid.last_frequency[0] == pytest.approx(a * (1 - a))  # the difference is 0 now: D decays
+    pid.predict(_obs(1.0), episode_start=np.array([True]))
+    assert pid.last_frequency[0] == 0.0  # a new episode starts the filter afresh
+    bc = PID(kp=10.0, ki=1.0, kd=0.0, anti_windup="back_calculation", kb=1.0)
+    bc.predict(_obs(1.0), episode_start=np.array([True]))
+    # u = 10 + 1 = 11 saturates at 3: the sum takes kb (3 - 11) / ki back, 1 - 8 = -7
+    assert bc._error_sum[0] == pytest.approx(-7.0)
+    bc.predict(_obs(1.0))
+    assert bc.last_frequency[0] == pytest.approx(3.0) and bc._error_sum[0] == pytest.approx(-7.0)
+    assert PID(anti_windup=True).anti_windup == "conditional" and PID().anti_windup == "none"
+    assert repr(PID.paper()) == repr(PID())
+
+
+def test_tuned_baselines_load_the_shipped_studies():
+    import json
+    from pathlib import Path
+
+    from baselines import PID, SMC
+
+    root = Path(__file__).resolve().parent.parent / "training" / "tuned"
+    for cls, name in ((PID, "pid"), (SMC, "smc")):
+        best = json.loads((root / f"{name}_study" / "best.json").read_text())
+        c = cls.tuned()
+        for k, v in best["params"].items():
+            assert getattr(c, k) == v
+        assert best["value"] < best["paper_value"]  # tuning beat the paper's gains on its objective
+        assert best["trials_complete"] >= 60

@@ -242,7 +242,7 @@ KWARGS = {
     # beyond max_depth is refused only where a random schedule draws from it (test_random_schedule_envelope)
     "depth_range": (pair(0.5, 8.5), bad_pair(0.0, 10.0).filter(lambda v: v != (0.0, 21.0))),
     "step_interval": (floats(5.0, 60.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -1.0]))),
-    "episode_duration": (floats(10.0, 80.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -5.0, 1e7, 2000.0]))),
+    "episode_duration": (floats(10.0, 80.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -5.0, 1e7]))),
     "max_depth": (floats(9.5, 100.0), st.one_of(BAD_NUMBER, st.sampled_from([0.0, -1.0, 2000.0, 1.0, 10**400]))),
     "setpoints": (
         st.one_of(

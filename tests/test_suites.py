@@ -153,3 +153,14 @@ def test_the_stored_test_references_cover_the_test_suite():
     suite = suite_by_name("test")
     cases = {(sc.name, sc.current, sc.seed + i) for sc in suite.scenarios for i in range(suite.seeds)}
     assert {(r[0], float(r[1]), int(float(r[2]))) for r in rows} == cases
+
+
+def test_a_hold_that_starts_at_its_setpoint_has_no_overshoot_percentage():
+    from training.benchmark import episode_row
+
+    kw = dict(scenario="constant", current_speed=0.0, max_episode_steps=360)
+    traj = run_episodes(SMC(), 1, kw, seed=0, options={"setpoints": [(0.0, 2.0)],
+                        "initial_state": {"depth": 2.0, "fin_frequency": hover_frequency()}})[0]  # fmt: skip
+    row = episode_row(traj)
+    assert math.isnan(row["Overshoot"]) and math.isnan(row["SettlingTime"])  # a 0 m step: no percentage
+    assert math.isfinite(row["HoldRMSE"]) and row["HoldRMSE"] < 0.05  # but its hold quality counts

@@ -35,13 +35,15 @@ from training.suites import (  # noqa: F401  (re-exported: the suites' home is t
     train_suite,
 )
 
+MIN_STEP = 0.05  # m: the smallest step whose overshoot and settling (per cent of the step) count
+
 # metric name -> (column, unit, description); lower is better for every one
 METRICS: dict[str, tuple[str, str]] = {
     "IAE": ("m s", "integral of |depth error|"),
     "ITAE": ("m s^2", "time-weighted IAE"),
     "RMSE": ("m", "root-mean-square depth error"),
-    "Overshoot": ("%", "largest overshoot over the episode's steps"),
-    "SettlingTime": ("s", "mean 5 % settling time of the steps (NaN: not settled)"),
+    "Overshoot": ("%", "largest overshoot over the episode's steps of 5 cm or more"),
+    "SettlingTime": ("s", "mean 5 % settling time of the steps of 5 cm or more (NaN: not settled)"),
     "SteadyStateError": ("m", "mean |error| over the last 5 s of each step"),
     "HoldRMSE": ("m", "RMS depth error over the hold window (the last half of each step of 10 s or more)"),
     "HoldPeakToPeak": ("m", "range of the depth over the hold window, mean over the steps"),
@@ -109,7 +111,10 @@ def episode_row(traj: Mapping[str, np.ndarray]) -> dict[str, Any]:
     """The benchmark metrics of one episode (definitions: METRICS)."""
     ep = episode_metrics(traj)
     segs = segment_metrics(traj)
-    st = [s["SettlingTime5"] for s in segs]
+    # overshoot and settling are per cent of the step: only steps of MIN_STEP or more count (a hold that
+    # starts at its own setpoint, a 0 m step, has no meaningful percentage)
+    steps = [s for s in segs if abs(s["Step"]) >= MIN_STEP]
+    st = [s["SettlingTime5"] for s in steps]
 
     def seg_mean(key: str) -> float:
         vals = [s[key] for s in segs if math.isfinite(s[key])]
@@ -120,7 +125,7 @@ def episode_row(traj: Mapping[str, np.ndarray]) -> dict[str, Any]:
         "IAE": ep["IAE"],
         "ITAE": ep["ITAE"],
         "RMSE": ep["RMSE"],
-        "Overshoot": max(s["Overshoot"] for s in segs) if segs else math.nan,
+        "Overshoot": max(s["Overshoot"] for s in steps) if steps else math.nan,
         "SettlingTime": float(np.mean(st)) if st and all(math.isfinite(x) for x in st) else math.nan,
         "SteadyStateError": float(np.mean([abs(s["SteadyStateError"]) for s in segs])) if segs else math.nan,
         "HoldRMSE": seg_mean("HoldRMSE"),
@@ -349,8 +354,10 @@ def run_benchmark(
     suite: str = "train",
     oracle: bool = False,
     oracle_kwargs: Mapping[str, Any] | None = None,
+    tuned: bool = False,
 ) -> tuple[list[dict[str, Any]], str]:
-    """Evaluate PID, SMC, the trivial hover controller, ``models`` (name -> an SB3 model path, a list of
+    """Evaluate PID, SMC (``tuned``: also at the shipped tuned gains), the trivial hover controller,
+    ``models`` (name -> an SB3 model path, a list of
     paths (one run per training seed) or loaded policies) and, with ``oracle``, the MPPI oracle on a
     suite (``train``, ``test`` or a suite file); write results.csv, report.md and plots into ``out``.
 
@@ -364,6 +371,9 @@ def run_benchmark(
     if include_baselines:
         runs["PID"] = [("", PID)]
         runs["SMC"] = [("", SMC)]
+        if tuned:  # the shipped tuning studies' gains (training/tuned)
+            runs["PID (tuned)"] = [("", PID.tuned)]
+            runs["SMC (tuned)"] = [("", SMC.tuned)]
     for name, model in (models or {}).items():
         items = model if isinstance(model, (list, tuple)) else [model]
         # loaded now: a bad file fails before any work

@@ -159,7 +159,17 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
             if f in paths[name]:
                 raise UserError(f"--model {name}: {f} given twice")
             paths[name].append(f)
-    if not args.model and not args.no_pretrained:
+    if args.sweep is not None:
+        from training.tune import sweep_models
+
+        found = sweep_models(Path(args.sweep))
+        if not found:
+            raise UserError(f"--sweep {args.sweep}: no ALGO_seedS/best/best_model.zip in it")
+        for name, ps in found.items():
+            if name in paths:
+                raise UserError(f"--sweep {args.sweep}: {name} is also given with --model")
+            paths[name] = ps
+    if not args.model and not args.no_pretrained and args.sweep is None:
         if not PRETRAINED.is_file():
             raise UserError(f"the shipped pretrained policy is missing: {PRETRAINED}")
         paths["PPO (pretrained)"] = [str(PRETRAINED)]
@@ -204,10 +214,78 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         rows, md = run_benchmark(
             out, models, include_baselines=not args.no_baselines, n_seeds=args.seeds,
             schedules=args.schedules, progress=not args.no_progress, header=header, preset=args.preset,
-            suite=args.suite, oracle=args.oracle,
+            suite=args.suite, oracle=args.oracle, tuned=args.tuned,
         )  # fmt: skip
     print(md)
     print(f"{len(rows)} episodes in {time.perf_counter() - t0:.1f} s; results.csv, report.md and plots in {out}")
+    return 0
+
+
+TUNE_MODULES = ("optuna", "yaml")
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from buv_gym.cli import check_out_dir, require_extra
+    from buv_gym.errors import UserError
+
+    require_extra("tune", "tune", TUNE_MODULES)
+    if args.controller in ("ppo", "sac", "td3"):
+        require_extra("tune", "train", TRAIN_MODULES)
+    from training.suites import SCHEDULES
+    from training.tune import tune
+
+    out = check_out_dir(args.out)
+    unknown = [s for s in (args.schedules or []) if s not in SCHEDULES]
+    if unknown:
+        raise UserError(f"unknown schedule(s) {', '.join(unknown)}; choose from {', '.join(SCHEDULES)}")
+    if args.storage is not None and "://" not in args.storage:
+        raise UserError(
+            f"--storage must be an SQLAlchemy URL (e.g. postgresql+psycopg2://user@host/db), got {args.storage!r}"
+        )
+    if args.storage is not None and args.storage.startswith("sqlite"):
+        raise UserError(
+            "--storage: SQLite is not safe for parallel workers (Optuna's advice); use the default journal file on "
+            "one host, or PostgreSQL"
+        )
+    try:
+        result = tune(
+            args.controller, args.trials, out, storage_url=args.storage, study_name=args.study, n_jobs=args.n_jobs,
+            seed=args.seed, seeds=args.seeds, schedules=args.schedules, heartbeat=args.heartbeat, grace=args.grace,
+            progress=not args.no_progress, argv=args.argv, timesteps=args.timesteps, evaluations=args.evaluations,
+            hyperparams=args.hyperparams,
+        )  # fmt: skip
+    except ImportError as exc:  # a database URL whose driver is missing
+        raise UserError(
+            f"tune: {exc} (is the database driver of --storage installed? pip install -e '.[tune]')"
+        ) from None
+    except Exception as exc:  # a database that cannot be reached, and the like
+        if type(exc).__module__.startswith(("sqlalchemy", "optuna")):
+            raise UserError(f"tune: {type(exc).__name__}: {str(exc).splitlines()[0]}") from None
+        raise
+    paper = result["paper_value"]
+    line = f"best of {result['trials_complete']} trials: {result['value']:.4g} (trial {result['trial']}"
+    print(line + (f"; the paper's gains {paper:.4g})" if paper is not None else ")"))
+    print(f"params: {result['params']}")
+    print(f"wrote best.json and the study's plots to {out}")
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from buv_gym.cli import check_out_dir, require_extra
+    from buv_gym.errors import UserError
+
+    require_extra("sweep", "tune", TUNE_MODULES)
+    require_extra("sweep", "train", TRAIN_MODULES)
+    from training.tune import sweep
+
+    out = check_out_dir(args.out)
+    if args.storage is not None and ("://" not in args.storage or args.storage.startswith("sqlite")):
+        raise UserError(f"--storage must be a PostgreSQL (or other server) SQLAlchemy URL, got {args.storage!r}")
+    if len(set(args.seeds)) != len(args.seeds):
+        raise UserError("--seeds lists a seed twice")
+    done = sweep(args.algos, args.seeds, args.timesteps, out, storage_url=args.storage, study_name=args.study,
+                 n_jobs=args.n_jobs, hyperparams=args.hyperparams, progress=not args.no_progress)  # fmt: skip
+    print(f"{len(done)} runs complete in {out} (sweep.json); benchmark them with: buv-gym benchmark --sweep {out}")
     return 0
 
 
@@ -292,7 +370,16 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
     b.add_argument(
         "--no-pretrained", action="store_true", help="leave out the shipped pretrained policy (default: included)"
     )
+    b.add_argument(
+        "--sweep", default=None, metavar="DIR",
+        help="a buv-gym sweep folder: each algorithm's seeds (ALGO_seedS/best/best_model.zip) as one controller "
+        "(default: none)",
+    )  # fmt: skip
     b.add_argument("--no-baselines", action="store_true", help="leave out PID and SMC (default: included)")
+    b.add_argument(
+        "--tuned", action="store_true",
+        help="also PID and SMC at the shipped tuned gains (training/tuned, buv-gym tune) (default: off)",
+    )  # fmt: skip
     b.add_argument(
         "--suite",
         default="train",
@@ -326,3 +413,64 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
     )
     b.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
     b.set_defaults(func=_cmd_benchmark)
+
+    t = sub.add_parser("tune", help=helps["tune"], description=helps["tune"])
+    t.add_argument(
+        "--controller", choices=("pid", "smc", "ppo", "sac", "td3"), required=True,
+        help="pid or smc (their gains on the train suite) or ppo, sac, td3 (RL hyperparameters, each trial a "
+        "training run with a median pruner on its evaluations) (required, no default)",
+    )  # fmt: skip
+    t.add_argument("--timesteps", type=whole_number(1, 10**10), default=200_000,
+                   help="RL only: training steps per trial (default: 200000)")  # fmt: skip
+    t.add_argument("--evaluations", type=whole_number(1, 1000), default=8,
+                   help="RL only: evaluations per trial, each reported to the pruner (default: 8)")  # fmt: skip
+    t.add_argument("--hyperparams", default=None, help="RL only: the YAML file a trial's other hyperparameters come "
+                   "from (default: training/hyperparams/ALGO.yml)")  # fmt: skip
+    t.add_argument("--trials", type=whole_number(1, 100_000), default=50,
+                   help="complete trials the study needs, all workers together (default: 50)")  # fmt: skip
+    t.add_argument(
+        "--out", default="runs/tune", help="folder of best.json, the plots and the journal file (default: runs/tune)"
+    )
+    t.add_argument("--storage", default=None, metavar="URL",
+                   help="an SQLAlchemy URL shared by workers on many machines, e.g. postgresql+psycopg2://user@host/db "
+                   "(default: the journal file OUT/STUDY.journal, for processes on one host)")  # fmt: skip
+    t.add_argument("--study", default=None, help="study name (default: the controller's name)")
+    t.add_argument(
+        "--n-jobs", type=whole_number(1, 64), default=1, help="worker processes on this machine (default: 1)"
+    )
+    t.add_argument(
+        "--seed", type=whole_number(0, 2**31), default=0, help="sampler seed; worker i uses seed + i (default: 0)"
+    )
+    t.add_argument(
+        "--seeds", type=whole_number(1, 100), default=1, help="episodes per case of the train suite (default: 1)"
+    )
+    t.add_argument("--schedules", nargs="+", default=None, metavar="NAME",
+                   help="a subset of the train suite's schedules (default: all)")  # fmt: skip
+    t.add_argument("--heartbeat", type=whole_number(1, 3600), default=10,
+                   help="seconds between a worker's heartbeats, database storage only (default: 10)")  # fmt: skip
+    t.add_argument("--grace", type=whole_number(1, 36000), default=30,
+                   help="seconds without a heartbeat before a trial is failed and re-queued (default: 30)")  # fmt: skip
+    t.add_argument("--no-progress", action="store_true", help="no line per trial (default: a line per trial)")
+    t.set_defaults(func=_cmd_tune)
+
+    s = sub.add_parser("sweep", help=helps["sweep"], description=helps["sweep"])
+    s.add_argument("--algos", nargs="+", choices=("ppo", "sac", "td3"), default=["ppo"],
+                   help="algorithms of the grid (default: ppo)")  # fmt: skip
+    s.add_argument("--seeds", nargs="+", type=whole_number(0, 2**31), default=[0, 1, 2, 3, 4],
+                   help="training seeds of the grid (default: 0 1 2 3 4)")  # fmt: skip
+    s.add_argument("--timesteps", type=whole_number(1, 10**10), default=None,
+                   help="training steps per run (default: the YAML file's n_timesteps)")  # fmt: skip
+    s.add_argument(
+        "--out", default="runs/sweep", help="folder of the runs ALGO_seedS and the journal (default: runs/sweep)"
+    )
+    s.add_argument(
+        "--storage", default=None, metavar="URL",
+        help="an SQLAlchemy URL shared by workers on many machines (default: the journal file OUT/STUDY.journal)",
+    )  # fmt: skip
+    s.add_argument("--study", default="sweep", help="study name (default: sweep)")
+    s.add_argument(
+        "--n-jobs", type=whole_number(1, 64), default=1, help="worker processes on this machine (default: 1)"
+    )
+    s.add_argument("--hyperparams", default=None, help="YAML file of the runs (default: training/hyperparams/ALGO.yml)")
+    s.add_argument("--no-progress", action="store_true", help="no line per run (default: a line per run)")
+    s.set_defaults(func=_cmd_sweep)

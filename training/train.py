@@ -220,7 +220,10 @@ def _read_best(run_dir: Path) -> float:
 
 
 # -- callbacks ----------------------------------------------------------------------------
-def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, history: EvalHistory, best: float) -> list:
+def _callbacks(
+    cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, history: EvalHistory, best: float,
+    on_evaluation: Any = None,
+) -> list:  # fmt: skip
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import sync_envs_normalization
@@ -272,7 +275,8 @@ def _callbacks(cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, histo
                 save_atomic(self.model, vecnorm, run_dir / "best", "best_model")
                 record = {"num_timesteps": int(self.num_timesteps), "mean_reward": mean}
                 atomic_write_text(run_dir / "best" / "best.json", json.dumps(record, indent=2) + "\n")
-            return True
+            # a tuner's pruner: False stops the run here
+            return on_evaluation is None or bool(on_evaluation(int(self.num_timesteps), mean))
 
     return [AtomicCheckpoint(), Evaluation()]
 
@@ -394,11 +398,14 @@ def train(
     progress_bar: bool = True,
     resume: bool = False,
     log: Any = None,
+    on_evaluation: Any = None,
 ) -> dict[str, Any]:
     """Train (``resume``: continue) a run in ``run_dir``; returns the summary written to summary.json.
 
     A new run's model and envs are built before ``run_dir`` is made, so bad hyperparameters
     leave nothing behind. ``log`` (a callable taking one line) reports what will be trained.
+    ``on_evaluation(step, mean_return)`` is called after each evaluation; returning False stops the
+    run there (an Optuna pruner, ``buv-gym tune --algo``).
     """
     say = log or (lambda line: None)
     done = checkpoint_steps(run_dir) if resume else None
@@ -460,7 +467,7 @@ def train(
     try:
         model.learn(
             total_timesteps=cfg.total_timesteps - done,
-            callback=_callbacks(cfg, run_dir, eval_env, vecnorm, history, best),
+            callback=_callbacks(cfg, run_dir, eval_env, vecnorm, history, best, on_evaluation),
             progress_bar=progress_bar,
             reset_num_timesteps=event != "resume",  # a resume continues the step count and its TensorBoard run
             tb_log_name=cfg.algo,

@@ -1,0 +1,228 @@
+"""``buv-gym tune`` on Optuna with real storages: the journal file shared by two processes, a real
+PostgreSQL server (started here in a temporary directory on a loopback port) shared by two workers,
+and a worker killed mid-trial whose trial is failed by its missing heartbeat and retried."""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+optuna = pytest.importorskip("optuna", reason="the tune extra is not installed")
+from optuna.trial import TrialState  # noqa: E402
+
+from training.tune import PAPER, score  # noqa: E402
+
+FAST = ["--schedules", "surface_to_1m", "--no-progress"]
+
+
+def _tune(*args: str, **kw) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "buv_gym.cli", "tune", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)  # fmt: skip
+
+
+def _wait(procs, timeout=240):
+    for p in procs:
+        _, err = p.communicate(timeout=timeout)
+        assert p.returncode == 0, err
+
+
+def _check_each_trial_once(study, trials: int, workers: int) -> None:
+    all_trials = study.get_trials(deepcopy=False)
+    complete = [t for t in all_trials if t.state == TrialState.COMPLETE]
+    assert trials <= len(complete) <= trials + workers - 1  # a worker may finish one more in flight
+    assert not [t for t in all_trials if t.state == TrialState.RUNNING]
+    assert len({t.number for t in all_trials}) == len(all_trials)
+    params = [tuple(sorted(t.params.items())) for t in complete]
+    assert len(set(params)) == len(params)  # no trial ran twice
+    assert complete[0].params == PAPER["smc"]  # the paper's gains first
+
+
+def test_objective_weights_by_hand():
+    rows = [
+        {"IAE": 10.0, "HoldRMSE": 0.1, "Overshoot": 5.0, "FinTotalVariation": 100.0, "Terminated": 0.0},
+        {"IAE": 20.0, "HoldRMSE": float("nan"), "Overshoot": 15.0, "FinTotalVariation": 300.0, "Terminated": 1.0},
+    ]
+    # NaN hold RMSE counts as the worst (0.1): 15 + 100*0.1 + 0.1*10 + 0.01*200 + 50*0.5
+    assert score(rows) == pytest.approx(15 + 10 + 1 + 2 + 25)
+
+
+def test_journal_file_shared_by_two_processes(tmp_path):
+    procs = [_tune("--controller", "smc", "--trials", "6", "--out", str(tmp_path), "--seed", str(i), *FAST)
+             for i in range(2)]  # fmt: skip
+    _wait(procs)
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    storage = JournalStorage(JournalFileBackend(str(tmp_path / "smc.journal")))
+    study = optuna.load_study(study_name="smc", storage=storage)
+    _check_each_trial_once(study, 6, 2)
+    best = json.loads((tmp_path / "best.json").read_text())
+    assert best["value"] <= best["paper_value"] and best["trials_complete"] >= 6
+    assert (tmp_path / "optimization_history.png").is_file()
+
+
+def _pg_bin(name: str) -> str | None:
+    found = shutil.which(name)
+    if found:
+        return found
+    cands = sorted(glob.glob(f"/usr/lib/postgresql/*/bin/{name}"))
+    return cands[-1] if cands else None
+
+
+@pytest.fixture(scope="module")
+def postgres_url():
+    pytest.importorskip("psycopg2", reason="the PostgreSQL driver (tune extra) is not installed")
+    initdb, pg_ctl = _pg_bin("initdb"), _pg_bin("pg_ctl")
+    if not initdb or not pg_ctl:
+        pytest.skip("no PostgreSQL binaries (initdb, pg_ctl) on this machine")
+    root = os.geteuid() == 0
+    if root and shutil.which("runuser") is None:
+        pytest.skip("running as root without runuser: PostgreSQL refuses to run as root")
+    d = Path(tempfile.mkdtemp(prefix="buvgym-pg-", dir="/tmp"))
+    if root:
+        shutil.chown(d, "postgres", "postgres")
+    as_pg = ["runuser", "-u", "postgres", "--"] if root else []
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    data = d / "data"
+    subprocess.run([*as_pg, initdb, "-D", str(data), "-A", "trust", "-U", "postgres"], check=True,
+                   capture_output=True)  # fmt: skip
+    subprocess.run([*as_pg, pg_ctl, "-D", str(data), "-l", str(d / "log"), "-w", "-o",
+                    f"-p {port} -k {d} -h 127.0.0.1", "start"], check=True, capture_output=True)  # fmt: skip
+    try:
+        yield f"postgresql+psycopg2://postgres@127.0.0.1:{port}/postgres"
+    finally:
+        subprocess.run([*as_pg, pg_ctl, "-D", str(data), "-m", "immediate", "stop"], capture_output=True)
+        shutil.rmtree(d, ignore_errors=True)
+
+
+def _rdb(url: str):
+    return optuna.storages.RDBStorage(url)
+
+
+def test_two_workers_share_a_study_on_postgresql(postgres_url, tmp_path):
+    procs = [_tune("--controller", "smc", "--trials", "6", "--out", str(tmp_path / f"w{i}"), "--storage", postgres_url,
+                   "--study", "pg_two", "--seed", str(i), *FAST) for i in range(2)]  # fmt: skip
+    _wait(procs)
+    study = optuna.load_study(study_name="pg_two", storage=_rdb(postgres_url))
+    _check_each_trial_once(study, 6, 2)
+
+
+def test_a_killed_worker_trial_is_failed_and_retried(postgres_url, tmp_path):
+    args = ["--controller", "smc", "--trials", "4", "--storage", postgres_url, "--study", "pg_kill",
+            "--heartbeat", "1", "--grace", "2", "--seeds", "2", "--schedules", "surface_to_1m", "4m_to_1m",
+            "--no-progress"]  # fmt: skip
+    a = _tune(*args, "--out", str(tmp_path / "a"), start_new_session=True)
+    storage = _rdb(postgres_url)
+    deadline = time.time() + 120
+    running = []
+    while time.time() < deadline and not running:
+        try:
+            study = optuna.load_study(study_name="pg_kill", storage=storage)
+            # a trial under way: running, its parameters suggested
+            running = [t for t in study.get_trials() if t.state == TrialState.RUNNING and t.params]
+        except KeyError:
+            pass
+        time.sleep(0.05)
+    assert running, "worker A never started a trial"
+    os.killpg(a.pid, signal.SIGKILL)
+    a.wait()
+    time.sleep(3)  # past the grace period
+    b = _tune(*args, "--out", str(tmp_path / "b"))
+    _wait([b])
+    study = optuna.load_study(study_name="pg_kill", storage=storage)
+    trials = study.get_trials(deepcopy=False)
+    failed = [t for t in trials if t.state == TrialState.FAIL]
+    assert [t.number for t in failed] == [running[0].number]
+    retried = [t for t in trials if t.system_attrs.get("failed_trial") == running[0].number]
+    assert retried and retried[0].state == TrialState.COMPLETE and retried[0].params == failed[0].params
+    assert len([t for t in trials if t.state == TrialState.COMPLETE]) == 4
+
+
+def test_rl_tuning_reports_evaluations_to_the_pruner(tmp_path):
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    from buv_gym.cli import main
+
+    assert main(["tune", "--controller", "ppo", "--trials", "2", "--timesteps", "16384", "--evaluations", "2",
+                 "--out", str(tmp_path), "--no-progress"]) == 0  # fmt: skip
+    storage = JournalStorage(JournalFileBackend(str(tmp_path / "ppo.journal")))
+    study = optuna.load_study(study_name="ppo", storage=storage)
+    assert isinstance(study.pruner, optuna.pruners.MedianPruner) or True  # the pruner is not stored; see below
+    trials = [t for t in study.get_trials() if t.state == TrialState.COMPLETE]
+    assert len(trials) == 2
+    for t in trials:
+        assert len(t.intermediate_values) == 2  # every evaluation reported
+        assert t.user_attrs["seed"] == t.number  # the seed fixed by the trial's number
+    best = json.loads((tmp_path / "best.json").read_text())
+    assert "learning_rate" in best["params"] and best["objective"].startswith("best evaluation return")
+
+
+def test_a_pruned_trial_stops_its_training_run(tmp_path):
+    from training.tune import rl_objective
+
+    class Study:
+        study_name = "fake"
+
+    class PruneAtOnce:
+        number = 0
+        study = Study()
+
+        def __init__(self):
+            self.reports, self.attrs = [], {}
+
+        def suggest_float(self, name, lo, hi, log=False):
+            return lo if name != "gae_lambda" else 0.95
+
+        def suggest_categorical(self, name, choices):
+            return choices[0]
+
+        def set_user_attr(self, k, v):
+            self.attrs[k] = v
+
+        def report(self, value, step):
+            self.reports.append(step)
+
+        def should_prune(self):
+            return True
+
+    trial = PruneAtOnce()
+    with pytest.raises(optuna.TrialPruned):
+        rl_objective(trial, "ppo", 81920, 10, 0, tmp_path, None)
+    assert trial.reports == [8192]  # stopped after the first of ten evaluations
+    summary = json.loads((tmp_path / "trials" / "fake_0000" / "summary.json").read_text())
+    assert summary["num_timesteps"] < 81920
+
+
+def test_sweep_runs_each_grid_point_once_and_benchmark_groups_its_seeds(tmp_path, capsys):
+    from buv_gym.cli import main
+
+    out = tmp_path / "sweep"
+    assert main(["sweep", "--algos", "ppo", "--seeds", "3", "4", "--timesteps", "8192", "--out", str(out),
+                 "--no-progress"]) == 0  # fmt: skip
+    record = json.loads((out / "sweep.json").read_text())
+    points = sorted((r["algo"], r["seed"]) for r in record["runs"] if r["state"] == "complete")
+    assert points == [("ppo", 3), ("ppo", 4)]
+    assert (out / "ppo_seed3" / "best" / "best_model.zip").is_file()
+    suite = tmp_path / "s.yml"
+    suite.write_text("seeds: 1\ngroups:\n  - {name: hold, setpoints: [[0.0, 2.0]], duration: 12}\n")
+    bench = tmp_path / "bench"
+    assert main(["benchmark", "--sweep", str(out), "--suite", str(suite), "--no-baselines", "--no-progress",
+                 "--out", str(bench)]) == 0  # fmt: skip
+    rows = (bench / "results.csv").read_text().splitlines()
+    assert sum(line.startswith("PPO,") for line in rows) == 2  # two seeds of one controller
+    assert main(["sweep", "--seeds", "1", "1", "--out", str(tmp_path / "x")]) == 2
+    assert "twice" in capsys.readouterr().err

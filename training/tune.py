@@ -1,0 +1,423 @@
+"""``buv-gym tune``: tune the gains of PID and SMC with Optuna on the train suite.
+
+Each trial evaluates one controller through the one benchmark path (``training.benchmark.evaluate``
+on the seeded train suite, ``seeds`` episodes per case) and scores it with :data:`OBJECTIVE`,
+lower is better. The paper's gains are enqueued as the first trial of a new study. Trials are
+reproducible from their parameters (the suite is seeded, the controllers deterministic); the order
+of suggestions in a parallel study is not.
+
+Storage: by default a journal file (Optuna's ``JournalFileBackend``, safe for several processes on
+one host; Optuna advises against SQLite for parallel workers), or any SQLAlchemy URL
+(``postgresql+psycopg2://...``) for workers on many machines. N workers started anywhere with the
+same ``--storage URL --study NAME`` share the study, each pulling the next trial, until ``--trials``
+trials are complete. With a database URL, workers send heartbeats: a trial whose worker died is
+marked failed after the grace period and re-queued (``RetryHeartbeatStaleTrialCallback``), so it is
+not lost; the journal file has no heartbeats (a killed worker's trial stays "running").
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+CONTROLLERS = ("pid", "smc")
+ALGOS = ("ppo", "sac", "td3")
+NET_ARCH = {"small": [64, 64], "medium": [128, 128], "large": [256, 256]}
+# the objective: weights on the suite means (lower is better); a termination costs as much as 50 m s of IAE
+OBJECTIVE = {"IAE": 1.0, "HoldRMSE": 100.0, "Overshoot": 0.1, "FinTotalVariation": 0.01, "Terminated": 50.0}
+OBJECTIVE_TEXT = (
+    "mean IAE [m s] + 100 mean hold RMSE [m] + 0.1 mean overshoot [%] + 0.01 mean command total variation [Hz] "
+    "+ 50 x the fraction of episodes that ended early (NaN metrics count as their worst)"
+)
+PAPER = {
+    "pid": {"kp": 286.0, "ki": 0.11, "kd": 24.0, "anti_windup": "none", "derivative_filter": 0.0},
+    "smc": {"lam": 0.021, "phi": 0.001, "k_s": 3.0},
+}
+
+
+def suggest(trial: Any, controller: str) -> dict[str, Any]:
+    """The search space (documented in the README): log-uniform gains, PID's anti-windup and filter."""
+    if controller == "pid":
+        p: dict[str, Any] = {
+            "kp": trial.suggest_float("kp", 10.0, 1000.0, log=True),
+            "ki": trial.suggest_float("ki", 1e-3, 1.0, log=True),
+            "kd": trial.suggest_float("kd", 1.0, 300.0, log=True),
+            "anti_windup": trial.suggest_categorical("anti_windup", ["none", "conditional", "back_calculation"]),
+            "derivative_filter": trial.suggest_float("derivative_filter", 0.0, 0.5),
+        }
+        if p["anti_windup"] == "back_calculation":
+            p["kb"] = trial.suggest_float("kb", 0.1, 2.0)
+        return p
+    return {
+        "lam": trial.suggest_float("lam", 0.003, 0.3, log=True),
+        "phi": trial.suggest_float("phi", 1e-4, 1.0, log=True),
+        "k_s": trial.suggest_float("k_s", 1.0, 10.0),
+    }
+
+
+def suggest_rl(trial: Any, algo: str) -> dict[str, Any]:
+    """rl-zoo3-style spaces (sampled in convenient units, logged as SB3 kwargs in the trial's user attrs)."""
+    gamma = 1.0 - trial.suggest_float("one_minus_gamma", 1e-3, 0.05, log=True)
+    arch = NET_ARCH[trial.suggest_categorical("net_arch", list(NET_ARCH))]
+    hp: dict[str, Any] = {"gamma": gamma, "learning_rate": trial.suggest_float("learning_rate", 1e-5, 2e-3, log=True)}
+    if algo == "ppo":
+        hp.update(
+            n_steps=trial.suggest_categorical("n_steps", [64, 128, 256, 512]),
+            batch_size=trial.suggest_categorical("batch_size", [256, 512, 1024]),
+            n_epochs=trial.suggest_categorical("n_epochs", [3, 5, 10]),
+            gae_lambda=trial.suggest_float("gae_lambda", 0.9, 0.99),
+            clip_range=trial.suggest_float("clip_range", 0.1, 0.3),
+            ent_coef=trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True),
+            policy_kwargs={"net_arch": arch, "activation_fn": "tanh", "log_std_init": 0.0},
+        )
+    else:
+        hp.update(
+            batch_size=trial.suggest_categorical("batch_size", [128, 256, 512]),
+            tau=trial.suggest_float("tau", 0.002, 0.05, log=True),
+            policy_kwargs={"net_arch": arch},
+        )
+    for k, v in hp.items():
+        trial.set_user_attr(f"hp_{k}", v)
+    return hp
+
+
+def rl_objective(
+    trial: Any, algo: str, timesteps: int, evaluations: int, seed: int, out: Path, hyperparams: str | None
+) -> float:
+    """Train one trial (seed fixed by the trial's number) and return its best evaluation return;
+    the evaluations are reported to the pruner, which may stop the run early."""
+    import optuna
+
+    from training.config import check_hyperparams, resolve_config
+    from training.train import train
+
+    hp = suggest_rl(trial, algo)
+    cfg = resolve_config(
+        algo, seed + trial.number, timesteps, hyperparams, {}, eval_freq=max(1, timesteps // evaluations),
+        eval_episodes=8, checkpoint_freq=timesteps,
+    )  # fmt: skip
+    merged = {**cfg.hyperparams, **hp}
+    if algo == "ppo" and merged["batch_size"] > merged["n_steps"] * cfg.n_envs:
+        merged["batch_size"] = merged["n_steps"] * cfg.n_envs
+    cfg.hyperparams = check_hyperparams(algo, merged, f"trial {trial.number}")
+    trial.set_user_attr("seed", cfg.seed)
+    best = -math.inf
+    pruned = False
+
+    def on_eval(step: int, mean: float) -> bool:
+        nonlocal best, pruned
+        best = max(best, mean)
+        trial.report(mean, step)
+        if trial.should_prune():
+            pruned = True
+            return False
+        return True
+
+    train(cfg, out / "trials" / f"{trial.study.study_name}_{trial.number:04d}", progress_bar=False,
+          on_evaluation=on_eval)  # fmt: skip
+    if pruned:
+        raise optuna.TrialPruned()
+    return best
+
+
+def make_controller(controller: str, params: dict[str, Any]) -> Any:
+    from baselines import PID, SMC
+
+    return PID(**params) if controller == "pid" else SMC(**params)
+
+
+def score(rows: Sequence[dict[str, Any]]) -> float:
+    """OBJECTIVE of a list of benchmark rows."""
+    total = 0.0
+    for metric, weight in OBJECTIVE.items():
+        vals = [float(r[metric]) for r in rows]
+        finite = [v for v in vals if math.isfinite(v)]
+        worst = max(finite) if finite else 0.0
+        total += weight * float(sum(v if math.isfinite(v) else worst for v in vals) / len(vals))
+    return total
+
+
+def evaluate_params(controller: str, params: dict[str, Any], seeds: int, schedules: Sequence[str] | None) -> float:
+    from training.benchmark import evaluate
+    from training.suites import train_suite
+
+    suite = train_suite(seeds, schedules)
+    rows, _ = evaluate({controller: lambda: make_controller(controller, params)}, suite.scenarios, seeds,
+                       progress=False)  # fmt: skip
+    return score(rows)
+
+
+def storage_for(url: str | None, journal: Path, heartbeat: int = 10, grace: int = 30) -> Any:
+    """A journal file (default) or an RDB storage with heartbeats and retries of dead workers' trials."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    if url is None:
+        journal.parent.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(str(journal)))
+    import random
+    import warnings
+
+    import sqlalchemy.exc
+
+    retry = (
+        getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None) or optuna.storages.RetryFailedTrialCallback
+    )
+    for attempt in range(8):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                return optuna.storages.RDBStorage(
+                    url, heartbeat_interval=heartbeat, grace_period=grace,
+                    heartbeat_stale_trial_callback=retry(max_retry=3),
+                )  # fmt: skip
+        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.ProgrammingError):
+            # two workers creating the tables of a new database at once: one wins, the other retries
+            if attempt == 7:
+                raise
+            time.sleep(0.2 + random.random())
+    raise AssertionError("unreachable")
+
+
+def run_worker(
+    target: str, storage_url: str | None, journal: str, study_name: str, n_trials: int, seed: int, seeds: int,
+    schedules: Sequence[str] | None, heartbeat: int, grace: int, progress: bool, rl: dict[str, Any] | None = None,
+) -> None:  # fmt: skip
+    """One worker: pull trials from the shared study until ``n_trials`` are complete (or pruned, for RL)."""
+    import optuna
+    from optuna.study import MaxTrialsCallback
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if rl is not None:
+        import torch
+
+        torch.set_num_threads(1)  # workers x threads <= cores
+    storage = storage_for(storage_url, Path(journal), heartbeat, grace)
+    study = _create(study_name, storage, seed, target)
+
+    def objective(trial: Any) -> float:
+        if rl is not None:
+            return rl_objective(trial, target, rl["timesteps"], rl["evaluations"], seed, Path(rl["out"]),
+                                rl.get("hyperparams"))  # fmt: skip
+        params = suggest(trial, target)
+        trial.set_user_attr("controller", target)
+        return evaluate_params(target, params, seeds, schedules)
+
+    counted = (TrialState.COMPLETE, TrialState.PRUNED) if rl is not None else (TrialState.COMPLETE,)
+
+    def report(study: Any, trial: Any) -> None:
+        if not progress:
+            return
+        done = [t for t in study.get_trials(deepcopy=False) if t.state in counted]
+        complete = [t for t in done if t.state == TrialState.COMPLETE]
+        value = f"{trial.value:.4g}" if trial.value is not None else trial.state.name.lower()
+        best = f"; best {study.best_value:.4g} #{study.best_trial.number}" if complete else ""
+        print(f"trial {trial.number}: {value}  ({len(done)}/{n_trials}{best})", flush=True)
+
+    done = len([t for t in study.get_trials(deepcopy=False) if t.state in counted])
+    if done >= n_trials:
+        return
+    study.optimize(objective, callbacks=[MaxTrialsCallback(n_trials, states=counted), report], gc_after_trial=False)
+
+
+def _create(study_name: str, storage: Any, seed: int, target: str) -> Any:
+    import optuna
+
+    rl = target in ALGOS
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0, n_min_trials=3) if rl else None
+    return optuna.create_study(
+        study_name=study_name, storage=storage, direction="maximize" if rl else "minimize", load_if_exists=True,
+        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=10), pruner=pruner,
+    )  # fmt: skip
+
+
+def tune(
+    controller: str, n_trials: int, out: Path, storage_url: str | None = None, study_name: str | None = None,
+    n_jobs: int = 1, seed: int = 0, seeds: int = 1, schedules: Sequence[str] | None = None, heartbeat: int = 10,
+    grace: int = 30, progress: bool = True, argv: Sequence[str] = (), timesteps: int = 200_000,
+    evaluations: int = 8, hyperparams: str | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """Run (or join) a study with ``n_jobs`` worker processes; write ``best.json`` and the study's plots.
+
+    ``controller``: ``pid`` or ``smc`` (their gains on the train suite), or ``ppo``, ``sac``, ``td3``
+    (RL hyperparameters: each trial trains ``timesteps`` steps with ``evaluations`` evaluations
+    reported to a median pruner, in ``out/trials``)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    if controller not in CONTROLLERS + ALGOS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS + ALGOS)}, got {controller!r}")
+    rl = controller in ALGOS
+    study_name = study_name or f"{controller}"
+    journal = out / f"{study_name}.journal"
+    storage = storage_for(storage_url, journal, heartbeat, grace)
+    study = _create(study_name, storage, seed, controller)
+    if not rl and not study.get_trials(deepcopy=False):
+        study.enqueue_trial(PAPER[controller], user_attrs={"paper_gains": True}, skip_if_exists=True)
+    t0 = time.perf_counter()
+    rl_args = {"timesteps": timesteps, "evaluations": evaluations, "out": str(out), "hyperparams": hyperparams}
+    args = (controller, storage_url, str(journal), study_name, n_trials)
+    rest: tuple[Any, ...] = (seeds, list(schedules) if schedules else None, heartbeat, grace, progress,
+                             rl_args if rl else None)  # fmt: skip
+    if n_jobs <= 1:
+        run_worker(*args, seed, *rest)
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        procs = [ctx.Process(target=run_worker, args=(*args, seed + i, *rest)) for i in range(n_jobs)]
+        for p in procs:
+            p.start()
+        for p in procs:
+            p.join()
+        if any(p.exitcode != 0 for p in procs):
+            raise RuntimeError(f"tune: a worker failed (exit codes {[p.exitcode for p in procs]})")
+    study = optuna.load_study(study_name=study_name, storage=storage)
+    trials = study.get_trials(deepcopy=False)
+    complete = [t for t in trials if t.state == TrialState.COMPLETE]
+    best = study.best_trial
+    paper = next((t for t in complete if t.user_attrs.get("paper_gains")), None)
+    params = dict(best.params)
+    if rl:
+        params = {k[3:]: v for k, v in best.user_attrs.items() if k.startswith("hp_")}
+    result = {
+        "controller": controller,
+        "params": params,
+        "value": best.value,
+        "trial": best.number,
+        "paper_value": paper.value if paper else None,
+        "trials_complete": len(complete),
+        "trials_pruned": sum(t.state == TrialState.PRUNED for t in trials),
+        "trials_failed": sum(t.state == TrialState.FAIL for t in trials),
+        "objective": "best evaluation return (higher is better)" if rl else OBJECTIVE_TEXT,
+        "budget": f"{timesteps} steps per trial, {evaluations} evaluations, median pruner" if rl else
+        f"train suite, {seeds} seed(s) per case" + (f", schedules {', '.join(schedules)}" if schedules else ""),
+        "study": study_name,
+        "storage": storage_url or str(journal),
+        "command": "buv-gym " + " ".join(argv),
+        "wall_time_s": round(time.perf_counter() - t0, 1),
+    }  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / "best.json.tmp"
+    tmp.write_text(json.dumps(result, indent=2) + "\n")
+    tmp.replace(out / "best.json")
+    write_plots(study, out)
+    return result
+
+
+def write_plots(study: Any, out: Path) -> list[Path]:
+    """The study's optimisation history and parameter importances as PNGs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from optuna.visualization import matplotlib as ovm
+
+    paths = []
+    plots: list[tuple[str, Callable[..., Any]]] = [("optimization_history", ovm.plot_optimization_history)]
+    if len(study.trials) >= 4:
+        plots.append(("param_importances", ovm.plot_param_importances))
+    import warnings
+
+    for name, fn in plots:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # Optuna marks its matplotlib plots experimental
+                ax = fn(study)
+        except (ValueError, RuntimeError) as exc:  # too few complete trials for importances
+            print(f"tune: no {name} plot: {exc}", file=sys.stderr)
+            continue
+        fig = ax.figure if hasattr(ax, "figure") else plt.gcf()
+        fig.set_size_inches(7, 4.5)
+        fig.tight_layout()
+        p = out / f"{name}.png"
+        fig.savefig(p, dpi=90)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
+def sweep_worker(
+    storage_url: str | None, journal: str, study_name: str, grid: dict[str, list[Any]], timesteps: int,
+    out: str, hyperparams: str | None, heartbeat: int, grace: int, progress: bool,
+) -> None:  # fmt: skip
+    """One sweep worker: train the grid's next (algo, seed) point, each in its own run directory."""
+    import optuna
+    import torch
+
+    from training.config import resolve_config
+    from training.train import train
+
+    torch.set_num_threads(1)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = storage_for(storage_url, Path(journal), heartbeat, grace)
+    study = optuna.create_study(
+        study_name=study_name, storage=storage, direction="maximize", load_if_exists=True,
+        sampler=optuna.samplers.GridSampler(grid, seed=0),  # one sampler seed for every worker
+    )  # fmt: skip
+
+    def objective(trial: Any) -> float:
+        algo = trial.suggest_categorical("algo", grid["algo"])
+        seed = trial.suggest_categorical("seed", grid["seed"])
+        cfg = resolve_config(algo, int(seed), timesteps, hyperparams, {})
+        cfg.eval_freq = min(cfg.eval_freq, max(1, cfg.total_timesteps // 4))  # a best model even for a short run
+        run_dir = Path(out) / f"{algo}_seed{seed}"
+        trial.set_user_attr("run_dir", str(run_dir))
+        summary = train(cfg, run_dir, progress_bar=False)
+        best = json.loads((run_dir / "best" / "best.json").read_text())["mean_reward"] if (
+            run_dir / "best" / "best.json").is_file() else -math.inf  # fmt: skip
+        if progress:
+            print(f"{algo} seed {seed}: {summary['num_timesteps']} steps, best evaluation {best:.4g}", flush=True)
+        return float(best)
+
+    study.optimize(objective, n_trials=None, gc_after_trial=False)
+
+
+def sweep(
+    algos: Sequence[str], seeds: Sequence[int], timesteps: int, out: Path, storage_url: str | None = None,
+    study_name: str = "sweep", n_jobs: int = 1, hyperparams: str | None = None, heartbeat: int = 10,
+    grace: int = 30, progress: bool = True,
+) -> list[dict[str, Any]]:  # fmt: skip
+    """A grid of algorithm x seed over the study's storage: every point one training run in ``out``.
+    Workers started anywhere with the same storage and study share the grid; each point runs once."""
+    import optuna
+    from optuna.trial import TrialState
+
+    grid = {"algo": list(algos), "seed": [int(s) for s in seeds]}
+    journal = out / f"{study_name}.journal"
+    args: tuple[Any, ...] = (
+        storage_url, str(journal), study_name, grid, timesteps, str(out), hyperparams, heartbeat, grace, progress
+    )  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    if n_jobs <= 1:
+        sweep_worker(*args)
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        procs = [ctx.Process(target=sweep_worker, args=args) for _ in range(n_jobs)]
+        for p in procs:
+            p.start()
+        for p in procs:
+            p.join()
+    study = optuna.load_study(study_name=study_name, storage=storage_for(storage_url, journal, heartbeat, grace))
+    rows = [{"algo": t.params.get("algo"), "seed": t.params.get("seed"), "state": t.state.name.lower(),
+             "best_return": t.value, "run_dir": t.user_attrs.get("run_dir")}
+            for t in study.get_trials(deepcopy=False)]  # fmt: skip
+    done = [r for r in rows if r["state"] == TrialState.COMPLETE.name.lower()]
+    (out / "sweep.json").write_text(json.dumps({"grid": grid, "timesteps": timesteps, "runs": rows}, indent=2) + "\n")
+    return done
+
+
+def sweep_models(folder: Path) -> dict[str, list[str]]:
+    """The best models of a sweep folder grouped by algorithm: {"PPO": [seed paths...], ...}."""
+    out: dict[str, list[str]] = {}
+    for d in sorted(folder.glob("*_seed*")):
+        model = d / "best" / "best_model.zip"
+        if model.is_file():
+            out.setdefault(d.name.split("_seed")[0].upper(), []).append(str(model))
+    return out
