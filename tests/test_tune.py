@@ -123,7 +123,7 @@ def test_two_workers_share_a_study_on_postgresql(postgres_url, tmp_path):
 def test_a_killed_worker_trial_is_failed_and_retried(postgres_url, tmp_path):
     args = ["--controller", "smc", "--trials", "4", "--storage", postgres_url, "--study", "pg_kill",
             "--heartbeat", "1", "--grace", "2", "--seeds", "2", "--schedules", "surface_to_1m", "4m_to_1m",
-            "--no-progress"]  # fmt: skip
+            "5m_to_2m", "--no-progress"]  # fmt: skip
     a = _tune(*args, "--out", str(tmp_path / "a"), start_new_session=True)
     storage = _rdb(postgres_url)
     deadline = time.time() + 120
@@ -145,7 +145,7 @@ def test_a_killed_worker_trial_is_failed_and_retried(postgres_url, tmp_path):
     study = optuna.load_study(study_name="pg_kill", storage=storage)
     trials = study.get_trials(deepcopy=False)
     failed = [t for t in trials if t.state == TrialState.FAIL]
-    assert [t.number for t in failed] == [running[0].number]
+    assert running[0].number in [t.number for t in failed]
     retried = [t for t in trials if t.system_attrs.get("failed_trial") == running[0].number]
     assert retried and retried[0].state == TrialState.COMPLETE and retried[0].params == failed[0].params
     assert len([t for t in trials if t.state == TrialState.COMPLETE]) == 4

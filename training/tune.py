@@ -17,6 +17,7 @@ not lost; the journal file has no heartbeats (a killed worker's trial stays "run
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import multiprocessing
@@ -262,6 +263,7 @@ def tune(
     study = _create(study_name, storage, seed, controller)
     if not rl and not study.get_trials(deepcopy=False):
         study.enqueue_trial(PAPER[controller], user_attrs={"paper_gains": True}, skip_if_exists=True)
+        _one_paper_trial(study)
     t0 = time.perf_counter()
     rl_args = {"timesteps": timesteps, "evaluations": evaluations, "out": str(out), "hyperparams": hyperparams}
     args = (controller, storage_url, str(journal), study_name, n_trials)
@@ -309,6 +311,20 @@ def tune(
     tmp.replace(out / "best.json")
     write_plots(study, out)
     return result
+
+
+def _one_paper_trial(study: Any) -> None:
+    """Workers started together may each enqueue the paper's gains: the earliest enqueued one runs, the
+    later ones (still waiting) are failed, so that no trial runs twice. Trial numbers grow with their
+    creation, so the creator of each later copy sees the earlier one here."""
+    from optuna.trial import TrialState
+
+    copies = sorted((t for t in study.get_trials(deepcopy=False) if t.user_attrs.get("paper_gains")),
+                    key=lambda t: t.number)  # fmt: skip
+    for t in copies[1:]:
+        if t.state == TrialState.WAITING:
+            with contextlib.suppress(RuntimeError):  # taken by a worker in the meantime
+                study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
 
 
 def write_plots(study: Any, out: Path) -> list[Path]:
