@@ -218,58 +218,6 @@ def summary_table(rows: Sequence[Mapping[str, Any]], controllers: Sequence[str])
     return out
 
 
-def report_markdown(
-    rows: Sequence[Mapping[str, Any]], controllers: Sequence[str], header: str = "", n_seeds: int = N_SEEDS
-) -> str:
-    table = summary_table(rows, controllers)
-    n_ep = {c: sum(1 for r in rows if r["controller"] == c) for c in controllers}
-    lines = [
-        "# Depth-control benchmark",
-        "",
-        header,
-        "",
-        f"Suite: {len(SCHEDULES)} setpoint schedules x currents {', '.join(str(c) for c in CURRENTS)} m/s "
-        f"(seeded directions) x domain randomisation off/on x {n_seeds} seeds = "
-        f"{n_ep[controllers[0]]} episodes of 60 s per controller.",
-        "Mean +- half-width of the 95 % confidence interval (t distribution); lower is better for every",
-        "metric; the best mean per metric is in bold. NaN settling times (a step that never settles",
-        "within 5 %) are left out of the mean; the count of settled episodes is given.",
-        "",
-        "| metric | unit | " + " | ".join(controllers) + " |",
-        "|---|---|" + "---|" * len(controllers),
-    ]
-    for m, (unit, _) in METRICS.items():
-        means = [table[c][m][0] for c in controllers]
-        finite = [x for x in means if math.isfinite(x)]
-        best = min(finite) if finite else math.nan
-        cells = []
-        for c in controllers:
-            mean, half, n = table[c][m]
-            txt = (
-                "NaN"
-                if not math.isfinite(mean)
-                else f"{mean:.3g} +- {half:.2g}"
-                if math.isfinite(half)
-                else f"{mean:.3g}"
-            )
-            if m == "SettlingTime":
-                txt += f" (n={n})"
-            cells.append(f"**{txt}**" if math.isfinite(mean) and mean == best else txt)
-        lines.append(f"| {m} | {unit} | " + " | ".join(cells) + " |")
-    lines += ["", "## IAE by current speed (m s)", "", "| current [m/s] | " + " | ".join(controllers) + " |",
-              "|---|" + "---|" * len(controllers)]  # fmt: skip
-    for cur in CURRENTS:
-        cells = []
-        for c in controllers:
-            mean, half, _ = mean_ci([r["IAE"] for r in rows if r["controller"] == c and r["current"] == cur])
-            cells.append(f"{mean:.3g} +- {half:.2g}")
-        lines.append(f"| {cur} | " + " | ".join(cells) + " |")
-    term = {c: int(sum(r["Terminated"] for r in rows if r["controller"] == c)) for c in controllers}
-    lines += ["", "Episodes that ended early (left the envelope): " + ", ".join(f"{c}: {n}" for c, n in term.items())]
-    lines += ["", "## Metrics", ""] + [f"- **{m}** [{u}]: {d}" for m, (u, d) in METRICS.items()]
-    return "\n".join(lines) + "\n"
-
-
 def write_plots(
     rows: Sequence[Mapping[str, Any]],
     traces: Mapping[tuple[str, str], list[dict[str, np.ndarray]]],

@@ -225,11 +225,7 @@ def hold_and_score_plots(
     ax.set_title("hold quality: last half of every constant setpoint of 10 s or more")
     ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    p = out / "hold_quality.png"
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(_save(fig, out / "hold_quality.png"))
     if mats:
         taus = np.linspace(-0.5, 1.2, 171)
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -244,11 +240,7 @@ def hold_and_score_plots(
         ax.set_title("score distribution (performance profile)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        p = out / "score_distribution.png"
-        fig.savefig(p, dpi=100)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(_save(fig, out / "score_distribution.png"))
     return paths
 
 
@@ -287,8 +279,14 @@ def trace_plot(
         ax.axis("off")
     axes.flat[0].legend(fontsize=7)
     axes.flat[0].set_ylabel("depth [m]")
+    return _save(fig, out / name, dpi=90)
+
+
+def _save(fig: Any, path: Path, dpi: int = 100) -> Path:
+    """Lay out, write and close a figure."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
-    p = out / name
-    fig.savefig(p, dpi=90)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
-    return p
+    return path
