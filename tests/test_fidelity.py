@@ -183,7 +183,7 @@ def test_waterplane_pitch_and_roll_stiffness_by_hand():
     rho_g = 1025.0 * GRAVITY
     k_pitch = math.pi / 4 * rho_g * ap**3 * bp
     k_roll = math.pi / 4 * rho_g * ap * bp**3
-    assert 35.0 < k_pitch < 50.0  # about 4x the B BG = 10.7 N m/rad of the submerged hull
+    assert 34.0 < k_pitch < 37.0  # 35.3 N m/rad, about 3x the B BG = 10.7 N m/rad of the submerged hull
     fd = on.float_depth()
     # a small trim about the CB keeps the hull axis at the floating depth to first order
     for th in (0.01, -0.02):

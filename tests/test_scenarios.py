@@ -3,8 +3,6 @@ state, and the batch state save/restore (exact replay)."""
 
 from __future__ import annotations
 
-import math
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -181,4 +179,6 @@ def test_trajectory_memory_is_checked_before_allocating():
 
     with pytest.raises(ValueError, match="with 100000 setpoints each"):
         T.check_memory(2**22, 100_000)
-    assert math.isfinite(T.BYTES_PER_VEHICLE)
+    T.check_memory(16, 100_000)  # 16 vehicles of 100,000 points: 25 MB, fits
+    with pytest.raises(ValueError, match=r"num_envs = 268435456 needs about"):
+        T.check_memory(2**22 * 64)

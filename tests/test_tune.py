@@ -109,7 +109,10 @@ def postgres_url():
 
 
 def _rdb(url: str):
-    return optuna.storages.RDBStorage(url)
+    # the tuner's own constructor: it retries while a worker creates the tables of the new database
+    from training.tune import storage_for
+
+    return storage_for(url, Path("unused.journal"))
 
 
 def test_two_workers_share_a_study_on_postgresql(postgres_url, tmp_path):
@@ -121,8 +124,9 @@ def test_two_workers_share_a_study_on_postgresql(postgres_url, tmp_path):
 
 
 def test_a_killed_worker_trial_is_failed_and_retried(postgres_url, tmp_path):
-    args = ["--controller", "smc", "--trials", "4", "--storage", postgres_url, "--study", "pg_kill",
-            "--heartbeat", "1", "--grace", "2", "--seeds", "2", "--schedules", "surface_to_1m", "4m_to_1m",
+    # trials of about 3 s (54 episodes), so that the kill lands inside one
+    args = ["--controller", "smc", "--trials", "3", "--storage", postgres_url, "--study", "pg_kill",
+            "--heartbeat", "1", "--grace", "2", "--seeds", "3", "--schedules", "surface_to_1m", "4m_to_1m",
             "5m_to_2m", "--no-progress"]  # fmt: skip
     a = _tune(*args, "--out", str(tmp_path / "a"), start_new_session=True)
     storage = _rdb(postgres_url)
@@ -148,7 +152,7 @@ def test_a_killed_worker_trial_is_failed_and_retried(postgres_url, tmp_path):
     assert running[0].number in [t.number for t in failed]
     retried = [t for t in trials if t.system_attrs.get("failed_trial") == running[0].number]
     assert retried and retried[0].state == TrialState.COMPLETE and retried[0].params == failed[0].params
-    assert len([t for t in trials if t.state == TrialState.COMPLETE]) == 4
+    assert len([t for t in trials if t.state == TrialState.COMPLETE]) == 3
 
 
 def test_rl_tuning_reports_evaluations_to_the_pruner(tmp_path):
@@ -159,9 +163,13 @@ def test_rl_tuning_reports_evaluations_to_the_pruner(tmp_path):
 
     assert main(["tune", "--controller", "ppo", "--trials", "2", "--timesteps", "16384", "--evaluations", "2",
                  "--out", str(tmp_path), "--no-progress"]) == 0  # fmt: skip
+    from training.tune import _create
+
     storage = JournalStorage(JournalFileBackend(str(tmp_path / "ppo.journal")))
     study = optuna.load_study(study_name="ppo", storage=storage)
-    assert isinstance(study.pruner, optuna.pruners.MedianPruner) or True  # the pruner is not stored; see below
+    # the pruner is not stored with the study: the workers' study object carries it
+    assert isinstance(_create("ppo", storage, 0, "ppo").pruner, optuna.pruners.MedianPruner)
+    assert _create("pid", storage, 0, "pid").direction == optuna.study.StudyDirection.MINIMIZE
     trials = [t for t in study.get_trials() if t.state == TrialState.COMPLETE]
     assert len(trials) == 2
     for t in trials:

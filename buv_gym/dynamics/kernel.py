@@ -272,6 +272,12 @@ def exp_neg(x: float) -> float:
     return t * t
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def side_fin_thrust_now(tbar: float, phase: float, ripple: float) -> float:
+    """Instantaneous side-fin thrust (N) for mean ``tbar`` at fin phase ``phase``."""
+    return tbar * (1.0 + ripple * sincos(2.0 * phase)[1])
+
+
 @njit(cache=True, error_model="numpy")
 def rhs_block(
     S: np.ndarray, L: int, t_off: float, tail: np.ndarray, M_RB: np.ndarray, M_A0: np.ndarray, p: np.ndarray
@@ -342,14 +348,15 @@ def rhs_block(
         ur, vr, wr = u - ucb, v - vcb, w - wcb
 
         # propulsion: the two side fins (rippling thrust) and the tail fin
-        _, c_l = sincos(2.0 * (S[R_PH * LANES + l] + TWO_PI * S[R_FR * LANES + l] * t_off))
+        ph_l = S[R_PH * LANES + l] + TWO_PI * S[R_FR * LANES + l] * t_off
         wl = _side_fin_wrench(
-            lx, ly, lz, S[R_TB * LANES + l] * (1.0 + ripple * c_l), S[R_CD * LANES + l], S[R_SD * LANES + l],
+            lx, ly, lz, side_fin_thrust_now(S[R_TB * LANES + l], ph_l, ripple), S[R_CD * LANES + l],
+            S[R_SD * LANES + l],
             ur, wr, pr, qr, rr, half_rho_cd_s, S[R_IU * LANES + l], cap,
         )  # fmt: skip
-        _, c_r = sincos(2.0 * (S[(R_PH + 1) * LANES + l] + TWO_PI * S[(R_FR + 1) * LANES + l] * t_off))
+        ph_r = S[(R_PH + 1) * LANES + l] + TWO_PI * S[(R_FR + 1) * LANES + l] * t_off
         wrt = _side_fin_wrench(
-            rx, ry, rz, S[(R_TB + 1) * LANES + l] * (1.0 + ripple * c_r), S[(R_CD + 1) * LANES + l],
+            rx, ry, rz, side_fin_thrust_now(S[(R_TB + 1) * LANES + l], ph_r, ripple), S[(R_CD + 1) * LANES + l],
             S[(R_SD + 1) * LANES + l], ur, wr, pr, qr, rr, half_rho_cd_s, S[(R_IU + 1) * LANES + l], cap,
         )  # fmt: skip
         S[R_FZ * LANES + l] = wl[5] + wrt[5]
@@ -422,12 +429,6 @@ def rhs_block(
         S[(R_DX + 3) * LANES + l] = e0
         S[(R_DX + 4) * LANES + l] = e1
         S[(R_DX + 5) * LANES + l] = e2
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def side_fin_thrust_now(tbar: float, phase: float, ripple: float) -> float:
-    """Instantaneous side-fin thrust (N) for mean ``tbar`` at fin phase ``phase``."""
-    return tbar * (1.0 + ripple * sincos(2.0 * phase)[1])
 
 
 @njit(cache=True)

@@ -149,7 +149,7 @@ class VehicleParams:
     Free surface (piercing hull; the waterplane is an ellipse, a' = a s, b' = R s,
     s = sqrt(1 - (z/R)^2), z the depth of the hull axis, R the hull radius)
         waterplane stiffness: roll pi/4 rho g a' b'^3, pitch pi/4 rho g a'^3 b' (N m/rad);
-            about 42 N m/rad in pitch when floating, beside B BG = 10.7.
+            about 35 N m/rad in pitch when floating, beside B BG = 10.7.
         radiation damping: strip theory with the long-wave 2-D Haskind relation
             (B' = rho omega beam^2 per length for a piercing section) plus a submerged
             section's term (rho omega (2 pi k R(x)^2)^2 e^(-2 k h), Ogilvie 1963), at each

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
-from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS
+from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS, PAPER_PHYSICS
 from buv_gym.validation import flag, integer, is_real, number, number_pair
 
 SCENARIOS = ("paper", "random_steps", "constant")
@@ -26,10 +26,10 @@ SURFACE_SETPOINT_MARGIN = 0.05  # m: the shallowest setpoint lies this far below
 # cycle-averaged law of a fin that has beaten for many cycles, thrust independent of the inflow,
 # no hull or tail lift, and no waterplane stiffness or radiation damping (buoyancy still follows
 # the submerged fraction, so that the vehicle floats).
-PHYSICS_SWITCHES = ("fin_dynamics", "hull_lift", "inflow_thrust", "surface_effects")
+PHYSICS_SWITCHES = tuple(PAPER_PHYSICS)  # the simulator's switches of the terms beyond the paper
 PRESETS: dict[str, dict[str, bool]] = {
     "full": dict.fromkeys(PHYSICS_SWITCHES, True),
-    "paper": dict.fromkeys(PHYSICS_SWITCHES, False),
+    "paper": dict(PAPER_PHYSICS),
 }
 
 

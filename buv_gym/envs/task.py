@@ -35,6 +35,7 @@ from buv_gym.envs.config import (
     CURRENT_SPEED_BOUND,
     INTERPOLATIONS,
     MAX_SETPOINTS,
+    PHYSICS_SWITCHES,
     TaskConfig,
     check_depth_bounds,
     validate_setpoints,
@@ -640,11 +641,10 @@ class DepthTask:
         self._single = single and n == 1
         if n > 1:
             check_memory(n)
+        switches = {name: getattr(cfg, name) for name in PHYSICS_SWITCHES}
         self.sim = Simulator(
-            cfg.vehicle, n=n, dt=cfg.dt, n_substeps=cfg.n_substeps, fin_ripple=cfg.fin_ripple,
-            fin_dynamics=cfg.fin_dynamics, hull_lift=cfg.hull_lift, inflow_thrust=cfg.inflow_thrust,
-            surface_effects=cfg.surface_effects,
-        )  # fmt: skip
+            cfg.vehicle, n=n, dt=cfg.dt, n_substeps=cfg.n_substeps, fin_ripple=cfg.fin_ripple, **switches
+        )
         self._check_stability()
         self.sim.set_tail(cfg.tail_fin_frequency, cfg.tail_fin_angle)
         if self.sim.model.buoyancy <= self.sim.model.weight:
