@@ -2,9 +2,11 @@
 
     python scripts/fidelity_figures.py
 
-Fin drive and thrust build-up (a command flipping 0 <-> 3 Hz every step; a steady 3 Hz from rest),
-surfacing and the free surface's heave and pitch, weathercocking in a current, and a constant 3 Hz
-without trim compensation; each with the term switched on and off. About 10 s.
+Fin drive and thrust build-up (a command flipping 0 <-> 3 Hz every step; a steady 3 Hz from rest; the
+induced inflow's time constant), the floating vehicle's stiffness, frequencies and radiation damping,
+surfacing and the free surface's heave and pitch, the roll moment of the lift in an oblique current,
+weathercocking in a current, the water's acceleration through a vertical current's profile, and a
+constant 3 Hz without trim compensation; each with the term switched on and off. About 15 s.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ import math
 
 import numpy as np
 
+from buv_gym.dynamics import kernel as K
+from buv_gym.dynamics.params import radiation_damping
 from buv_gym.dynamics.simulator import PAPER_PHYSICS, Simulator
 
 
@@ -73,14 +77,69 @@ def surfacing() -> None:
         print(line)
 
 
-def waterplane() -> None:
+def inflow_time_constant() -> None:
+    """The induced inflow's time constant by linearising fin_inflow's momentum balance at each frequency."""
     sim = Simulator()
     m = sim.model
+    out = []
+    for f in (1.0, 2.0, 3.0):
+        t_ss = float(m.side_thrust(f))
+        v = K.steady_inflow(t_ss, 0.0, m.inflow_fin)
+        inv_u0 = sim.params.inflow_strouhal / (2.0 * sim.params.fin_stroke * f)
+        slope = t_ss * inv_u0 + m.inflow_fin * 2.0 * v
+        out.append(f"{f:.0f} Hz: {m.inflow_mass / slope:.3f} s (inflow {v:.2f} m/s)")
+    print(f"induced inflow's time constant (apparent mass {m.inflow_mass:.2f} kg): " + ", ".join(out))
+
+
+def floating() -> None:
+    sim = Simulator()
+    m = sim.model
+    w_h, w_p = sim.floating_modes(m.buoyancy)
     z_axis = sim.float_depth() + m.r_b[2]
-    sw = math.sqrt(1.0 - (z_axis / m.hull_radius) ** 2)
-    k = math.pi / 4 * sim.params.rho * 9.81 * (0.5 * sim.params.length * sw) ** 3 * (m.hull_radius * sw)
-    bg = m.buoyancy * sim.params.cb_above_cg
-    print(f"floating: waterplane pitch stiffness {k:.1f} N m/rad beside B BG = {bg:.1f} N m/rad")
+    e = sim.envp[0]
+    a = 0.5 * sim.params.length
+    b33 = radiation_damping(z_axis, a, m.hull_radius, e[K.E_RADH], e[K.E_RADH + 1], e[K.E_RADH + 2], False)
+    b55 = radiation_damping(z_axis, a, m.hull_radius, e[K.E_RADP], e[K.E_RADP + 1], e[K.E_RADP + 2], True)
+    print(f"floating at {sim.float_depth():.4f} m (paper preset {Simulator(**PAPER_PHYSICS).float_depth():.4f} m): "
+          f"heave stiffness {w_h**2 * m.M[2, 2]:.0f} N/m, pitch {w_p**2 * m.M[4, 4]:.1f} N m/rad "
+          f"(W BG = {m.weight * sim.params.cb_above_cg:.1f}); natural periods heave {2 * math.pi / w_h:.2f} s, "
+          f"pitch {2 * math.pi / w_p:.2f} s; radiation damping heave {b33:.1f} kg/s (ratio "
+          f"{b33 / (2 * m.M[2, 2] * w_h):.3f}), pitch {b55:.2f} N m s "
+          f"(ratio {b55 / (2 * m.M[4, 4] * w_p):.3f})")  # fmt: skip
+
+
+def lift_roll() -> None:
+    """Roll after 60 s at 3 m holding 1.95 Hz in a 0.3 m/s current flowing across at 45 deg."""
+    chi = math.radians(135.0)
+    current = np.array([[0.3 * math.cos(chi), 0.3 * math.sin(chi), 0.0]])
+    for name, kw in (("with hull and tail lift", {}), ("without", {"hull_lift": False})):
+        sim = Simulator(**kw)
+        s = np.zeros(12)
+        s[2] = 3.0
+        sim.reset(s)
+        rolls = []
+        for _ in range(18 * 60):
+            sim.step(np.full((1, 2), 1.95), current=current)
+            rolls.append(abs(math.degrees(sim.state[0, 3])))
+        print(f"0.3 m/s current at 45 deg off the stern, {name}: largest roll {max(rolls):.2f} deg in 60 s")
+
+
+def current_acceleration() -> None:
+    """The water's acceleration w dw/dz at the base of the surface layer (2 m) of a 0.2 m/s vertical current."""
+    sim = Simulator()
+    m = sim.model
+    x = np.zeros(12)
+    x[2] = 2.0 - 1e-9
+    a_f = 0.2 * 0.2 / 2.0
+    d_on = sim.derivative(
+        x, 0.0, (0.0, 0.0), (0.0, 0.0), (math.pi / 2, math.pi / 2), (0.0, 0.0, 0.2), current_accel=a_f
+    )
+    d_off = sim.derivative(x, 0.0, (0.0, 0.0), (0.0, 0.0), (math.pi / 2, math.pi / 2), (0.0, 0.0, 0.2))
+    force = float((m.M @ (d_on[6:] - d_off[6:]))[2])
+    print(
+        f"0.2 m/s vertical current, at rest at the base of its 2 m layer: the water accelerates by {a_f:.3f} m/s^2, "
+        f"a force of {force:.2f} N down (the margin is {m.buoyancy - m.weight:.0f} N)"
+    )
 
 
 def weathercocking() -> None:
@@ -108,7 +167,10 @@ def no_trim_compensation() -> None:
 
 if __name__ == "__main__":
     fin_drive()
-    waterplane()
+    inflow_time_constant()
+    floating()
     surfacing()
+    lift_roll()
     weathercocking()
+    current_acceleration()
     no_trim_compensation()

@@ -50,21 +50,52 @@ def test_fin_drive_slews_at_the_stated_rate():
     assert sim.freq[0, 0] == pytest.approx(3.0 - rate * DT)
 
 
-def test_thrust_builds_up_by_wagners_function_by_hand():
-    """With an instant drive, the first period's mean thrust from rest is T(3 Hz) times the period's
-    mean of Wagner's function over the travel ds = (4 A f + wake speed) dt / (c/2) (the hull at rest)."""
+def _inflow_by_hand(prm: VehicleParams, t_ss: float, f: float, v: float, flow: float, dt: float, n: int):
+    """Forward Euler with n fine steps of m_a dv/dt = T(v) - 2 rho S v (v + V), T(v) = T_ss (1 - (v - v_ss) / U_0)."""
+    fin_span = prm.fin_area / prm.fin_chord
+    swept = fin_span * 2 * prm.fin_stroke
+    two_rho_s = 2 * prm.rho * swept
+    m_a = 8 / 3 * prm.rho * math.sqrt(swept / math.pi) ** 3
+    u0 = 2 * prm.fin_stroke * f / prm.inflow_strouhal
+    v_ss = 0.5 * (math.sqrt(flow**2 + 4 * t_ss / two_rho_s) - flow)
+    h = dt / n
+    thrust = []
+    for _ in range(n):
+        t = t_ss * min(max(1 - (v - v_ss) / u0, 0.0), prm.inflow_cap)
+        thrust.append(t)
+        v += h * (t - two_rho_s * v * (v + flow)) / m_a
+    return v, float(np.mean(thrust)), v_ss, m_a, two_rho_s
+
+
+def test_thrust_builds_up_with_the_induced_inflow_by_hand():
+    """With an instant drive, a fin started from rest in still water has no induced inflow yet: its
+    thrust starts above the table's steady value (less inflow, by the inflow law) and settles to it as
+    the inflow builds up by momentum theory. The kernel's implicit update follows a fine explicit
+    integration of the same equation; the inflow's time constant is tens of milliseconds."""
     prm = VehicleParams(fin_slew_rate=1000.0)
     sim = Simulator(prm)
-    sim.step(np.full((1, 2), 3.0))
-    ds = (4 * prm.fin_stroke * 3.0 + prm.fin_wake_speed) * DT / (0.5 * prm.fin_chord)
-    mean_exp = [(1 - math.exp(-b * ds)) / (b * ds) for b in (K.WAGNER_B1, K.WAGNER_B2)]
-    phi_mean = 1.0 - K.WAGNER_A1 * mean_exp[0] - K.WAGNER_A2 * mean_exp[1]
     steady = float(sim.model.side_thrust(3.0))
-    assert sim.tbar[0, 0] == pytest.approx(steady * phi_mean, rel=1e-12)
-    assert 0.5 < phi_mean < 0.6  # half at once, a little more over the first period
-    for _ in range(18 * 5):
+    v_fine, t_mean, v_ss, m_a, two_rho_s = _inflow_by_hand(prm, steady, 3.0, 0.0, 0.0, DT, 20000)
+    sim.step(np.full((1, 2), 3.0))
+    assert sim.tbar[0, 0] == pytest.approx(t_mean, rel=0.01)
+    assert sim.lag[0, 0] == pytest.approx(v_fine, rel=0.01)
+    assert steady < sim.tbar[0, 0] < 1.25 * steady  # more thrust before the inflow is built up
+    # the inflow's time constant at 3 Hz, linearised: m_a / (T / U_0 + 2 rho S 2 v_ss)
+    tau = m_a / (steady * prm.inflow_strouhal / (2 * prm.fin_stroke * 3.0) + two_rho_s * 2 * v_ss)
+    assert 0.02 < tau < 0.05
+    for _ in range(18):
         sim.step(np.full((1, 2), 3.0))
-    assert sim.tbar[0, 0] == pytest.approx(steady, rel=0.01)  # built up after 5 s
+    # built up after 1 s (the vehicle now sinks through the water: its inflow follows that flow)
+    assert sim.tbar[0, 0] == pytest.approx(steady, rel=2e-3)
+    flow = float(np.linalg.norm(sim.state[0, 6:9]))
+    assert sim.lag[0, 0] == pytest.approx(float(sim.steady_inflow(np.array([steady]), flow)[0]), rel=0.02)
+    # a stopped fin gives no thrust at once (the circulation goes with the stroke); its jet decays
+    sim.step(np.zeros((1, 2)))
+    assert sim.tbar[0, 0] == 0.0 and 0.0 < sim.lag[0, 0] < v_ss
+    # without the inflow law the table's thrust acts at once
+    sim = Simulator(VehicleParams(fin_slew_rate=1000.0), inflow_thrust=False)
+    sim.step(np.full((1, 2), 3.0))
+    assert sim.tbar[0, 0] == steady
 
 
 def test_a_command_flipping_every_step_modulates_little_thrust():
@@ -94,6 +125,7 @@ def test_the_observation_carries_the_actual_fin_frequency_and_reset_stops_the_fi
     obs, info = env.reset(seed=1)
     task = env.unwrapped.task
     assert obs[7] == 0.0 and np.all(task.sim.lag == 0.0) and np.all(task.sim.tbar == 0.0)
+    assert task.sim.lag.shape == (1, 2)  # one induced inflow per fin
     env_paper = gym.make("BUVDepth-v0", preset="paper")
     env_paper.reset(seed=0)
     obs, *_ = env_paper.step(np.array([1.0], dtype=np.float32))
@@ -126,22 +158,32 @@ def test_thrust_falls_with_inflow_along_the_thrust_axis_by_hand():
 
 def test_lift_forces_and_moments_by_hand():
     """Relative flow from ahead with sideslip and angle of attack, and body rates: the lift parts
-    (Y_uv, Y_ur, Z_uw, Z_uq, M_uw, M_uq, N_uv, N_ur) against the formulas of params.py."""
+    (Y_uv, Y_ur, Z_uw, Z_uq, M_uw, M_uq, N_uv, N_ur) against the formulas of params.py, each acting at
+    its point on the hull axis (cb_above_cg above the CG) with that point's velocity nu_r + omega x r,
+    so that the roll rate enters the cross-flow and the side force has a roll moment K = -z Y."""
     on, off = Simulator(), Simulator(hull_lift=False)
     m = on.model
-    u, v, w, q, r = 0.5, 0.1, -0.08, 0.05, -0.2
-    x = _state(nu=(u, v, w, 0.0, q, r))
+    u, v, w, p, q, r = 0.5, 0.1, -0.08, 0.3, 0.05, -0.2
+    x = _state(nu=(u, v, w, p, q, r))
     d = _wrench(on, x) - _wrench(off, x)
     kb, xb, kt, xt = m.body_lift, m.body_lift_x, m.tail_lift, m.tail_lift_x
+    z_ax = -on.params.cb_above_cg  # the hull axis, above the CG
     assert kb == pytest.approx(0.5 * 1025 * (2 * m.hull_radius) ** 2 * 1.2)
     assert xb == pytest.approx(0.8 - 0.65 * 1.6) and xt == pytest.approx(-0.8)
-    y_b, z_b = -kb * u * (v + xb * r), -kb * u * (w - xb * q)
-    y_t = -kt * u * (v + xt * r)
-    np.testing.assert_allclose(d, [0.0, y_b + y_t, z_b, 0.0, -xb * z_b, xb * y_b + xt * y_t], atol=1e-12)
+    # the velocity of the lift's point r = (x, 0, z_ax): nu_1 + omega x r
+    u_ax = u + q * z_ax
+    y_b = -kb * abs(u_ax) * (v + xb * r - p * z_ax)
+    z_b = -kb * abs(u_ax) * (w - xb * q)
+    y_t = -kt * abs(u_ax) * (v + xt * r - p * z_ax)
+    # r x F with F = (0, Y, Z): K = -z Y, M = -x Z, N = x Y
+    expect = [0.0, y_b + y_t, z_b, -z_ax * (y_b + y_t), -xb * z_b, xb * y_b + xt * y_t]
+    np.testing.assert_allclose(d, expect, atol=1e-12)
+    assert abs(d[3]) > 0.02  # a roll moment the lift at the CG's level would not have
     # signs: sideslip v > 0 gives a side force against it and a yaw moment that turns the nose into
     # the flow (the tail fin aft): N_uv > 0; angle of attack w > 0 gives Z < 0 and a bow-down moment
     d = _wrench(on, _state(nu=(0.5, 0.1, 0.0, 0, 0, 0))) - _wrench(off, _state(nu=(0.5, 0.1, 0.0, 0, 0, 0)))
     assert d[1] < 0 and d[5] > 0
+    assert d[3] < 0  # the side force acts above the CG: it rolls the vehicle away from the sideslip
     d = _wrench(on, _state(nu=(0.5, 0.0, 0.1, 0, 0, 0))) - _wrench(off, _state(nu=(0.5, 0.0, 0.1, 0, 0, 0)))
     assert d[2] < 0 and d[4] < 0
     # the switch is the same as zero coefficients
@@ -169,60 +211,136 @@ def test_weathercocking_in_a_current_is_stable_with_lift_and_not_without():
 # --- 4. the free surface ---------------------------------------------------------------------
 
 
-def _waterplane(sim: Simulator) -> tuple[float, float, float]:
-    """(a', b', s) of the floating hull's waterplane."""
-    R = sim.model.hull_radius
-    z_axis = sim.float_depth() + sim.model.r_b[2]
-    s = math.sqrt(1 - (z_axis / R) ** 2)
-    return 0.8 * s, R * s, s
+def _spheroid_quadrature(z_centre: float, phi: float, theta: float, a: float, R: float, n: int = 90):
+    """Submerged volume fraction and centroid offset (body axes) of the spheroid by a midpoint grid."""
+    g = (np.arange(n) + 0.5) / n * 2 - 1
+    X, Y, Z = np.meshgrid(g * a, g * R, g * R, indexing="ij")
+    inside = (X / a) ** 2 + (Y / R) ** 2 + (Z / R) ** 2 <= 1.0
+    # depth of a body point: z_centre + n . r, n the earth's down axis in body axes
+    nd = np.array([-math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta)])
+    wet = inside & (z_centre + nd[0] * X + nd[1] * Y + nd[2] * Z > 0)
+    frac = wet.sum() / inside.sum()
+    centroid = np.array([X[wet].mean(), Y[wet].mean(), Z[wet].mean()]) if wet.any() else np.zeros(3)
+    return frac, centroid
 
 
-def test_waterplane_pitch_and_roll_stiffness_by_hand():
+def test_spheroid_buoyancy_matches_a_quadrature_of_the_hull():
+    """The kernel's closed form of the spheroid's submerged volume and centroid, at depths across the
+    surface and attitudes of up to 40 deg, against counting the points of a grid inside the hull."""
+    R, a = Simulator().model.hull_radius, 0.8
+    for z_c, phi, theta in ((0.0, 0.0, 0.0), (0.05, 0.1, -0.2), (-0.06, -0.3, 0.4), (0.3, 0.2, 0.7), (-0.2, 0.0, 0.1)):
+        nd = (-math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta))
+        frac, ox, oy, oz = K.spheroid_buoyancy(z_c, *nd, a, R)
+        q_frac, q_c = _spheroid_quadrature(z_c, phi, theta, a, R)
+        assert frac == pytest.approx(q_frac, abs=0.01)
+        if 0.02 < frac < 0.98:
+            np.testing.assert_allclose([ox, oy, oz], q_c, atol=0.01 * a)
+    assert K.spheroid_buoyancy(1.0, 0.0, 0.0, 1.0, a, R) == (1.0, 0.0, 0.0, 0.0)  # deep: all of it, at the centre
+    assert K.spheroid_buoyancy(-1.0, 0.0, 0.0, 1.0, a, R)[0] == 0.0
+
+
+def test_floating_modes_from_a_finite_difference_of_the_restoring_force():
+    """Heave and pitch natural frequencies of the floating vehicle against an independent finite
+    difference of the hydrostatic force and moment (the grid quadrature of the submerged hull): the
+    waterplane's stiffness rho g A_wp and rho g I_wp come from the one spheroid that also sets the
+    draught, and the pitch stiffness is W BG + the waterplane's, not B BG."""
+    sim = Simulator()
+    m = sim.model
+    W, B, bg = m.weight, m.buoyancy, sim.params.cb_above_cg
+    z0 = sim.float_depth()
+    w_h, w_p = sim.floating_modes(B)
+
+    def load(z_cg: float, theta: float) -> tuple[float, float]:
+        """Heave force and pitch moment about the CG of gravity and buoyancy (body axes, fins off), the
+        buoyancy integrated strip by strip: each cross-section of the spheroid is a circle in the body's
+        y-z plane, cut by the waterline at a body height z* (a circular segment's area and centroid)."""
+        x = np.linspace(-0.8, 0.8, 40001)
+        r = m.hull_radius * np.sqrt(np.clip(1 - (x / 0.8) ** 2, 0, None))
+        z_c = z_cg - bg * math.cos(theta)  # the hull's centre, bg above the CG along the body's -z
+        # depth of a body point (x, y, z) from the centre: z_c - sin(theta) x + cos(theta) z; wet below z*
+        z_cut = (math.sin(theta) * x - z_c) / math.cos(theta)
+        c = np.clip(z_cut / np.where(r > 0, r, 1), -1, 1)
+        area = np.where(r > 0, r**2 * (np.arccos(c) - c * np.sqrt(1 - c * c)), 0.0)
+        zbar = np.where(area > 0, 2 * r**3 * (1 - c * c) ** 1.5 / (3 * np.where(area > 0, area, 1)), 0.0)
+        nd = np.array([-math.sin(theta), 0.0, math.cos(theta)])
+        dB = 1025 * GRAVITY * area  # buoyancy per length, along -nd
+        vol_b = np.trapezoid(dB, x)
+        fz = W * nd[2] - vol_b * nd[2]
+        # moment about the CG of strip forces -dB nd at (x, 0, -bg + zbar): M_y = z F_x - x F_z
+        my = np.trapezoid((-bg + zbar) * (-dB * nd[0]) - x * (-dB * nd[2]), x)
+        return fz, my
+
+    dz, dth = 1e-3, 1e-3
+    k33 = -(load(z0 + dz, 0.0)[0] - load(z0 - dz, 0.0)[0]) / (2 * dz)
+    k55 = -(load(z0, dth)[1] - load(z0, -dth)[1]) / (2 * dth)
+    assert k33 == pytest.approx(w_h**2 * m.M[2, 2], rel=2e-3)
+    assert k55 == pytest.approx(w_p**2 * m.M[4, 4], rel=2e-3)
+    # and the waterplane's textbook values: rho g A_wp in heave, rho g I_wp + W BG' in pitch (BG' the
+    # height of the CG below the submerged part's centroid)
+    s2 = 1 - ((z0 - bg) / m.hull_radius) ** 2
+    assert k33 == pytest.approx(1025 * GRAVITY * math.pi * 0.8 * m.hull_radius * s2, rel=2e-3)
+    assert w_p**2 * m.M[4, 4] > 5 * B * bg  # the waterplane dominates the floating pitch stiffness
+    # per vehicle: a less buoyant vehicle floats deeper, with its own frequencies
+    w_h3, w_p3 = sim.floating_modes(W + 3.0)
+    assert w_h3 != pytest.approx(w_h, rel=1e-3) and w_p3 != pytest.approx(w_p, rel=1e-3)
+
+
+def _radiation_by_strips(depth_axis: float, R: float, a: float, rho_omega: float, k: float, kappa: float,
+                         pitch: bool, n: int = 20001) -> float:  # fmt: skip
+    """Strip theory by hand: each section's 2-D Haskind damping rho omega (beam - kappa e^(-k h) A_sub)^2."""
+    x = np.linspace(-a, a, n)
+    r = R * np.sqrt(np.clip(1 - (x / a) ** 2, 0, None))
+    beam = 2 * np.sqrt(np.clip(r**2 - depth_axis**2, 0, None))
+    area = np.zeros_like(x)
+    for i, ri in enumerate(r):
+        if ri > 0:
+            c = min(max(-depth_axis / ri, -1.0), 1.0)
+            area[i] = (math.acos(c) - c * math.sqrt(1 - c * c)) * ri * ri
+    f = beam - kappa * math.exp(-k * max(depth_axis, 0.0)) * area
+    return rho_omega * float(np.trapezoid(f**2 * (x**2 if pitch else 1.0), x))
+
+
+def test_radiation_damping_by_strips_from_the_surface_to_the_deep():
+    """One formula from the piercing to the submerged hull: the kernel's damping at the floating draught,
+    across the transition and below against a strip integration by hand; its limits are the waterplane's
+    long-wave term (rho omega beam^2 per length) and Ogilvie's submerged circle; it fades with depth."""
     on, off = Simulator(), Simulator(surface_effects=False)
-    ap, bp, _ = _waterplane(on)
-    rho_g = 1025.0 * GRAVITY
-    k_pitch = math.pi / 4 * rho_g * ap**3 * bp
-    k_roll = math.pi / 4 * rho_g * ap * bp**3
-    assert 34.0 < k_pitch < 37.0  # 35.3 N m/rad, about 3x the B BG = 10.7 N m/rad of the submerged hull
-    fd = on.float_depth()
-    # a small trim about the CB keeps the hull axis at the floating depth to first order
-    for th in (0.01, -0.02):
-        x = _state(depth=fd, theta=th)
-        x[2] = fd + on.model.r_b[2] * (1 - math.cos(th))  # keep the CB at its floating depth
+    m = on.model
+    R, e = m.hull_radius, on.envp[0]
+    rh, kh, kap_h = e[K.E_RADH : K.E_RADH + 3]
+    rp, kp, kap_p = e[K.E_RADP : K.E_RADP + 3]
+    assert rh == pytest.approx(1025 * on.floating_modes(m.buoyancy)[0])
+    assert kap_h == pytest.approx(kh * (1 + m.lateral_k))
+    for z_axis in (on.float_depth() + m.r_b[2], -0.05, 0.0, 0.06, 0.12, 0.3):
+        x = _state(depth=z_axis - m.r_b[2], nu=(0, 0, 0.1, 0, 0.05, 0))
         d = _wrench(on, x) - _wrench(off, x)
-        assert d[4] == pytest.approx(-k_pitch * math.sin(th), rel=1e-6)
-    x = _state(depth=fd)
-    x[3] = 0.02
-    x[2] = fd + on.model.r_b[2] * (1 - math.cos(0.02))
-    d = _wrench(on, x) - _wrench(off, x)
-    assert d[3] == pytest.approx(-k_roll * math.sin(0.02), rel=1e-6)
-
-
-def test_radiation_damping_by_hand_and_it_fades_with_depth():
-    on, off = Simulator(), Simulator(surface_effects=False)
-    m, prm = on.model, on.params
-    rad = m.radiation
-    ap, bp, _ = _waterplane(on)
-    fd = on.float_depth()
-    h = fd + m.r_b[2]
-    b33 = prm.rho * rad["omega_heave"] * (16 / 3 * ap * bp**2 + rad["heave_sub"] * math.exp(-2 * rad["k_heave"] * h))
-    b55 = (
-        prm.rho * rad["omega_pitch"] * (16 / 15 * ap**3 * bp**2 + rad["pitch_sub"] * math.exp(-2 * rad["k_pitch"] * h))
+        # the heave and pitch parts that are the radiation damping's: the hydrostatics differ too
+        b33 = _radiation_by_strips(z_axis, R, 0.8, rh, kh, kap_h, False)
+        b55 = _radiation_by_strips(z_axis, R, 0.8, rp, kp, kap_p, True)
+        xs = _state(depth=z_axis - m.r_b[2])
+        ds = _wrench(on, xs) - _wrench(off, xs)
+        assert d[2] - ds[2] == pytest.approx(-b33 * 0.1, rel=2e-3, abs=1e-6)
+        assert d[4] - ds[4] == pytest.approx(-b55 * 0.05, rel=2e-3, abs=1e-7)
+    # the limits: a thin piercing section (kappa = 0) is the waterplane's term, deep down Ogilvie's
+    s3 = (1 - 0.3**2) ** 1.5
+    assert _radiation_by_strips(0.3 * R, R, 0.8, 1.0, kh, 0.0, False) == pytest.approx(
+        16 / 3 * 0.8 * R**2 * s3, rel=1e-4
     )
-    x = _state(depth=fd, nu=(0, 0, 0.1, 0, 0.05, 0))
-    d = _wrench(on, x) - _wrench(off, x)
-    assert d[2] == pytest.approx(-b33 * 0.1, rel=1e-7)
-    assert d[4] == pytest.approx(-b55 * 0.05, rel=1e-7)
-    assert 2 * math.pi / rad["omega_heave"] == pytest.approx(1.45, abs=0.1)  # the floating heave period
+    ogilvie = 1.0 * (2 * math.pi * kh) ** 2 * math.exp(-2 * kh * 2.0) * 16 / 15 * 0.8 * R**4
+    assert _radiation_by_strips(2.0, R, 0.8, 1.0, kh, 2 * kh, False) == pytest.approx(ogilvie, rel=1e-4)
+    # the floating heave damping ratio is small: the inertia term nearly cancels the waterplane's
+    zeta = _radiation_by_strips(on.float_depth() + m.r_b[2], R, 0.8, rh, kh, kap_h, False) / (2 * m.M[2, 2] * rh / 1025)
+    assert 0.005 < zeta < 0.05
     x = _state(depth=5.0, nu=(0, 0, 0.1, 0, 0.05, 0))
     deep = _wrench(on, x) - _wrench(off, x)
-    assert abs(deep[2]) < 1e-6 * abs(d[2]) and abs(deep[4]) < 1e-3 * abs(d[4])  # 5 m deep: it has faded
+    assert abs(deep[2]) < 1e-6 and abs(deep[4]) < 1e-6  # 5 m deep: it has faded
 
 
 def test_surfacing_settles_sooner_and_the_vehicle_does_not_fly_out():
-    """Released at 1 m with the fins off: it rises to the surface and floats. With the waterplane and
-    radiation damping it stays within +-1 cm of its floating depth after 8 s (measured 6.4 s,
-    overshoot 3.3 cm); without them after 16.7 s (overshoot 5.3 cm)."""
+    """Released at 1 m with the fins off: it rises to the surface and floats. With the spheroid's
+    waterplane and the radiation damping it stays within +-1 cm of its floating depth after 13 s
+    (measured 11.1 s, overshoot 4.2 cm); with the paper preset's circular section and no radiation
+    damping after 16.7 s (overshoot 5.3 cm)."""
     out = {}
     for name, kw in (("on", {}), ("off", {"surface_effects": False})):
         sim = Simulator(**kw)
@@ -235,7 +353,7 @@ def test_surfacing_settles_sooner_and_the_vehicle_does_not_fly_out():
         z = np.array(z)
         outside = np.flatnonzero(np.abs(z - fd) > 0.01)
         out[name] = ((outside[-1] + 1) * DT, fd - z.min())
-    assert out["on"][0] < 8.0 and out["off"][0] > 12.0
+    assert out["on"][0] < 13.0 and out["off"][0] > 15.0
     assert out["on"][1] < out["off"][1] < 0.1
     # shot upwards at 2 m/s from 1 m: it breaks the surface and falls back, it does not fly away
     sim = Simulator()
@@ -314,3 +432,82 @@ def test_branch_free_exponential_matches_libm():
     rel = np.array([K.exp_neg(x) for x in xs]) / np.exp(-xs) - 1.0
     assert np.abs(rel).max() < 1e-9
     assert K.exp_neg(35.0) == K.exp_neg(20.0) == pytest.approx(math.exp(-20.0), rel=1e-9)
+
+
+# --- the fidelity corrections of the one-hull model ---------------------------------------------
+
+
+def test_the_paper_preset_is_bit_identical_to_its_stored_trajectories():
+    """The stored trajectories of the paper preset (tests/paper_reference.py, written before the default
+    model's corrections) are reproduced bit for bit: observations, rewards and info."""
+    import paper_reference as ref
+
+    stored = np.load(ref.PATH)
+    now = ref.trajectories()
+    assert set(stored.files) == set(now)
+    for key in stored.files:
+        np.testing.assert_array_equal(now[key], stored[key], err_msg=key)
+
+
+@pytest.mark.parametrize("margin", [3.0, 20.0])
+def test_each_vehicle_starts_at_rest_at_its_own_floating_depth(margin):
+    """A randomised buoyancy margin: with the fins off the vehicle stays where it starts (at rest), its
+    radiation constants are its own vehicle's, and the shallowest setpoint is below its floating depth."""
+    env = gym.make("BUVDepth-v0", buoyancy_margin_range=(margin, margin), scenario="constant", target_depth=2.0)
+    _, info = env.reset(seed=0)
+    task = env.unwrapped.task
+    start = info["depth"]
+    nominal = Simulator().float_depth()
+    assert (start > nominal) if margin < 12.0 else (start < nominal)
+    for _ in range(36):
+        _, _, _, _, info = env.step(np.array([-1.0], dtype=np.float32))
+    assert abs(info["depth"] - start) < 1e-6
+    sim = task.sim
+    expect = sim.radiation_constants(sim.model.weight + margin, 1.0, 0)
+    np.testing.assert_allclose(sim.envp[0, K.E_RADH : K.E_RADH + 6], expect)
+    assert not np.allclose(expect, Simulator().envp[0, K.E_RADH : K.E_RADH + 6])
+    assert task.setpoint_bounds[0] == pytest.approx(round(start + 0.05, 3), abs=1e-3)
+
+
+def test_a_vector_env_of_mixed_vehicles_takes_the_least_buoyant_ones_setpoint_range():
+    """With a randomised margin every sub-env shares one setpoint range: that of the least buoyant vehicle
+    the range can draw (it floats deepest), and each sub-env still starts at rest at its own depth."""
+    from buv_gym.envs.config import floating_depth
+
+    cfg = TaskConfig(buoyancy_margin_range=(6.0, 18.0))
+    assert cfg.setpoint_bounds()[0] == pytest.approx(round(floating_depth(cfg.vehicle, True, 6.0) + 0.05, 3))
+    assert cfg.setpoint_bounds()[0] > TaskConfig().setpoint_bounds()[0]
+    env = gym.make_vec("BUVDepth-v0", num_envs=16, vectorization_mode="vector_entry_point",
+                       buoyancy_margin_range=(6.0, 18.0), scenario="constant", target_depth=2.0)  # fmt: skip
+    _, info = env.reset(seed=3)
+    start = info["depth"].copy()
+    assert np.ptp(start) > 1e-3  # their own depths
+    for _ in range(18):
+        _, _, _, _, info = env.step(-np.ones((16, 1), dtype=np.float32))
+    np.testing.assert_allclose(info["depth"], start, atol=1e-6)
+
+
+def test_the_water_accelerates_through_a_vertical_currents_profile_by_hand():
+    """A 0.2 m/s vertical current vanishing at the surface over 2 m: inside the layer the water accelerates
+    by w dw/dz; at rest the vehicle feels (rho V_sub + A33) times it (Froude-Krylov and added mass, Auton
+    et al. 1988); below the layer, in still water and under the paper preset nothing."""
+    sim = Simulator()
+    m = sim.model
+    x = _state(depth=1.0)
+    a_f = 0.1 * 0.2 / 2.0  # w(1 m) dw/dz
+    kw = dict(current=(0.0, 0.0, 0.1))
+    d = sim.derivative(x, 0.0, (0, 0), (0, 0), (math.pi / 2,) * 2, current_accel=a_f, **kw)
+    d0 = sim.derivative(x, 0.0, (0, 0), (0, 0), (math.pi / 2,) * 2, **kw)
+    force = m.M @ (d[6:] - d0[6:])
+    expect = (m.buoyancy / GRAVITY + m.M_A[2, 2]) * a_f
+    assert force[2] == pytest.approx(expect, rel=1e-9)
+    assert 0.5 < expect < 1.0 and abs(force[0]) < 1e-12 and abs(force[1]) < 1e-12
+    # the env supplies w dw/dz inside the layer only
+    assert T.vertical_profile_slope(1.0, 2.0) == 0.5 and T.vertical_profile_slope(3.0, 2.0) == 0.0
+    assert T.vertical_profile_slope(1.0, 0.0) == 0.0
+    env = gym.make("BUVDepth-v0", current_vertical_fixed=0.2, scenario="constant", target_depth=1.0)
+    env.reset(seed=0, options={"initial_state": {"depth": 1.0}})
+    assert env.unwrapped.task.vc[0, 3] == pytest.approx(0.2 * 0.5 * 0.2 * 0.5)
+    paper = Simulator(**PAPER_PHYSICS)
+    dp = paper.derivative(x, 0.0, (0, 0), (0, 0), (math.pi / 2,) * 2, current_accel=a_f, **kw)
+    np.testing.assert_array_equal(dp, paper.derivative(x, 0.0, (0, 0), (0, 0), (math.pi / 2,) * 2, **kw))

@@ -399,7 +399,7 @@ def test_random_schedule_envelope():
 
 # -- reset seeds and options -------------------------------------------------------------------------
 MAX_DEPTH, DEPTH_RANGE = 6.0, (1.0, 4.0)  # an env whose own envelope differs from the defaults
-VALID_SETPOINTS = (0.165, 5.4)  # below the floating depth .. max_depth less its 10 % margin
+VALID_SETPOINTS = (0.158, 5.4)  # below the floating depth .. max_depth less its 10 % margin
 
 
 def setpoint_lists():

@@ -176,8 +176,9 @@ def test_vehicle_drifts_with_the_current():
 def test_rk4_matches_solve_ivp_over_60s_with_fins_working():
     """Default settings (2 RK4 substeps, ripple on) vs DOP853 at rtol 1e-11.
 
-    The fin schedule switches like SMC (0-3 Hz each step); the neutral angle follows
-    each solution's own trim. Required: depth error < 1 mm, trim error < 0.01 deg.
+    The fin schedule switches like SMC (0-3 Hz each step); the neutral angle follows each solution's
+    own trim, continuously (the 2 deg quantiser can flip on a difference far below the bound: the test
+    below). Required: depth error < 1 mm, trim error < 0.01 deg.
     """
     r = compare_with_solve_ivp(duration=60.0)
     assert r["final_depth_m"] > 3.0  # the vehicle really went down
@@ -207,15 +208,28 @@ def test_two_substeps_hold_the_accuracy_bound_on_the_schedule_set(schedule, ripp
 
 
 def test_the_quantiser_not_the_integration_makes_quantised_runs_part():
-    """With the 2 deg quantiser a tiny difference can flip the neutral angle: two integrations of
-    the same schedule then part by more than the bound although each is accurate."""
-    from buv_gym.dynamics.accuracy import CURRENTS, kernel_run, reference_run
+    """With the 2 deg quantiser a tiny difference can flip the neutral angle: two runs whose trims start
+    1e-9 rad apart, either side of a step boundary (1 deg), part by thousands of times more than the
+    same two runs without the quantiser (measured: 0.0031 deg against 1.7e-7 deg at 3 Hz from the
+    surface), so a quantised comparison measures the quantiser, not the integration."""
+    from buv_gym.dynamics.simulator import NEUTRAL_ANGLE_STEP
 
-    sched = np.full(1080, 3.0)
-    cur = CURRENTS["no current"]
-    quantised = np.degrees(np.abs(kernel_run(sched, 2, True, cur)[1] - reference_run(sched, True, cur)[1]).max())
-    smooth = kernel_run(sched, 2, True, cur, angle_step=0.0)[1] - reference_run(sched, True, cur, angle_step=0.0)[1]
-    assert quantised > 0.01 > 20 * np.degrees(np.abs(smooth).max())
+    def run(trim0: float, step: float) -> np.ndarray:
+        sim = Simulator()
+        x = np.zeros(12)
+        x[2], x[4] = sim.float_depth(), trim0
+        sim.reset(x)
+        trims = []
+        for _ in range(1080):
+            d = np.full((1, 2), K.trim_compensated_angle(sim.state[0, 4], True, step))
+            sim.step(np.full((1, 2), 3.0), d)
+            trims.append(sim.state[0, 4])
+        return np.array(trims)
+
+    edge = 0.5 * NEUTRAL_ANGLE_STEP
+    quantised = np.degrees(np.abs(run(edge - 1e-9, NEUTRAL_ANGLE_STEP) - run(edge + 1e-9, NEUTRAL_ANGLE_STEP)).max())
+    smooth = np.degrees(np.abs(run(edge - 1e-9, 0.0) - run(edge + 1e-9, 0.0)).max())
+    assert quantised > 1e3 * smooth and quantised > 1e-3
 
 
 def test_thrust_table_interpolation():

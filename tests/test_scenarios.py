@@ -67,14 +67,14 @@ def test_generator_reset_option_and_valid_range():
     env = gym.make(ENV_ID)
     obs, _ = env.reset(seed=0, options={"setpoint_generator": {"name": "ramp", "start": 1.0, "end": 3.0}})
     assert obs[2] == pytest.approx(1.0)
-    with pytest.raises(ValueError, match=r"trajectory\[\d+\] depth must be in \[0.165, 9.0\]"):
+    with pytest.raises(ValueError, match=r"trajectory\[\d+\] depth must be in \[0.158, 9.0\]"):
         env.reset(options={"setpoint_generator": {"name": "sinusoid", "mean": 1.0, "amplitude": 1.0, "period": 20}})
 
 
 def test_valid_setpoints_follow_the_floating_depth_and_the_envelope():
     cfg = TaskConfig()
     lo, hi = cfg.setpoint_bounds()
-    assert lo == pytest.approx(floating_depth(cfg.vehicle) + 0.05, abs=1e-3) and lo == pytest.approx(0.165, abs=1e-3)
+    assert lo == pytest.approx(floating_depth(cfg.vehicle) + 0.05, abs=1e-3) and lo == pytest.approx(0.158, abs=1e-3)
     assert hi == pytest.approx(9.0)  # 10 m less 10 %
     assert TaskConfig(max_depth=20.0).setpoint_bounds()[1] == pytest.approx(18.0)
     assert TaskConfig(setpoint_margin=0.5).setpoint_bounds()[1] == pytest.approx(9.5)
@@ -94,7 +94,10 @@ def test_initial_state_in_single_and_vector_env():
     task = env.unwrapped.task
     assert info["depth"] == 3.0 and info["trim"] == 0.05 and obs[6] == pytest.approx(0.1)
     assert obs[7] == pytest.approx(1.9) and info["fin_command_left"] == pytest.approx(1.9)
-    np.testing.assert_allclose(task.sim.lag[0], 1.9)  # circulation built up
+    # the fins' induced inflow built up, in the start's flow past the hull
+    speed = float(np.linalg.norm(start["nu"][:3]))
+    np.testing.assert_allclose(task.sim.lag[0], task.sim.steady_inflow(task.sim.tbar[0], speed))
+    assert np.all(task.sim.lag[0] > 0.1)
     np.testing.assert_allclose(task.sim.tbar[0], task.sim.model.side_thrust(1.9))
     venv = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
     vobs, vinfo = venv.reset(seed=0, options={"initial_state": start})

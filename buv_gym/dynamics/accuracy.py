@@ -112,13 +112,15 @@ def kernel_run(
 
 
 def compare_with_solve_ivp(
-    duration: float = 60.0, n_substeps: int = DEFAULT_SUBSTEPS, fin_ripple: bool = True, seed: int = 0
-) -> dict[str, float]:
+    duration: float = 60.0, n_substeps: int = DEFAULT_SUBSTEPS, fin_ripple: bool = True, seed: int = 0,
+    angle_step: float = 0.0,
+) -> dict[str, float]:  # fmt: skip
     """Max |depth| (m) and |trim| (deg) differences, kernel vs DOP853, on the chattering schedule
-    (with the env's 2 deg quantiser); also the final depth (m) and the fin-phase error (rad)."""
+    (a continuous trim compensation by default, which measures the integration; ``angle_step`` the
+    env's 2 deg quantiser); also the final depth (m) and the fin-phase error (rad)."""
     schedule = chattering_schedule(round(duration / CONTROL_DT), seed)
-    ref_depth, ref_trim, exact_phase = reference_run(schedule, fin_ripple, with_phase=True)
-    depth, trim, phase = kernel_run(schedule, n_substeps, fin_ripple)
+    ref_depth, ref_trim, exact_phase = reference_run(schedule, fin_ripple, angle_step=angle_step, with_phase=True)
+    depth, trim, phase = kernel_run(schedule, n_substeps, fin_ripple, angle_step=angle_step)
     return {
         "depth_error_m": float(np.max(np.abs(depth - ref_depth))),
         "trim_error_deg": float(np.degrees(np.max(np.abs(trim - ref_trim)))),

@@ -13,8 +13,10 @@ Equation of motion (Fossen, eq. (1) of the paper, with Coriolis and current)::
     M_RB nu_dot + C_RB(nu) nu + M_A nu_r_dot + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau
     eta_dot = J(eta) nu,      nu_r = nu - nu_c,   nu_c = [R^T v_c, 0]
 
-The current v_c (NED, m/s) is held constant over a control period, so
-nu_c_dot = [-omega x (R^T v_c), 0] and M nu_dot = tau - ... + M_A nu_c_dot.
+The current v_c (NED, m/s) is held constant over a control period; the water itself accelerates
+by a_f (down, NED) where a vertical current varies with depth, so nu_c_dot = [R^T a_f -
+omega x (R^T v_c), 0], M nu_dot = tau - ... + M_A nu_c_dot, and the Froude-Krylov force
+rho V_sub R^T a_f acts at the submerged centroid.
 
 Fin propulsion (eqs. (3)-(16)), all in body axes at the CG:
 
@@ -28,11 +30,15 @@ Fin propulsion (eqs. (3)-(16)), all in body axes at the CG:
   v_i = nu_r1 + omega x r_i and resists it with -1/2 rho Cd S (n.v)|n.v| n.
 * tail fin (eqs. 9-11): cycle-averaged thrust T_t along (cos beta, sin beta, 0)
   at the tail-fin point.
+* hull and tail-fin lift on the cross-flow at their points on the hull axis, with those
+  points' velocities through the water and their moments r x F.
 
-Free surface: buoyancy scales with the submerged fraction of the hull's circular
-cross-section at the depth of the hull axis (through the CB), which floats the
-vehicle at the surface instead of letting it fly out. Waterplane pitch stiffness,
-waves and the surface's effect on added mass and drag are not modelled.
+Free surface (``p[P_SPHEROID]`` = 1): the buoyancy of the hull spheroid's exact submerged volume
+at its centroid (``spheroid_buoyancy``), which floats the vehicle and gives the waterplane's heave,
+roll and pitch stiffness, and wave-radiation damping in heave and pitch by strip theory at each
+vehicle's floating frequencies. The paper preset (0): the submerged fraction of the circular
+section through the CB, at the CB. Waves and the surface's effect on added mass and drag are not
+modelled.
 
 State layout: ``x = [x, y, z, phi, theta, psi, u, v, w, p, q, r]`` (eta, nu).
 """
@@ -52,6 +58,7 @@ from buv_gym.dynamics.fossen import (
     rotation_from_trig,
     sincos,
 )
+from buv_gym.dynamics.params import GRAVITY, RAD_NT
 
 # --- packed layouts: one (name, width, unit) table each; the offsets are derived from it ----------
 
@@ -67,6 +74,9 @@ def layout(table: tuple[tuple[str, int, str], ...]) -> tuple[dict[str, int], int
         k += width
     return offsets, k
 
+
+# The radiation damping's strip integrals are tabulated on RAD_NT axis depths from -R to R (see
+# ``params.radiation_tables``): T_bA, T_AA (heave) and their x^2-weighted T_bA2, T_AA2 (pitch), in turn.
 
 # The shared constant vector ``p`` (written once by ``simulator.pack_constants``).
 CONSTANTS: tuple[tuple[str, int, str], ...] = (
@@ -85,9 +95,7 @@ CONSTANTS: tuple[tuple[str, int, str], ...] = (
     ("surface", 1, "-, 1: buoyancy follows the submerged fraction (free surface)"),
     ("fin_dynamics", 1, "-, 1: fin drive slew and thrust build-up, 0: instant (the paper)"),
     ("fin_slew", 1, "Hz/s, the drive's frequency slew-rate limit"),
-    ("fin_stroke", 1, "m, excursion of the fin's centre of pressure (amplitude)"),
-    ("fin_semichord", 1, "m, half the fin chord (Wagner's unit of travel)"),
-    ("wake_speed", 1, "m/s, floor of the flow past the fin (shed-wake drift)"),
+    ("fin_stroke", 1, "m, amplitude of the fin's trailing-edge excursion"),
     ("inflow_strouhal", 1, "-, Strouhal number of zero thrust (0: no inflow dependence)"),
     ("inflow_cap", 1, "-, largest thrust factor in reverse inflow"),
     ("body_lift", 1, "kg/m, hull lift 1/2 rho d^2 c_ydbeta (0: none)"),
@@ -95,26 +103,21 @@ CONSTANTS: tuple[tuple[str, int, str], ...] = (
     ("tail_lift", 1, "kg/m, tail-fin lift 1/2 rho S c_Lalpha (0: none)"),
     ("tail_lift_x", 1, "m, x of the tail fin's centre of pressure"),
     ("half_length", 1, "m, hull semi-axis a"),
-    ("rho_g_wp", 1, "N/m^3, rho g for the waterplane stiffness (0: none)"),
-    ("rad_heave", 1, "kg/m^3, rho omega_heave for the radiation damping (0: none)"),
-    ("rad_heave_sub", 1, "m^3, submerged-hull strip term of the heave radiation damping"),
-    ("rad_heave_k", 1, "1/m, wave number at the heave natural frequency"),
-    ("rad_pitch", 1, "kg/m^3, rho omega_pitch (0: none)"),
-    ("rad_pitch_sub", 1, "m^5, submerged-hull strip term of the pitch radiation damping"),
-    ("rad_pitch_k", 1, "1/m, wave number at the pitch natural frequency"),
+    ("current_accel", 1, "-, 1: the water's acceleration through the vertical current's profile acts"),
+    ("spheroid", 1, "-, 1: buoyancy of the spheroid's exact submerged volume at its centroid, 0: circular section"),
+    ("inflow_fin", 1, "m^2, 2 rho S of a fin's swept area for its induced inflow (0: no inflow lag)"),
+    ("inflow_mass", 1, "kg, apparent mass of the fluid a fin's stroke accelerates"),
+    ("rad_tables", 4 * RAD_NT, "-, strip integrals of the radiation damping on the axis-depth grid"),
 )
 _P, N_CONST = layout(CONSTANTS)
 P_RHO, P_HULL_R, P_DLIN, P_DQUAD = _P["rho"], _P["hull_radius"], _P["d_lin"], _P["d_quad"]
 P_RB, P_RG, P_FIN_L, P_FIN_R, P_TAIL = _P["r_b"], _P["r_g"], _P["fin_left"], _P["fin_right"], _P["tail"]
 P_FIN_AREA, P_FIN_CD, P_RIPPLE, P_SURFACE = _P["fin_area"], _P["fin_cd"], _P["ripple"], _P["surface"]
-P_FDYN, P_SLEW, P_STROKE, P_SEMI, P_WAKE = (
-    _P["fin_dynamics"], _P["fin_slew"], _P["fin_stroke"], _P["fin_semichord"], _P["wake_speed"]
-)  # fmt: skip
+P_FDYN, P_SLEW, P_STROKE = _P["fin_dynamics"], _P["fin_slew"], _P["fin_stroke"]
 P_ST0, P_INCAP = _P["inflow_strouhal"], _P["inflow_cap"]
 P_KB, P_XB, P_KT, P_XT = _P["body_lift"], _P["body_lift_x"], _P["tail_lift"], _P["tail_lift_x"]
-P_A, P_RHOG_WP = _P["half_length"], _P["rho_g_wp"]
-P_RADH, P_RADH_SUB, P_RADH_K = _P["rad_heave"], _P["rad_heave_sub"], _P["rad_heave_k"]
-P_RADP, P_RADP_SUB, P_RADP_K = _P["rad_pitch"], _P["rad_pitch_sub"], _P["rad_pitch_k"]
+P_A, P_SPHEROID, P_RADTAB = _P["half_length"], _P["spheroid"], _P["rad_tables"]
+P_IN2RS, P_INMASS, P_CACC = _P["inflow_fin"], _P["inflow_mass"], _P["current_accel"]
 
 # Per-vehicle constants ``envp``, drawn at reset (domain randomisation).
 VEHICLE_CONSTANTS: tuple[tuple[str, int, str], ...] = (
@@ -122,14 +125,12 @@ VEHICLE_CONSTANTS: tuple[tuple[str, int, str], ...] = (
     ("buoyancy", 1, "N, fully submerged"),
     ("thrust_scale", 1, "-, side-fin thrust x this"),
     ("added_mass_scale", 1, "-, M_A = scale * M_A0"),
+    ("rad_heave", 3, "kg/m^3, 1/m, 1/m: rho omega, k, kappa of the heave radiation damping (0: none)"),
+    ("rad_pitch", 3, "kg/m^3, 1/m, 1/m: rho omega, k, kappa of the pitch radiation damping (0: none)"),
 )
 _E, N_ENVP = layout(VEHICLE_CONSTANTS)
 E_W, E_B, E_THRUST, E_ADDED = _E["weight"], _E["buoyancy"], _E["thrust_scale"], _E["added_mass_scale"]
-
-# Wagner's indicial lift function, Jones' two-exponential fit (s in semichords of travel):
-# phi(s) = 1 - WAGNER_A1 exp(-WAGNER_B1 s) - WAGNER_A2 exp(-WAGNER_B2 s); phi(0) = 1/2.
-WAGNER_A1, WAGNER_B1 = 0.165, 0.0455
-WAGNER_A2, WAGNER_B2 = 0.335, 0.3
+E_RADH, E_RADP = _E["rad_heave"], _E["rad_pitch"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -181,6 +182,36 @@ def submerged_fraction(depth_axis: float, radius: float) -> float:
     """
     c = min(max(-depth_axis / radius, -1.0), 1.0)
     return (acos_poly(c) - c * math.sqrt(1.0 - c * c)) / math.pi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def spheroid_buoyancy(
+    z_centre: float, n0: float, n1: float, n2: float, a: float, radius: float
+) -> tuple[float, float, float, float]:
+    """Submerged volume fraction of the hull spheroid (semi-axes ``a`` along x, ``radius`` across) and
+    the offset (body axes, m) of its submerged volume's centroid from the spheroid's centre.
+
+    The centre is at depth ``z_centre`` (m, positive down); ``(n0, n1, n2)`` is the earth's down axis
+    in body axes (the third row of R). Exact for any attitude, branch-free: the spheroid is a sphere of
+    radius R stretched by a / R along x, a map that keeps volume fractions and centroids, so the
+    submerged part is a spherical cap of height ``h = R + z_centre / |A n|`` (A = diag(a/R, 1, 1)),
+    of volume fraction h^2 (3 R - h) / (4 R^3) and centroid 3 (2 R - h)^2 / (4 (3 R - h)) from the
+    centre along the stretched normal, mapped back by A.
+    """
+    ar = a / radius
+    an0 = ar * n0
+    inv_norm = 1.0 / math.sqrt(an0 * an0 + n1 * n1 + n2 * n2)
+    t = min(max(1.0 + z_centre * inv_norm / radius, 0.0), 2.0)  # h / R
+    frac = 0.25 * t * t * (3.0 - t)
+    c = 0.75 * radius * (2.0 - t) ** 2 / (3.0 - t) * inv_norm
+    return frac, c * ar * an0, c * n1, c * n2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _table_uniform(p: np.ndarray, k0: int, i: int, w: float) -> float:
+    """Linear interpolation in the uniform table ``p[k0 : k0 + RAD_NT]`` at index ``i`` + fraction ``w``."""
+    lo = p[k0 + i]
+    return lo + w * (p[k0 + i + 1] - lo)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -237,9 +268,11 @@ BLOCK_ROWS: tuple[tuple[str, int, str], ...] = (
     ("sin_delta", 2, "-, sin of the neutral angles"),
     ("inv_u0", 2, "s/m, 1 / the inflow speed of zero thrust (0: no inflow dependence)"),
     ("current", 3, "m/s, current in NED"),
+    ("current_accel", 1, "m/s^2, the water's own acceleration down (NED) at the vehicle"),
     ("weight", 1, "N"),
     ("buoyancy", 1, "N"),
     ("added_mass_scale", 1, "-"),
+    ("rad", 6, "rho omega, k, kappa of heave, then of pitch (kernel.VEHICLE_CONSTANTS)"),
     ("M_inv", 36, "M^-1, row-major"),
     ("phase_end", 2, "rad, fin phases at the end of the period"),
     ("fin_z", 1, "N, side fins' thrust Z force at the latest right-hand side"),
@@ -248,7 +281,7 @@ _R, N_ROWS = layout(BLOCK_ROWS)
 R_X, R_XS, R_DX, R_ACC = _R["x"], _R["x_stage"], _R["dx"], _R["acc"]
 R_PH, R_FR, R_TB, R_CD, R_SD, R_IU = _R["phase"], _R["freq"], _R["tbar"], _R["cos_delta"], _R["sin_delta"], _R["inv_u0"]
 R_VC, R_W, R_B, R_AS, R_MI = _R["current"], _R["weight"], _R["buoyancy"], _R["added_mass_scale"], _R["M_inv"]
-R_PHN, R_FZ = _R["phase_end"], _R["fin_z"]
+R_PHN, R_FZ, R_AC, R_RAD = _R["phase_end"], _R["fin_z"], _R["current_accel"], _R["rad"]
 BLOCK_SIZE = N_ROWS * LANES
 
 
@@ -303,17 +336,19 @@ def rhs_block(
     dq3, dq4, dq5 = p[P_DQUAD + 3], p[P_DQUAD + 4], p[P_DQUAD + 5]
     kb, xcp, kt, xt = p[P_KB], p[P_XB], p[P_KT], p[P_XT]
     half_a = p[P_A]
-    # waterplane stiffness pi/4 rho g a'^3 b' (pitch) and a' b'^3 (roll), a' = a s, b' = R s
-    k_wp_pitch = 0.25 * math.pi * p[P_RHOG_WP] * half_a**3 * radius
-    k_wp_roll = 0.25 * math.pi * p[P_RHOG_WP] * half_a * radius**3
-    # radiation damping, strip-integrated: heave rho w [(16/3) a' b'^2 + sub e^(-2 k h)],
-    # pitch rho w [(16/15) a'^3 b'^2 + sub e^(-2 k h)]
-    bh_wp = p[P_RADH] * (16.0 / 3.0) * half_a * radius**2
-    bh_sub = p[P_RADH] * p[P_RADH_SUB]
-    kh2 = 2.0 * p[P_RADH_K]
-    bp_wp = p[P_RADP] * (16.0 / 15.0) * half_a**3 * radius**2
-    bp_sub = p[P_RADP] * p[P_RADP_SUB]
-    kp2 = 2.0 * p[P_RADP_K]
+    spheroid = p[P_SPHEROID] != 0.0
+    accel_on = p[P_CACC]
+    inv_g = 1.0 / GRAVITY
+    # radiation damping, strip theory (params.radiation_tables): per unit rho omega, heave
+    # I_bb - 2 kappa E I_bA + kappa^2 E^2 I_AA with I_bb = (16/3) a R^2 s^3 in closed form and the others
+    # tabulated over the axis depth; pitch the same with x^2 (I_bb2 = (16/15) a^3 R^2 s^5)
+    c_bb = (16.0 / 3.0) * half_a * radius**2
+    c_bb2 = (16.0 / 15.0) * half_a**3 * radius**2
+    c_ba = half_a * radius**3
+    c_aa = half_a * radius**4
+    c_ba2 = half_a**3 * radius**3
+    c_aa2 = half_a**3 * radius**4
+    grid = 0.5 * (RAD_NT - 1)
     tfx = tail[0] * tail[1]
     tfy = tail[0] * tail[2]
     mrb = mat6_entries(M_RB)
@@ -323,15 +358,34 @@ def rhs_block(
         sth, cth = sincos(S[(R_XS + 4) * LANES + l])
         spsi, cpsi = sincos(S[(R_XS + 5) * LANES + l])
         R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
-        # buoyancy scales with the submerged fraction of the section through the CB
+        # the hull's centre (the CB of the whole hull) and its depth
         z_axis = S[(R_XS + 2) * LANES + l] + R20 * xb + R21 * yb + R22 * zb
-        frac = submerged_fraction(z_axis, radius)
-        B = S[R_B * LANES + l] * (frac if surface else 1.0)
-        # the waterplane where the hull pierces the surface: half-beam R s, half-length a s
-        c_wp = min(max(-z_axis / radius, -1.0), 1.0)
-        s_wp = math.sqrt(1.0 - c_wp * c_wp)
-        s2 = s_wp * s_wp
+        if spheroid:
+            # the spheroid's exact submerged volume at its centroid (waterplane stiffness included)
+            frac, ox, oy, oz = spheroid_buoyancy(z_axis, R20, R21, R22, half_a, radius)
+            B = S[R_B * LANES + l] * frac
+            cbx, cby, cbz = xb + ox, yb + oy, zb + oz
+        else:
+            # the paper preset: the submerged fraction of the circular section through the CB
+            frac = submerged_fraction(z_axis, radius)
+            B = S[R_B * LANES + l] * (frac if surface else 1.0)
+            cbx, cby, cbz = xb, yb, zb
+        # radiation damping at the axis depth (zero when its coefficients are: surface effects off)
+        dlt = min(max(z_axis / radius, -1.0), 1.0)
+        tg = (dlt + 1.0) * grid
+        ig = min(int(tg), RAD_NT - 2)
+        wg = tg - ig
+        s2 = 1.0 - dlt * dlt
+        s3 = s2 * math.sqrt(s2)
+        i_ba = c_ba * _table_uniform(p, P_RADTAB, ig, wg)
+        i_aa = c_aa * _table_uniform(p, P_RADTAB + RAD_NT, ig, wg)
+        i_ba2 = c_ba2 * _table_uniform(p, P_RADTAB + 2 * RAD_NT, ig, wg)
+        i_aa2 = c_aa2 * _table_uniform(p, P_RADTAB + 3 * RAD_NT, ig, wg)
         h_sub = max(z_axis, 0.0)
+        kap_h = S[(R_RAD + 2) * LANES + l] * exp_neg(S[(R_RAD + 1) * LANES + l] * h_sub)
+        kap_p = S[(R_RAD + 5) * LANES + l] * exp_neg(S[(R_RAD + 4) * LANES + l] * h_sub)
+        b_heave = S[R_RAD * LANES + l] * max(c_bb * s3 - 2.0 * kap_h * i_ba + kap_h * kap_h * i_aa, 0.0)
+        b_pitch = S[(R_RAD + 3) * LANES + l] * max(c_bb2 * s3 * s2 - 2.0 * kap_p * i_ba2 + kap_p * kap_p * i_aa2, 0.0)
         u = S[(R_XS + 6) * LANES + l]
         v = S[(R_XS + 7) * LANES + l]
         w = S[(R_XS + 8) * LANES + l]
@@ -361,30 +415,41 @@ def rhs_block(
         )  # fmt: skip
         S[R_FZ * LANES + l] = wl[5] + wrt[5]
         # hull and tail-fin lift on the local cross-flow (Prestero's Y_uv, Y_ur, Z_uw, Z_uq, M_uw,
-        # M_uq, N_uv, N_ur lift parts): the hull's lift acts at x_cp on the lee end of the flow
-        # (aft for flow from ahead), the tail fin's at its own x; lift ~ |u_r| times the cross-flow
-        au = abs(ur)
-        xc = xcp if ur >= 0.0 else -xcp
-        y_body = -kb * au * (vr + xc * rr)
+        # M_uq, N_uv, N_ur lift parts), each at its point on the hull axis (z = zb for the hull, tz for
+        # the tail fin) with that point's velocity through the water, nu_r + omega x r, and its moment
+        # r x F: the hull's lift acts at x_cp on the lee end of the flow (aft for flow from ahead), the
+        # tail fin's at its own x; lift ~ |u| times the cross-flow
+        ub = ur + qr * zb
+        au = abs(ub)
+        xc = xcp if ub >= 0.0 else -xcp
+        y_body = -kb * au * (vr + xc * rr - pr * zb)
         z_body = -kb * au * (wr - xc * qr)
-        y_tail = -kt * au * (vr + xt * rr)
-        # tail fin (cycle-averaged) + left + right side fin + lift: (X, Y, Z, K, M, N); side fins have no Y
-        t0 = tfx + wl[0] + wrt[0]
-        t1 = tfy + y_body + y_tail
-        t2 = wl[1] + wrt[1] + z_body
-        t3 = -tz * tfy + wl[2] + wrt[2]
-        t4 = tz * tfx + wl[3] + wrt[3] - xc * z_body
-        t5 = tx * tfy - ty * tfx + wl[4] + wrt[4] + xc * y_body + xt * y_tail
+        y_tail = -kt * abs(ur + qr * tz) * (vr + xt * rr - pr * tz)
+        # the water's own acceleration a_f (down, NED) where the vertical current varies with depth:
+        # Froude-Krylov force rho V_sub a_f at the submerged centroid (the added-mass part is in M_A nu_c_dot)
+        af = accel_on * S[R_AC * LANES + l]
+        fk = B * inv_g * af
+        fkx, fky, fkz = fk * R20, fk * R21, fk * R22
+        # tail fin (cycle-averaged) + left + right side fin + lift + Froude-Krylov: (X, Y, Z, K, M, N);
+        # side fins have no Y
+        t0 = tfx + wl[0] + wrt[0] + fkx
+        t1 = tfy + y_body + y_tail + fky
+        t2 = wl[1] + wrt[1] + z_body + fkz
+        t3 = -tz * tfy + wl[2] + wrt[2] - zb * y_body - tz * y_tail + (cby * fkz - cbz * fky)
+        t4 = tz * tfx + wl[3] + wrt[3] - xc * z_body + (cbz * fkx - cbx * fkz)
+        t5 = tx * tfy - ty * tfx + wl[4] + wrt[4] + xc * y_body + xt * y_tail + (cbx * fky - cby * fkx)
 
         # restoring with the free surface, Coriolis, damping, and M_A nu_c_dot
-        g = restoring_from_trig(S[R_W * LANES + l], B, cphi, sphi, cth, sth, xg, yg, zg, xb, yb, zb)
+        g = restoring_from_trig(S[R_W * LANES + l], B, cphi, sphi, cth, sth, xg, yg, zg, cbx, cby, cbz)
         crb = coriolis_times_nu(mrb, u, v, w, pr, qr, rr)
         ca = coriolis_times_nu(ma, ur, vr, wr, pr, qr, rr)
         a_s = S[R_AS * LANES + l]
-        # nu_c_dot = -omega x nu_c (the current is constant in NED over the period)
-        ax = -(qr * wcb - rr * vcb)
-        ay = -(rr * ucb - pr * wcb)
-        az = -(pr * vcb - qr * ucb)
+        # nu_c_dot = R^T a_f - omega x nu_c: the current is held in NED over the period, and the water
+        # accelerates by a_f (down) where it rises or sinks through its depth profile (Auton et al. 1988:
+        # the added mass sees the water's material acceleration)
+        ax = -(qr * wcb - rr * vcb) + R20 * af
+        ay = -(rr * ucb - pr * wcb) + R21 * af
+        az = -(pr * vcb - qr * ucb) + R22 * af
         f0 = t0 - crb[0] - a_s * (ca[0] - (ma[0] * ax + ma[1] * ay + ma[2] * az))
         f1 = t1 - crb[1] - a_s * (ca[1] - (ma[6] * ax + ma[7] * ay + ma[8] * az))
         f2 = t2 - crb[2] - a_s * (ca[2] - (ma[12] * ax + ma[13] * ay + ma[14] * az))
@@ -397,10 +462,9 @@ def rhs_block(
         f3 -= (dl3 + dq3 * abs(pr)) * pr + g[3]
         f4 -= (dl4 + dq4 * abs(qr)) * qr + g[4]
         f5 -= (dl5 + dq5 * abs(rr)) * rr + g[5]
-        # the free surface: waterplane roll and pitch stiffness, wave-radiation damping in heave and pitch
-        f2 -= (bh_wp * s2 * s_wp + bh_sub * exp_neg(kh2 * h_sub)) * wr
-        f3 -= k_wp_roll * s2 * s2 * sphi
-        f4 -= k_wp_pitch * s2 * s2 * sth + (bp_wp * s2 * s2 * s_wp + bp_sub * exp_neg(kp2 * h_sub)) * qr
+        # the free surface's wave-radiation damping in heave and pitch
+        f2 -= b_heave * wr
+        f4 -= b_pitch * qr
         # nu_dot = M^-1 (...), written out (an inner loop would stop the vectorisation)
         m = R_MI * LANES + l
         S[(R_DX + 6) * LANES + l] = (
@@ -470,48 +534,81 @@ def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
     return ys[lo] + (ys[hi] - ys[lo]) / (xs[hi] - xs[lo]) * (x - xs[lo])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def fin_drive(f_cmd: float, f_act: float, y1: float, y2: float, flow: float, dt: float, p: np.ndarray):
-    """One control period of one side fin's drive and thrust build-up (``p[P_FDYN]`` = 1).
+INFLOW_SUBSTEPS = 4  # linearly implicit trapezoidal steps of a fin's induced inflow per control period
 
-    The drive moves the fin's frequency towards the command at most ``fin_slew * dt`` per period
-    (held over the period). The thrust follows the fin's motion through the build-up of its
-    circulation: a circulation-equivalent frequency ``g`` follows the fin's frequency ``f`` through
-    Wagner's indicial function in the fin's travel ``s`` (semichords; the fin's centre of pressure
-    travels 4 A f per second, plus the flow past the fin), in Jones' two-state form; the thrust is
-    speed x circulation, ``T(f) g / f``. Returns (f, y1, y2, g_mean): the new frequency, the two lag
-    states and the period's mean of ``g``. With ``p[P_FDYN]`` = 0 the command acts at once.
+
+@njit(cache=True, inline="always", error_model="numpy")
+def steady_inflow(t_ss: float, flow: float, two_rho_s: float) -> float:
+    """The induced inflow (m/s) through a fin's swept area that carries the thrust ``t_ss`` (N) by
+    momentum theory, ``2 rho S v (v + V) = T``, with the flow ``V`` (m/s) past the vehicle."""
+    if two_rho_s <= 0.0 or t_ss <= 0.0:
+        return 0.0
+    return 0.5 * (math.sqrt(flow * flow + 4.0 * t_ss / two_rho_s) - flow)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def fin_inflow(t_ss: float, f: float, v: float, flow: float, dt: float, p: np.ndarray) -> tuple[float, float]:
+    """One control period of a beating fin's induced inflow ``v`` (m/s) and its mean thrust (N).
+
+    The thrust table holds the steady thrust ``t_ss`` of the fin at rest in the water, with its
+    induced inflow ``v_ss`` built up. The fin's blade thrust falls with any excess inflow by the
+    inflow law of the thrust (``T (1 - (v - v_ss) / U_0)``, clipped to [0, cap], ``U_0 = 2 A f / St_0``),
+    and the inflow builds up by momentum theory with the apparent mass ``m_a`` of the water the
+    stroke accelerates: ``m_a dv/dt = T(v) - 2 rho S v (v + V)`` (Pitt-Peters dynamic inflow). It is
+    integrated in INFLOW_SUBSTEPS linearly implicit trapezoidal steps (second order, stable at any
+    step; the time constant is 0.03-0.1 s). Returns the new ``v`` and the period's mean thrust (trapezoidal).
     """
-    if p[P_FDYN] == 0.0:
-        return f_cmd, f_cmd, f_cmd, f_cmd
-    step = p[P_SLEW] * dt
-    f = f_act + min(max(f_cmd - f_act, -step), step)
-    ds = (4.0 * p[P_STROKE] * f + flow + p[P_WAKE]) * dt / p[P_SEMI]
-    e1 = math.exp(-WAGNER_B1 * ds)
-    e2 = math.exp(-WAGNER_B2 * ds)
-    # mean of exp(-b s) over the period: (1 - e^(-b ds)) / (b ds)
-    m1 = (1.0 - e1) / (WAGNER_B1 * ds)
-    m2 = (1.0 - e2) / (WAGNER_B2 * ds)
-    g = (1.0 - WAGNER_A1 - WAGNER_A2) * f + WAGNER_A1 * (f + (y1 - f) * m1) + WAGNER_A2 * (f + (y2 - f) * m2)
-    return f, f + (y1 - f) * e1, f + (y2 - f) * e2, g
+    two_rho_s = p[P_IN2RS]
+    st0 = p[P_ST0]
+    if two_rho_s <= 0.0 or st0 <= 0.0 or f <= 0.0 or t_ss <= 0.0:
+        # no inflow law or no stroke: the thrust is the table's; a stopped fin's jet decays
+        if two_rho_s > 0.0 and v > 0.0:
+            h = dt / INFLOW_SUBSTEPS
+            for _ in range(INFLOW_SUBSTEPS):
+                dv = -two_rho_s * v * (v + flow)
+                v = max(v + h * dv / (p[P_INMASS] + 0.5 * h * two_rho_s * (2.0 * v + flow)), 0.0)
+        return v, t_ss if f > 0.0 else 0.0
+    inv_u0 = st0 / (2.0 * p[P_STROKE] * f)
+    cap = p[P_INCAP]
+    v_ss = steady_inflow(t_ss, flow, two_rho_s)
+    m_a = p[P_INMASS]
+    h = dt / INFLOW_SUBSTEPS
+    x = 1.0 - (v - v_ss) * inv_u0
+    t0 = t_ss * min(max(x, 0.0), cap)
+    total = 0.5 * t0
+    for k in range(INFLOW_SUBSTEPS):
+        x = 1.0 - (v - v_ss) * inv_u0
+        t = t_ss * min(max(x, 0.0), cap)
+        slope = t_ss * inv_u0 if 0.0 < x < cap else 0.0
+        rate = t - two_rho_s * v * (v + flow)
+        v = max(v + h * rate / (m_a + 0.5 * h * (slope + two_rho_s * (2.0 * v + flow))), 0.0)
+        x = 1.0 - (v - v_ss) * inv_u0
+        t = t_ss * min(max(x, 0.0), cap)
+        total += t if k < INFLOW_SUBSTEPS - 1 else 0.5 * t
+    return v, total / INFLOW_SUBSTEPS
 
 
 @njit(cache=True, error_model="numpy")
 def fin_drive_batch(
     lo: int, hi: int, active: np.ndarray, f_cmd: np.ndarray, state: np.ndarray, vc_n: np.ndarray,
-    freq: np.ndarray, lag: np.ndarray, tbar: np.ndarray, envp: np.ndarray, p: np.ndarray,
+    freq: np.ndarray, inflow: np.ndarray, tbar: np.ndarray, envp: np.ndarray, p: np.ndarray,
     f_grid: np.ndarray, t_grid: np.ndarray, dt: float,
 ) -> None:  # fmt: skip
-    """The fin drives of the active vehicles lo..hi-1 for the coming period: from the commands
-    ``f_cmd`` (N, 2) Hz, update the actual frequencies ``freq`` (N, 2), the lag states ``lag``
-    (N, 4) and the mean thrusts at rest in the water ``tbar`` (N, 2), N."""
+    """The fin drives of the active vehicles lo..hi-1 for the coming period (``p[P_FDYN]`` = 1).
+
+    The drive moves each fin's frequency towards the command ``f_cmd`` (N, 2) Hz by at most
+    ``fin_slew * dt`` (held over the period); the fin's mean thrust then follows its frequency through
+    the build-up of its induced inflow (:func:`fin_inflow`). Updates the actual frequencies ``freq``
+    (N, 2), the induced inflows ``inflow`` (N, 2) m/s and the mean thrusts at rest in the water
+    ``tbar`` (N, 2) N. With ``p[P_FDYN]`` = 0 the command and its steady thrust act at once.
+    """
     dynamic = p[P_FDYN] != 0.0
     for e in range(lo, hi):
         if not active[e]:
             continue
         flow = 0.0
         if dynamic:
-            # the hull's speed through the water, |R nu_1 - v_c| (the wake leaves at this speed too)
+            # the hull's speed through the water, |R nu_1 - v_c|: the flow through the fins' stroke
             x = state[e]
             sphi, cphi = sincos(x[3])
             sth, cth = sincos(x[4])
@@ -522,13 +619,16 @@ def fin_drive_batch(
             dd = R20 * x[6] + R21 * x[7] + R22 * x[8] - vc_n[e, 2]
             flow = math.sqrt(dn * dn + de * de + dd * dd)
         for k in range(2):
-            f, y1, y2, g = fin_drive(f_cmd[e, k], freq[e, k], lag[e, 2 * k], lag[e, 2 * k + 1], flow, dt, p)
-            freq[e, k] = f
-            lag[e, 2 * k] = y1
-            lag[e, 2 * k + 1] = y2
-            t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
             if dynamic:
-                t = t * (g / f) if f > 0.0 else 0.0
+                step = p[P_SLEW] * dt
+                f = freq[e, k] + min(max(f_cmd[e, k] - freq[e, k], -step), step)
+                t_ss = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
+                v, t = fin_inflow(t_ss, f, inflow[e, k], flow, dt, p)
+                inflow[e, k] = v
+            else:
+                f = f_cmd[e, k]
+                t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
+            freq[e, k] = f
             tbar[e, k] = t
 
 
@@ -571,9 +671,13 @@ def load_block(
         for l in range(hi - lo):
             S[(R_VC + i) * LANES + l] = vc_n[lo + l, i]
     for l in range(hi - lo):
+        S[R_AC * LANES + l] = vc_n[lo + l, 3]
         S[R_W * LANES + l] = envp[lo + l, E_W]
         S[R_B * LANES + l] = envp[lo + l, E_B]
         S[R_AS * LANES + l] = envp[lo + l, E_ADDED]
+    for i in range(6):
+        for l in range(hi - lo):
+            S[(R_RAD + i) * LANES + l] = envp[lo + l, E_RADH + i]
     mb = lo // LANES
     for j in range(36 * LANES):
         S[R_MI * LANES + j] = M_lanes[mb, j]

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from buv_gym.dynamics.thrust import ThrustTable, load_thrust_table
 from buv_gym.validation import number
 
 GRAVITY = 9.81  # m/s^2
+RAD_NT = 129  # axis depths of the radiation damping's strip-integral tables
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 SIDE_FIN_TABLE = DATA_DIR / "side_fin_thrust.csv"
 TAIL_FIN_TABLE = DATA_DIR / "tail_fin_thrust.csv"
@@ -54,7 +56,6 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
     "r2": (0.0, 20.0, False),
     "fin_stroke": (0.0, 1.0, True),
     "fin_slew_rate": (0.0, 1000.0, True),
-    "fin_wake_speed": (0.0, 10.0, True),
     "inflow_strouhal": (0.0, 2.0, False),
     "inflow_cap": (1.0, 10.0, False),
     "body_lift_coefficient": (0.0, 10.0, False),
@@ -118,22 +119,28 @@ class VehicleParams:
     Fin drive and unsteady thrust (not in the paper, which steps the frequency at once)
         fin_slew_rate: 9 Hz/s, the largest rate at which the drive changes the stroke
             frequency: 0 -> 3 Hz in 1/3 s (6 control periods, one stroke at 3 Hz). Assumed for
-            the class of geared servo that drives such fins (0.1-0.2 s per 60 deg unloaded);
-            not measured on ABPP2.
-        fin_stroke: 0.06 m, excursion (amplitude) of the fin's centre of pressure, the
-            thrust table's A; its centre of pressure travels 4 A f per second.
-        fin_wake_speed: 0.1 m/s, floor of the flow that carries the shed wake away from
-            the fin (self-induced drift of the starting vortex), so that a stopped fin's
-            circulation decays even in still water.
-        Thrust build-up: Wagner's indicial function (Jones' fit, kernel.WAGNER_*) in the
-            fin's travel in semichords of ``fin_chord`` (0.10 m): half the steady thrust at
-            once, 88 % after 10 semichords (0.6 s at a steady 3 Hz in still water).
+            the class of geared hobby servo that drives such fins (rated 0.08-0.2 s per 60 deg
+            unloaded; a +-30 deg stroke at 3 Hz needs about 0.06 s per 60 deg, so the drive has
+            little reserve to change its rhythm faster); not measured on ABPP2. The range it may
+            take, 3-30 Hz/s (0 -> 3 Hz in 1 s to 0.1 s), is benchmarked at both ends
+            (docs/design.md, "The fin drive and the thrust build-up").
+        fin_stroke: 0.08 m, amplitude of the fin's trailing-edge excursion (the fin sweeps about
+            its root: its centre of pressure, at 3/4 of the span, moves 0.06 m, the tip 0.08 m).
+            This is the amplitude the Strouhal law of the inflow defines (the wake's width is the
+            trailing edge's peak-to-peak excursion, 2 A), and the swept area's height.
+        Thrust build-up: the thrust table is the steady thrust of a fin beating in still water, so
+            the build-up of each half-stroke's circulation (Wagner), which restarts at every
+            reversal, is inside it. What lags behind a change of frequency is the fin's induced
+            inflow (momentum theory, Pitt-Peters dynamic inflow; kernel.fin_inflow), with the
+            apparent mass of the water the stroke accelerates (8/3 rho R^3, R the radius of the
+            swept area's equivalent disc): a time constant of 0.02 s at 3 Hz and 0.07 s at 1 Hz.
     Thrust against inflow (the thrust tables hold thrust at rest in the water)
-        inflow_strouhal: 0.12, Strouhal number 2 A f / U of zero thrust. The thrust falls
+        inflow_strouhal: 0.12, Strouhal number 2 A f / U of zero thrust (A the trailing edge's
+            amplitude, ``fin_stroke``). The thrust falls
             linearly with the fin's own speed V through the water along its thrust axis,
             T (1 - V / U_0), U_0 = 2 A f / St_0, as an advance-ratio law for flapping foils;
             heaving and pitching foils produce thrust from St ~ 0.1-0.15 up (Triantafyllou
-            et al. 1993; Anderson et al. 1998). 3 Hz: U_0 = 3 m/s.
+            et al. 1993; Anderson et al. 1998). 3 Hz: U_0 = 4 m/s.
         inflow_cap: 1.5, largest factor the law gives with reverse inflow (V < 0).
     Hull and tail lift (Prestero 2001, REMUS; terms in |u_r| times the local cross-flow)
         body_lift_coefficient: 1.2, c_ydbeta of the hull's lift, Y = -1/2 rho d^2 c_ydbeta
@@ -146,14 +153,18 @@ class VehicleParams:
             (1.6 / 1.33)^2 in length give 0.019 m^2, the same order); lift in sway and yaw
             only (no horizontal tail surface).
         tail_fin_lift_slope: 3.12 /rad, Prestero's fin lift slope.
-    Free surface (piercing hull; the waterplane is an ellipse, a' = a s, b' = R s,
-    s = sqrt(1 - (z/R)^2), z the depth of the hull axis, R the hull radius)
-        waterplane stiffness: roll pi/4 rho g a' b'^3, pitch pi/4 rho g a'^3 b' (N m/rad);
-            about 35 N m/rad in pitch when floating, beside B BG = 10.7.
-        radiation damping: strip theory with the long-wave 2-D Haskind relation
-            (B' = rho omega beam^2 per length for a piercing section) plus a submerged
-            section's term (rho omega (2 pi k R(x)^2)^2 e^(-2 k h), Ogilvie 1963), at each
-            mode's natural frequency when floating (``radiation``).
+    Free surface (one hull: the spheroid of semi-axes a = length / 2 and R, whose volume displaces B)
+        buoyancy: the spheroid's exact submerged volume at any depth and attitude, acting at the
+            submerged part's centroid (kernel.spheroid_buoyancy). Heave, roll and pitch stiffness at
+            the surface come from it (the waterplane's rho g A_wp and rho g I_wp): floating, heave
+            about 2.1 kN/m and pitch 70 N m/rad, beside W BG = 10.3 N m/rad.
+        radiation damping: strip theory, each section by the 2-D Haskind relation
+            B' = omega |F'|^2 / (rho g^2) with the long-wave exciting force of a section at any
+            depth, F' = rho g (beam - k (1 + k2) A_sub e^(-k h)) per unit wave height (Froude-Krylov
+            plus diffraction: the waterplane's term alone for a thin piercing section, Ogilvie's
+            (1963) submerged circle, rho omega (2 pi k R^2)^2 e^(-2 k h), deep down), at each mode's
+            natural frequency from the vehicle's own linearisation at its floating equilibrium
+            (``radiation_tables``, ``Simulator.floating_modes``).
     """
 
     length: float = 1.6
@@ -188,9 +199,8 @@ class VehicleParams:
     r1: float = 0.55
     r2: float = 0.25
     # fin drive and unsteady, inflow-dependent thrust
-    fin_stroke: float = 0.06
+    fin_stroke: float = 0.08
     fin_slew_rate: float = 9.0
-    fin_wake_speed: float = 0.1
     inflow_strouhal: float = 0.12
     inflow_cap: float = 1.5
     # hull and tail lift
@@ -285,7 +295,9 @@ class VehicleModel:
     body_lift_x: float
     tail_lift: float
     tail_lift_x: float
-    radiation: dict[str, float]
+    lateral_k: float
+    inflow_fin: float
+    inflow_mass: float
 
     @classmethod
     def from_params(cls, p: VehicleParams) -> VehicleModel:
@@ -351,7 +363,10 @@ class VehicleModel:
         body_lift = half_rho * (2 * b) ** 2 * p.body_lift_coefficient
         body_lift_x = a - p.body_lift_center * p.length
         tail_lift = half_rho * p.tail_fin_area * p.tail_fin_lift_slope
-        radiation = _radiation_constants(p, a, b, W, B, M, p.cb_above_cg)
+        # the fin's swept area (span x the trailing edge's peak-to-peak excursion) and the apparent mass
+        # of the water its stroke accelerates, 8/3 rho R_d^3 of the equivalent disc (Pitt-Peters)
+        swept = fin_span * 2.0 * p.fin_stroke
+        r_disc = math.sqrt(swept / math.pi)
         return cls(
             params=p,
             M_RB=M_RB,
@@ -374,7 +389,9 @@ class VehicleModel:
             body_lift_x=body_lift_x,
             tail_lift=tail_lift,
             tail_lift_x=float(r_tail[0]),
-            radiation=radiation,
+            lateral_k=A22 / (p.rho * 4.0 / 3.0 * math.pi * a * b**2),
+            inflow_fin=2.0 * p.rho * swept,
+            inflow_mass=8.0 / 3.0 * p.rho * r_disc**3,
         )
 
     def max_stable_substep(self, added_mass_scale: float = 1.0, buoyancy_margin: float | None = None) -> float:
@@ -396,21 +413,22 @@ class VehicleModel:
         lift = self.body_lift + self.tail_lift
         lift_rot = self.body_lift * self.body_lift_x**2 + self.tail_lift * self.tail_lift_x**2
         rates = np.maximum(rates, 3.0 * np.array([0.0, lift, lift, 0.0, lift_rot, lift_rot]) / M_diag)
-        # radiation damping with the whole section in the waterplane (its largest value)
-        rad = self.radiation
+        # radiation damping: its largest value over the depths, at the fastest floating frequencies
+        # (a bound: the heave and pitch stiffness at their largest over the depths, the least mass)
         a = 0.5 * prm.length
         R = self.hull_radius
-        b33 = prm.rho * rad["omega_heave"] * (16.0 / 3.0 * a * R**2 + rad["heave_sub"])
-        b55 = prm.rho * rad["omega_pitch"] * (16.0 / 15.0 * a**3 * R**2 + rad["pitch_sub"])
+        rho_g = prm.rho * GRAVITY
+        w_h = math.sqrt(rho_g * math.pi * a * R / M_diag[2])
+        w_p = math.sqrt((self.buoyancy * prm.cb_above_cg + 0.25 * math.pi * rho_g * a**3 * R) / M_diag[4])
+        b33, b55 = radiation_damping_bound(a, R, prm.rho, w_h, w_p, self.lateral_k * added_mass_scale)
         rates = np.maximum(rates, np.array([0.0, 0.0, b33, 0.0, b55, 0.0]) / M_diag)
         margin = self.buoyancy - self.weight if buoyancy_margin is None else buoyancy_margin
         B = self.weight + max(margin, 0.0)
         bg = prm.cb_above_cg
-        rho_g = prm.rho * GRAVITY
         omegas = [
             math.sqrt((B * bg + 0.25 * math.pi * rho_g * a * R**3) / M_diag[3]),
             math.sqrt((B * bg + 0.25 * math.pi * rho_g * a**3 * R) / M_diag[4]),
-            math.sqrt(max(rho_g * math.pi * a * R, B * 2.0 / (math.pi * R)) / M_diag[2]),
+            math.sqrt(max(rho_g * math.pi * a * R, B * 2.0 / (math.pi * R), B * 0.75 / R) / M_diag[2]),
         ]
         fastest = max(float(np.max(rates)), max(omegas))
         return 2.5 / fastest if fastest > 0 else math.inf
@@ -432,47 +450,81 @@ def submerged_area_fraction(depth_axis: float, radius: float) -> float:
     return (math.acos(c) - c * math.sqrt(1.0 - c * c)) / math.pi
 
 
-def floating_axis_depth(weight: float, buoyancy: float, radius: float) -> float:
-    """Depth (m) of the hull axis at which the level, floating hull displaces its weight."""
+def spheroid_submerged_fraction(depth_axis: float, radius: float) -> float:
+    """Submerged volume fraction of a level spheroid (or sphere) whose centre is at ``depth_axis`` (m)."""
+    h = min(max(radius + depth_axis, 0.0), 2.0 * radius)
+    return h * h * (3.0 * radius - h) / (4.0 * radius**3)
+
+
+def floating_axis_depth(weight: float, buoyancy: float, radius: float, spheroid: bool = False) -> float:
+    """Depth (m) of the hull axis at which the level, floating hull displaces its weight: the spheroid's
+    submerged volume (``spheroid``, the default model) or the circular section's (the paper preset)."""
     target = weight / buoyancy
+    fraction = spheroid_submerged_fraction if spheroid else submerged_area_fraction
     lo, hi = -radius, radius
     for _ in range(80):
         mid = 0.5 * (lo + hi)
-        if submerged_area_fraction(mid, radius) < target:
+        if fraction(mid, radius) < target:
             lo = mid
         else:
             hi = mid
     return 0.5 * (lo + hi)
 
 
-def _radiation_constants(
-    p: VehicleParams, a: float, b: float, W: float, B: float, M: np.ndarray, bg: float
-) -> dict[str, float]:
-    """Natural frequencies of heave and pitch when floating, and the radiation damping's strip terms.
+@lru_cache(maxsize=1)
+def radiation_tables(n: int = RAD_NT, points: int = 4001) -> np.ndarray:
+    """Strip integrals of the radiation damping over a spheroid's length, on ``n`` axis depths.
 
-    Heave stiffness: the buoyancy's slope B d(frac)/dz at the floating depth; pitch stiffness:
-    B BG plus the waterplane's pi/4 rho g a'^3 b'. Wave numbers k = omega^2 / g (deep water).
-    The submerged hull's strip terms: heave rho omega (2 pi k)^2 int R(x)^4 dx = (64/15) pi^2 k^2 a b^4,
-    pitch (64/105) pi^2 k^2 a^3 b^4 (times rho omega and e^(-2 k h) in the kernel).
+    Row k of the (4, n) result holds, at the axis depth delta_k R (delta from -1 to 1, R the largest
+    radius), with u = x / a, the section radius r(u) = sqrt(1 - u^2) R, its waterline beam b(u) and
+    submerged area A(u) (both in units of R): T_bA = int b A du, T_AA = int A^2 du, T_bA2 = int u^2 b A du,
+    T_AA2 = int u^2 A^2 du (u from -1 to 1). The kernel scales them by a R^3, a R^4, a^3 R^3, a^3 R^4.
+    Beyond delta = 1 every section is submerged (b = 0, A = pi r^2); above -1 none is wet.
     """
-    if B <= W:  # not floating: no floating modes (the surface terms need a floating hull)
-        return {"omega_heave": 0.0, "omega_pitch": 0.0, "k_heave": 0.0, "k_pitch": 0.0,
-                "heave_sub": 0.0, "pitch_sub": 0.0}  # fmt: skip
-    z = floating_axis_depth(W, B, b)
-    s = math.sqrt(max(0.0, 1.0 - (z / b) ** 2))
-    k_heave = B * (2.0 / math.pi) * s / b
-    k_pitch = B * bg + 0.25 * math.pi * p.rho * GRAVITY * (a * s) ** 3 * (b * s)
-    omega_h = math.sqrt(k_heave / M[2, 2])
-    omega_p = math.sqrt(k_pitch / M[4, 4])
-    kh, kp = omega_h**2 / GRAVITY, omega_p**2 / GRAVITY
-    return {
-        "omega_heave": omega_h,
-        "omega_pitch": omega_p,
-        "k_heave": kh,
-        "k_pitch": kp,
-        "heave_sub": 64.0 / 15.0 * math.pi**2 * kh**2 * a * b**4,
-        "pitch_sub": 64.0 / 105.0 * math.pi**2 * kp**2 * a**3 * b**4,
-    }
+    delta = np.linspace(-1.0, 1.0, n)[:, None]
+    u = np.linspace(-1.0, 1.0, points)[None, :]
+    r = np.sqrt(np.clip(1.0 - u * u, 0.0, None))
+    safe_r = np.where(r > 0.0, r, 1.0)
+    c = np.clip(-delta / safe_r, -1.0, 1.0)
+    area = np.where(r > 0.0, (np.arccos(c) - c * np.sqrt(1.0 - c * c)) * r * r, 0.0)
+    beam = 2.0 * np.sqrt(np.clip(r * r - delta * delta, 0.0, None))
+    u2 = u * u
+    rows = [beam * area, area * area, u2 * beam * area, u2 * area * area]
+    return np.array([np.trapezoid(row, u, axis=1) for row in rows])
+
+
+def radiation_damping(
+    depth_axis: float, a: float, radius: float, rho_omega: float, k: float, kappa: float, pitch: bool
+) -> float:
+    """The radiation damping (kg/s, or N m s in pitch) of the level hull whose axis is at ``depth_axis``,
+    at the wave number ``k`` of ``rho_omega / rho``, with ``kappa = k (1 + k2)``: the kernel's formula,
+    for checks and bounds."""
+    tab = radiation_tables()
+    dlt = min(max(depth_axis / radius, -1.0), 1.0)
+    grid = np.linspace(-1.0, 1.0, tab.shape[1])
+    t_ba, t_aa = (
+        float(np.interp(dlt, grid, tab[2 if pitch else 0])),
+        float(np.interp(dlt, grid, tab[3 if pitch else 1])),
+    )
+    s2 = 1.0 - dlt * dlt
+    e = kappa * math.exp(-k * max(depth_axis, 0.0))
+    if pitch:
+        i_bb, i_ba, i_aa = 16.0 / 15.0 * a**3 * radius**2 * s2**2.5, a**3 * radius**3 * t_ba, a**3 * radius**4 * t_aa
+    else:
+        i_bb, i_ba, i_aa = 16.0 / 3.0 * a * radius**2 * s2**1.5, a * radius**3 * t_ba, a * radius**4 * t_aa
+    return rho_omega * max(i_bb - 2.0 * e * i_ba + e * e * i_aa, 0.0)
+
+
+def radiation_damping_bound(
+    a: float, radius: float, rho: float, omega_heave: float, omega_pitch: float, k2: float
+) -> tuple[float, float]:
+    """The largest heave and pitch radiation damping over the axis depths at these frequencies."""
+    out = []
+    for omega, pitch in ((omega_heave, False), (omega_pitch, True)):
+        k = omega * omega / GRAVITY
+        depths = np.linspace(-radius, 3.0 * radius, 81)
+        out.append(max(radiation_damping(z, a, radius, rho * omega, k, k * (1.0 + k2), pitch) for z in depths))
+    return out[0], out[1]
 
 
 def _table(name: str, path: str) -> ThrustTable:

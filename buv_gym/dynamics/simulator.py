@@ -14,14 +14,17 @@ import math
 import numpy as np
 
 from buv_gym.dynamics import kernel as K
-from buv_gym.dynamics.params import GRAVITY, VehicleModel, VehicleParams
+from buv_gym.dynamics.params import GRAVITY, VehicleModel, VehicleParams, floating_axis_depth, radiation_tables
 
 CONTROL_DT = 1.0 / 18.0  # s, the paper's control period
 DEFAULT_SUBSTEPS = 2
 NEUTRAL_ANGLE_STEP = math.radians(2.0)  # the motor controller's quantisation
 MAX_FIN_FREQUENCY = 3.0  # Hz
 # The paper's assumptions: Simulator(..., **PAPER_PHYSICS) (the env's preset="paper")
-PAPER_PHYSICS = {"fin_dynamics": False, "hull_lift": False, "inflow_thrust": False, "surface_effects": False}
+PAPER_PHYSICS = {
+    "fin_dynamics": False, "hull_lift": False, "inflow_thrust": False, "surface_effects": False,
+    "current_acceleration": False,
+}  # fmt: skip
 
 
 def pack_constants(
@@ -32,6 +35,7 @@ def pack_constants(
     hull_lift: bool = True,
     inflow_thrust: bool = True,
     surface_effects: bool = True,
+    current_acceleration: bool = True,
 ) -> np.ndarray:
     """The packed constant vector ``p`` the kernel reads (layout: ``kernel.CONSTANTS``).
 
@@ -56,24 +60,18 @@ def pack_constants(
     p[K.P_FDYN] = 1.0 if fin_dynamics else 0.0
     p[K.P_SLEW] = prm.fin_slew_rate
     p[K.P_STROKE] = prm.fin_stroke
-    p[K.P_SEMI] = 0.5 * prm.fin_chord
-    p[K.P_WAKE] = prm.fin_wake_speed
     p[K.P_ST0] = prm.inflow_strouhal if inflow_thrust else 0.0
     p[K.P_INCAP] = prm.inflow_cap
+    p[K.P_IN2RS] = model.inflow_fin
+    p[K.P_INMASS] = model.inflow_mass
     p[K.P_KB] = model.body_lift if hull_lift else 0.0
     p[K.P_XB] = model.body_lift_x
     p[K.P_KT] = model.tail_lift if hull_lift else 0.0
     p[K.P_XT] = model.tail_lift_x
     p[K.P_A] = 0.5 * prm.length
-    surf = free_surface and surface_effects
-    p[K.P_RHOG_WP] = prm.rho * GRAVITY if surf else 0.0
-    rad = model.radiation
-    p[K.P_RADH] = prm.rho * rad["omega_heave"] if surf else 0.0
-    p[K.P_RADH_SUB] = rad["heave_sub"]
-    p[K.P_RADH_K] = rad["k_heave"]
-    p[K.P_RADP] = prm.rho * rad["omega_pitch"] if surf else 0.0
-    p[K.P_RADP_SUB] = rad["pitch_sub"]
-    p[K.P_RADP_K] = rad["k_pitch"]
+    p[K.P_SPHEROID] = 1.0 if free_surface and surface_effects else 0.0
+    p[K.P_CACC] = 1.0 if current_acceleration else 0.0
+    p[K.P_RADTAB : K.P_RADTAB + 4 * K.RAD_NT] = radiation_tables().reshape(-1)
     return p
 
 
@@ -89,11 +87,19 @@ def _finite_array(name: str, value: object, shape: tuple[int, int], broadcast: b
     return a
 
 
-def float_depth(model: VehicleModel) -> float:
-    """Depth (m) of the CG at which the floating vehicle, level and at rest, is in equilibrium."""
-    target = model.weight / model.buoyancy
-    if target >= 1.0:
+def float_depth(model: VehicleModel, spheroid: bool = True, weight: float | None = None,
+                buoyancy: float | None = None) -> float:  # fmt: skip
+    """Depth (m) of the CG at which the floating vehicle, level and at rest, is in equilibrium: with the
+    spheroid's submerged volume (``spheroid``, the default model's) or the circular section's (the paper
+    preset's), for the model's weight and buoyancy or those given (a randomised vehicle's)."""
+    W = model.weight if weight is None else weight
+    B = model.buoyancy if buoyancy is None else buoyancy
+    if W >= B:
         raise ValueError("the vehicle is not positively buoyant: it does not float")
+    if spheroid:
+        return floating_axis_depth(W, B, model.hull_radius, True) - float(model.r_b[2])
+    # the circular section: bisection on the kernel's own submerged fraction (the paper preset's numbers)
+    target = W / B
     lo, hi = -model.hull_radius, model.hull_radius  # depth of the hull axis
     for _ in range(80):
         mid = 0.5 * (lo + hi)
@@ -109,17 +115,20 @@ class Simulator:
 
     Attributes: ``state`` (N, 12) = [eta, nu] in m, rad, m/s, rad/s; the fin actuators
     ``phase`` (N, 2) side-fin phases (rad), ``freq`` (N, 2) the fins' actual frequencies (Hz),
-    ``lag`` (N, 4) the thrust build-up's two states per fin (Hz), ``tbar`` (N, 2) the last
-    period's mean thrust at rest in the water (N); ``envp`` (N, 4) per-vehicle [W N, B N, thrust
-    scale, added-mass scale]; ``M_lanes`` the per-vehicle inverse mass matrix in the kernel's
+    ``lag`` (N, 2) each fin's induced inflow (m/s, its thrust's build-up), ``tbar`` (N, 2) the last
+    period's mean thrust at rest in the water (N); ``envp`` (N, N_ENVP) per-vehicle [W N, B N, thrust
+    scale, added-mass scale, the heave and pitch radiation constants drawn from the vehicle's own
+    floating equilibrium]; ``M_lanes`` the per-vehicle inverse mass matrix in the kernel's
     block layout (``M_inv`` gives it as (N, 6, 6) matrices). A vehicle's added mass is the
     nominal ``M_A0`` times its scale (domain randomisation).
 
     Model switches (all on by default; ``PAPER_PHYSICS`` turns off what the paper leaves out):
     ``fin_dynamics`` (the drive's slew and the thrust's build-up; off: the command acts at once),
     ``hull_lift`` (hull and tail-fin lift), ``inflow_thrust`` (thrust falls with the inflow),
-    ``surface_effects`` (waterplane stiffness and radiation damping), ``fin_ripple``,
-    ``free_surface`` (buoyancy of the submerged fraction).
+    ``surface_effects`` (the spheroid's exact submerged volume, hence the waterplane's stiffness, and
+    radiation damping; off: the paper preset's circular section through the CB),
+    ``current_acceleration`` (the water's acceleration through a depth-varying vertical current),
+    ``fin_ripple``, ``free_surface`` (buoyancy of the submerged part; off: always fully submerged).
     """
 
     def __init__(
@@ -134,6 +143,7 @@ class Simulator:
         hull_lift: bool = True,
         inflow_thrust: bool = True,
         surface_effects: bool = True,
+        current_acceleration: bool = True,
     ) -> None:
         if not (isinstance(n, (int, np.integer)) and n >= 1):
             raise ValueError(f"n must be an integer >= 1, got {n!r}")
@@ -147,8 +157,11 @@ class Simulator:
         self.dt = float(dt)
         self.n_substeps = int(n_substeps)
         self.p = pack_constants(
-            self.model, fin_ripple, free_surface, fin_dynamics, hull_lift, inflow_thrust, surface_effects
-        )
+            self.model, fin_ripple, free_surface, fin_dynamics, hull_lift, inflow_thrust, surface_effects,
+            current_acceleration,
+        )  # fmt: skip
+        self.spheroid = bool(free_surface and surface_effects)
+        self._modes: dict[tuple[float, float], tuple[float, float]] = {}
         self.f_grid = np.ascontiguousarray(self.model.side_thrust.frequency)
         self.t_grid = np.ascontiguousarray(self.model.side_thrust.thrust)
         self.tail_f_grid = self.model.tail_thrust.frequency
@@ -160,7 +173,7 @@ class Simulator:
         self.state = np.zeros((self.n, 12))
         self.phase = np.zeros((self.n, 2))
         self.freq = np.zeros((self.n, 2))
-        self.lag = np.zeros((self.n, 4))
+        self.lag = np.zeros((self.n, 2))
         self.tbar = np.zeros((self.n, 2))
         self.envp = np.zeros((self.n, K.N_ENVP))
         # M^-1 per vehicle in the kernel's block layout: row b, entry (6 i + j) * LANES + lane
@@ -180,7 +193,8 @@ class Simulator:
         thrust_scale: float = 1.0,
         added_mass_scale: float = 1.0,
     ) -> None:
-        """Set per-vehicle physical parameters (nominal unless given)."""
+        """Set per-vehicle physical parameters (nominal unless given), and the radiation constants of the
+        vehicle they make (its own floating equilibrium's natural frequencies)."""
         m = self.model
         W = m.weight
         margin = m.buoyancy - m.weight if buoyancy_margin is None else buoyancy_margin
@@ -192,6 +206,52 @@ class Simulator:
         M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
         e = index if isinstance(index, (int, np.integer)) else np.arange(self.n)[index]
         self.M_lanes.reshape(-1, 36, K.LANES)[e // K.LANES, :, e % K.LANES] = M_inv.reshape(36)
+        self.envp[index, K.E_RADH : K.E_RADH + 6] = self.radiation_constants(W + margin, added_mass_scale, e)
+
+    def radiation_constants(self, buoyancy: float, added_mass_scale: float, index: int | np.ndarray) -> np.ndarray:
+        """(rho omega, k, kappa) of heave, then of pitch, for a vehicle of this buoyancy (N) and added-mass
+        scale: omega from :meth:`floating_modes`, k = omega^2 / g, kappa = k (1 + k2 scale). Zero without
+        the surface effects, or for a vehicle that does not float."""
+        if not self.spheroid or buoyancy <= self.model.weight:
+            return np.zeros(6)
+        w_h, w_p = self.floating_modes(buoyancy, added_mass_scale, int(np.ravel(index)[0]))
+        rho, k2 = self.params.rho, self.model.lateral_k * added_mass_scale
+        k_h, k_p = w_h * w_h / GRAVITY, w_p * w_p / GRAVITY
+        return np.array([rho * w_h, k_h, k_h * (1.0 + k2), rho * w_p, k_p, k_p * (1.0 + k2)])
+
+    def floating_modes(self, buoyancy: float, added_mass_scale: float = 1.0, index: int = 0) -> tuple[float, float]:
+        """Natural frequencies (rad/s) of heave and pitch of the vehicle floating at rest, from the model's
+        own linearisation: the Jacobian of (w_dot, q_dot) in (z, theta) by central differences of the
+        kernel's right-hand side at the floating equilibrium, fins off (its eigenvalues are -omega^2;
+        the heave mode is the one that moves the depth most per metre of hull length)."""
+        key = (float(buoyancy), float(added_mass_scale))
+        if key in self._modes:
+            return self._modes[key]
+        m = self.model
+        M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
+        lanes = np.zeros((1, 36 * K.LANES))
+        lanes.reshape(36, K.LANES)[:, 0] = M_inv.reshape(36)
+        envp = self.envp[index].copy()
+        envp[K.E_W], envp[K.E_B], envp[K.E_ADDED] = m.weight, buoyancy, added_mass_scale
+        x0 = np.zeros(12)
+        x0[2] = float_depth(m, self.spheroid, m.weight, buoyancy)
+        jac = np.zeros((2, 2))
+        for col, (idx, step) in enumerate(((2, 1e-5), (4, 1e-5))):
+            acc = []
+            for sign in (1.0, -1.0):
+                x = x0.copy()
+                x[idx] += sign * step
+                d = self._derivative_with(x, envp, lanes)
+                acc.append(d[[8, 10]])
+            jac[:, col] = (acc[0] - acc[1]) / (2.0 * step)
+        vals, vecs = np.linalg.eig(-jac)
+        omegas = np.sqrt(np.clip(vals.real, 0.0, None))
+        a = 0.5 * self.params.length
+        heave = int(np.argmax(np.abs(vecs[0]) / (np.abs(vecs[0]) + a * np.abs(vecs[1]))))
+        out = (float(omegas[heave]), float(omegas[1 - heave]))
+        if len(self._modes) < 4096:  # the nominal vehicle and a few fixed ones; random draws never repeat
+            self._modes[key] = out
+        return out
 
     @property
     def M_inv(self) -> np.ndarray:
@@ -209,19 +269,26 @@ class Simulator:
         self.tail[1] = math.cos(angle)
         self.tail[2] = math.sin(angle)
 
-    def float_depth(self) -> float:
-        """Floating equilibrium depth of the CG (m) with the nominal parameters."""
-        return float_depth(self.model)
+    def float_depth(self, index: int | None = None) -> float:
+        """Floating equilibrium depth of the CG (m): of the nominal vehicle, or of vehicle ``index`` (its
+        own weight and buoyancy, :meth:`reset_params`)."""
+        m = self.model
+        B = float(self.envp[index, K.E_B]) if index is not None else m.buoyancy
+        if m.weight + (m.buoyancy - m.weight) == B:  # the nominal vehicle (envp holds W + its margin)
+            B = m.buoyancy
+        return float_depth(m, self.spheroid, float(m.weight), B)
 
     def reset(self, state: np.ndarray | None = None, index: int | slice = slice(None)) -> None:
-        """Put vehicles at ``state`` (12,) or (N, 12); default: floating at rest, level.
+        """Put vehicles at ``state`` (12,) or (N, 12); default: each floating at rest, level, at its own
+        floating depth.
 
         A vehicle that is not positively buoyant does not float: pass ``state``.
         """
         if state is None:
-            s = np.zeros(12)
-            s[2] = self.float_depth()
-            self.state[index] = s
+            for e in np.arange(self.n)[index] if not isinstance(index, (int, np.integer)) else [int(index)]:
+                s = np.zeros(12)
+                s[2] = self.float_depth(int(e))
+                self.state[e] = s
         else:
             self.state[index] = state
         self.phase[index] = 0.0
@@ -249,12 +316,15 @@ class Simulator:
         freq: np.ndarray,
         delta: np.ndarray | None = None,
         current: np.ndarray | None = None,
+        current_accel: np.ndarray | None = None,
     ) -> np.ndarray:
         """Advance every vehicle by one control period.
 
         ``freq`` (N, 2) commanded side-fin frequencies in Hz, clipped to 0..3 Hz (the fins
         follow through their drive, ``self.freq``); ``delta`` (N, 2) neutral angles in rad
-        (default: trim-compensated); ``current`` (N, 3) NED current in m/s (default none).
+        (default: trim-compensated); ``current`` (N, 3) NED current in m/s (default none), held over
+        the period; ``current_accel`` (N,) the water's own acceleration down (m/s^2, default 0), where a
+        vertical current varies with depth (the env's ``vertical_profile``).
         Returns the side fins' body-axis Z force (N,) at the end of the period.
         """
         f_cmd = np.ascontiguousarray(np.clip(_finite_array("freq", freq, (self.n, 2)), 0.0, MAX_FIN_FREQUENCY))
@@ -263,7 +333,11 @@ class Simulator:
         delta = np.ascontiguousarray(_finite_array("delta", delta, (self.n, 2), broadcast=True))
         if current is None:
             current = np.zeros((self.n, 3))
-        current = np.ascontiguousarray(_finite_array("current", current, (self.n, 3), broadcast=True))
+        vc = np.zeros((self.n, 4))
+        vc[:, :3] = _finite_array("current", current, (self.n, 3), broadcast=True)
+        if current_accel is not None:
+            vc[:, 3] = _finite_array("current_accel", current_accel, (self.n, 1), broadcast=True)[:, 0]
+        current = vc
         K.fin_drive_batch(
             0, self.n, self._all, f_cmd, self.state, current, self.freq, self.lag, self.tbar, self.envp, self.p,
             self.f_grid, self.t_grid, self.dt,
@@ -274,6 +348,11 @@ class Simulator:
             self.block,
         )  # fmt: skip
         return self.fin_force_z.copy()
+
+    def steady_inflow(self, thrust: np.ndarray, flow: float = 0.0) -> np.ndarray:
+        """Each fin's induced inflow (m/s) when beating steadily with these mean thrusts (N) in a flow (m/s)
+        (momentum theory, ``kernel.steady_inflow``): the fin drive's state of fins already beating."""
+        return np.array([K.steady_inflow(float(t), flow, self.model.inflow_fin) for t in np.ravel(thrust)])
 
     def _lanes_of(self, index: int) -> np.ndarray:
         """Vehicle ``index``'s M^-1 alone in a one-block layout (lane 0)."""
@@ -291,25 +370,39 @@ class Simulator:
         current: np.ndarray | None = None,
         index: int = 0,
         tbar: np.ndarray | None = None,
+        current_accel: float = 0.0,
     ) -> np.ndarray:
         """The kernel's state derivative (12,) for vehicle ``index``, for reference solvers.
 
         ``freq`` are the fins' actual frequencies (Hz) and ``tbar`` their mean thrusts at rest in the
         water (N); without ``tbar``, the steady thrust of ``freq`` (the table times the thrust scale).
+        ``current`` (3,) m/s NED; ``current_accel`` the water's own acceleration down, m/s^2.
         """
         freq = np.asarray(freq, dtype=np.float64).reshape(1, 2)
-        delta = np.asarray(delta, dtype=np.float64).reshape(1, 2)
         if tbar is None:
             scale = self.envp[index, K.E_THRUST]
             tb = np.array([[scale * K.table_lookup(float(f), self.f_grid, self.t_grid) for f in freq[0]]])
         else:
             tb = np.asarray(tbar, dtype=np.float64).reshape(1, 2)
+        return self._derivative_with(
+            x, self.envp[index], self._lanes_of(index), t_off, phase, freq, tb, delta, current, current_accel
+        )
+
+    def _derivative_with(
+        self, x: np.ndarray, envp: np.ndarray, lanes: np.ndarray, t_off: float = 0.0, phase: object = (0.0, 0.0),
+        freq: object = (0.0, 0.0), tbar: object = (0.0, 0.0), delta: object = (0.5 * math.pi, 0.5 * math.pi),
+        current: np.ndarray | None = None, current_accel: float = 0.0,
+    ) -> np.ndarray:  # fmt: skip
+        """The right-hand side (12,) of one vehicle given its constants ``envp`` and M^-1 ``lanes``."""
+        vc = np.zeros((1, 4))
+        if current is not None:
+            vc[0, :3] = np.asarray(current, dtype=np.float64).reshape(3)
+        vc[0, 3] = current_accel
         S = np.zeros(K.BLOCK_SIZE)
         K.load_block(
             S, 0, 1, np.asarray(x, dtype=np.float64).reshape(1, 12), np.asarray(phase, dtype=np.float64).reshape(1, 2),
-            freq, tb, delta,
-            np.zeros((1, 3)) if current is None else np.asarray(current, dtype=np.float64).reshape(1, 3),
-            self.envp[index : index + 1], self._lanes_of(index), self.p,
+            np.asarray(freq, dtype=np.float64).reshape(1, 2), np.asarray(tbar, dtype=np.float64).reshape(1, 2),
+            np.asarray(delta, dtype=np.float64).reshape(1, 2), vc, np.asarray(envp).reshape(1, -1), lanes, self.p,
         )  # fmt: skip
         for i in range(12):
             S[(K.R_XS + i) * K.LANES] = S[(K.R_X + i) * K.LANES]

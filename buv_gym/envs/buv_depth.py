@@ -53,15 +53,16 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     2 deg steps so that their thrust stays vertical (the paper's low-level rule,
     ``trim_compensation=False`` switches it off). Physics: a 6-DOF Fossen model with
     rigid-body and added-mass Coriolis, quadratic and linear damping, hull and
-    tail-fin lift, restoring forces with a free surface (waterplane stiffness and
-    wave-radiation damping where the hull pierces it), side fins driven through a
-    slew-limited drive whose thrust builds up over the fin's travel (Wagner), falls
+    tail-fin lift at the hull axis, restoring forces of one hull spheroid with a free
+    surface (its exact submerged volume, so the waterplane's stiffness, and
+    wave-radiation damping where it pierces the surface), side fins driven through a
+    slew-limited drive whose thrust follows the build-up of its induced inflow, falls
     with the inflow and ripples at twice the fin frequency, and a sea current (a
     Gauss-Markov horizontal speed, uniform in depth, and an optional vertical part
-    that vanishes at the free surface; docs/design.md), integrated with RK4
-    (``buv_gym.dynamics``). ``preset="paper"`` restores the paper's assumptions
-    (the commanded frequency and its steady thrust act at once, no lift, no
-    waterplane effects).
+    that vanishes at the free surface, the water accelerating through its profile;
+    docs/design.md), integrated with RK4 (``buv_gym.dynamics``). ``preset="paper"``
+    restores the paper's assumptions (the commanded frequency and its steady thrust
+    act at once, no lift, the circular section's buoyancy, no surface effects).
     Depth is positive down (NED); the surface is depth 0.
 
     ## Action Space
@@ -157,7 +158,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | target_depth | 2.0 | a valid setpoint where used | m, the "constant" scenario's depth |
     | setpoints | None | 1..100000 (time, depth) pairs (a list or an (n, 2) array), first at 0 s, times strictly increasing, depths valid setpoints | explicit setpoint trajectory [(time s, depth m), ...]; overrides ``scenario`` |
     | setpoint_interpolation | "step" | "step", "linear" | between the trajectory's points: hold each point ("step") or move linearly to the next ("linear"); the last point is held |
-    | setpoint_margin | None | None or [0, max_depth) | m: the deepest valid setpoint is ``max_depth - setpoint_margin`` (None: 10 % of max_depth, 1 m at the default); the shallowest is 0.05 m below the floating depth (0.165 m for the nominal vehicle) |
+    | setpoint_margin | None | None or [0, max_depth) | m: the deepest valid setpoint is ``max_depth - setpoint_margin`` (None: 10 % of max_depth, 1 m at the default); the shallowest is 0.05 m below the floating depth (0.158 m for the nominal vehicle; with a randomised buoyancy margin, 0.05 m below the floating depth of the least buoyant vehicle the range can draw, for every sub-env) |
     | depth_range | (1.0, 5.0) | low <= high in [0, 1000], valid setpoints where a random schedule uses it | m, range of random setpoints |
     | step_interval | 30.0 | (0, 1e6], episode_duration / step_interval <= 100000 | s, time between random setpoints |
     | episode_duration | 60.0 | (0, 1e6] | s, span the random schedule covers |
@@ -168,7 +169,8 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | fin_dynamics | True | bool | the fin drive's slew limit and the thrust's build-up (False: the command and its steady thrust act at once, the paper's assumption) |
     | hull_lift | True | bool | hull and tail-fin lift on the cross-flow (False: none) |
     | inflow_thrust | True | bool | thrust falls with the fin's inflow along its thrust axis (False: the table's thrust at rest) |
-    | surface_effects | True | bool | waterplane roll/pitch stiffness and wave-radiation damping at the surface (False: none) |
+    | surface_effects | True | bool | the hull spheroid's exact submerged volume at its centroid (so heave, roll and pitch stiffness at the surface from its waterplane) and wave-radiation damping (False: the paper preset's circular section through the CB, no radiation damping) |
+    | current_acceleration | True | bool | the water's acceleration w dw/dz where a vertical current varies with depth (Froude-Krylov and added mass; False: none) |
     | preset | None | None, "full", "paper" | sets the four switches above that are not given: "full" all on, "paper" all off (None: no preset) |
     | current_speed | 0.0 | None or [0, 0.5] | m/s, mean horizontal current; None draws it in [0, 0.5] per episode; 0 is still water (no Gauss-Markov fluctuation either) |
     | current_direction | None | None or [-1000, 1000] | rad, direction the current flows to (NED); None draws it per episode |
@@ -230,6 +232,12 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
       fin drive and thrust build-up (observed fin frequencies are the actual ones),
       inflow-dependent thrust, hull and tail lift, waterplane and radiation damping,
       the side fins aft of the CG; ``preset="paper"`` gives the earlier model.
+      Fidelity corrections: lift at the hull axis (its roll moment), one hull spheroid for
+      buoyancy and waterplane, radiation damping by one strip formula from the piercing to the
+      submerged hull at each vehicle's own floating frequencies, each vehicle starting at its own
+      floating depth, the thrust's build-up through the fin's induced inflow (not Wagner's
+      function across stroke reversals), the inflow law on the trailing edge's amplitude, the
+      water's acceleration through a vertical current's profile; ``preset="paper"`` unchanged.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}

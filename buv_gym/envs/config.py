@@ -24,8 +24,9 @@ SURFACE_SETPOINT_MARGIN = 0.05  # m: the shallowest setpoint lies this far below
 # The model's switches beyond the paper, and the named presets of them. "full" is the default of
 # BUVDepth-v0; "paper" is the paper's own assumptions: the fin frequency acts at once with the
 # cycle-averaged law of a fin that has beaten for many cycles, thrust independent of the inflow,
-# no hull or tail lift, and no waterplane stiffness or radiation damping (buoyancy still follows
-# the submerged fraction, so that the vehicle floats).
+# no hull or tail lift, no radiation damping, buoyancy of the circular section through the CB (the
+# submerged fraction, so that the vehicle floats) instead of the spheroid's exact submerged volume, and
+# no acceleration of the water through a depth-varying vertical current.
 PHYSICS_SWITCHES = tuple(PAPER_PHYSICS)  # the simulator's switches of the terms beyond the paper
 PRESETS: dict[str, dict[str, bool]] = {
     "full": dict.fromkeys(PHYSICS_SWITCHES, True),
@@ -42,21 +43,32 @@ MAX_INTEGRAL_LIMIT = 1e6  # m s: the observation bound stays finite in float32
 MAX_DURATION = 1e6  # s, episode_duration and step_interval
 
 
-def floating_depth(vehicle: VehicleParams) -> float:
-    """Depth (m) of the CG of the level vehicle floating at rest (0 if it does not float)."""
+def floating_depth(vehicle: VehicleParams, spheroid: bool = True, buoyancy_margin: float | None = None) -> float:
+    """Depth (m) of the CG of the level vehicle floating at rest (0 if it does not float): the spheroid's
+    hydrostatics (``spheroid``, the default model's ``surface_effects``) or the circular section's (the
+    paper preset's), with the vehicle's own buoyancy margin or ``buoyancy_margin`` (N)."""
     from buv_gym.dynamics.params import floating_axis_depth
 
     model = VehicleModel.from_params(vehicle)
-    if model.buoyancy <= model.weight:
+    B = model.buoyancy if buoyancy_margin is None else model.weight + buoyancy_margin
+    if model.weight >= B:
         return 0.0
-    return floating_axis_depth(model.weight, model.buoyancy, model.hull_radius) - float(model.r_b[2])
+    return floating_axis_depth(model.weight, B, model.hull_radius, spheroid) - float(model.r_b[2])
 
 
-def setpoint_bounds(max_depth: float, margin: float, vehicle: VehicleParams) -> tuple[float, float]:
+def setpoint_bounds(
+    max_depth: float, margin: float, vehicle: VehicleParams, spheroid: bool = True,
+    buoyancy_margin_range: tuple[float, float] | None = None,
+) -> tuple[float, float]:  # fmt: skip
     """The depths (m) a setpoint may take: from SURFACE_SETPOINT_MARGIN below the floating depth (the
     vehicle cannot hold a shallower depth: it floats there with its fins off) to ``margin`` above the
-    envelope's bottom ``max_depth`` (an overshoot there would end the episode)."""
-    return round(floating_depth(vehicle) + SURFACE_SETPOINT_MARGIN, 3), max_depth - margin
+    envelope's bottom ``max_depth`` (an overshoot there would end the episode).
+
+    With a randomised buoyancy margin the floating depth is that of the least buoyant vehicle the range
+    can draw (the deepest floating depth), so that one range holds for every vehicle of the env, and for
+    every sub-env of a vector env whatever it draws."""
+    least = None if buoyancy_margin_range is None else buoyancy_margin_range[0]
+    return round(floating_depth(vehicle, spheroid, least) + SURFACE_SETPOINT_MARGIN, 3), max_depth - margin
 
 
 def validate_setpoints(value: Any, lo: float, hi: float, name: str = "setpoints") -> tuple[tuple[float, float], ...]:
@@ -135,6 +147,7 @@ class TaskConfig:
     hull_lift: bool = True
     inflow_thrust: bool = True
     surface_effects: bool = True
+    current_acceleration: bool = True
     current_speed: float | None = 0.0
     current_direction: float | None = None
     current_vertical: float = 0.0
@@ -272,7 +285,7 @@ class TaskConfig:
     def setpoint_bounds(self) -> tuple[float, float]:
         """The valid setpoint depths (m) of this config (see :func:`setpoint_bounds`)."""
         margin = self.setpoint_margin if self.setpoint_margin is not None else 0.1 * self.max_depth
-        return setpoint_bounds(self.max_depth, margin, self.vehicle)
+        return setpoint_bounds(self.max_depth, margin, self.vehicle, self.surface_effects, self.buoyancy_margin_range)
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> TaskConfig:

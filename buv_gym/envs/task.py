@@ -264,6 +264,14 @@ def vertical_profile(depth: float, layer: float) -> float:
 
 
 @njit(cache=True, inline="always")
+def vertical_profile_slope(depth: float, layer: float) -> float:
+    """d(share)/d(depth) (1/m) of :func:`vertical_profile`: 1 / layer inside the surface layer, else 0."""
+    if layer <= 0.0 or depth <= 0.0 or depth >= layer:
+        return 0.0
+    return 1.0 / layer
+
+
+@njit(cache=True, inline="always")
 def _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms):
     """Vehicle ``e``'s commands for this step: fin frequencies, neutral angle, current; smoothness term."""
     fmax = cfg[C_FMAX]
@@ -280,7 +288,12 @@ def _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms):
     V = cur[e, 0]
     vc[e, 0] = V * cur[e, 2]
     vc[e, 1] = V * cur[e, 3]
-    vc[e, 2] = cur[e, 4] * vertical_profile(state[e, 2], cfg[C_VLAYER])
+    w_deep = cur[e, 4]
+    z = state[e, 2]
+    w_c = w_deep * vertical_profile(z, cfg[C_VLAYER])
+    vc[e, 2] = w_c
+    # the water's own acceleration down as it rises or sinks through the profile, w dw/dz (m/s^2)
+    vc[e, 3] = w_c * w_deep * vertical_profile_slope(z, cfg[C_VLAYER])
     terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
 
 
@@ -366,12 +379,12 @@ KERNEL_ARGS: tuple[tuple[str, str, str, str], ...] = (
     ("state", "(N, 12)", "eta, nu: m, rad, m/s, rad/s", "physics"),
     ("phase", "(N, 2)", "rad, fin phases", "physics"),
     ("freq", "(N, 2)", "Hz, the fins' actual frequencies (observed)", "fin drive"),
-    ("lag", "(N, 4)", "Hz, thrust build-up states, two per fin", "fin drive"),
+    ("lag", "(N, 2)", "m/s, each fin's induced inflow (its thrust's build-up)", "fin drive"),
     ("tbar", "(N, 2)", "N, mean thrust at rest in the water over the period", "fin drive"),
     ("f_cmd", "(N, 2)", "Hz, commanded frequencies", "actuation"),
     ("delta", "(N, 2)", "rad, neutral angles", "actuation"),
     ("cur", "(N, 5)", "m/s: speed, episode mean, cos dir, sin dir, vertical", "sensing (Gauss-Markov)"),
-    ("vc", "(N, 3)", "m/s, current in NED over the period", "actuation"),
+    ("vc", "(N, 4)", "m/s, current in NED over the period; m/s^2, the water's acceleration down", "actuation"),
     ("t", "(N,)", "s, episode time", "sensing"),
     ("integral", "(N,)", "m s, depth-error integral", "sensing"),
     ("meas", "(N, 2)", "m, rad: measured depth and trim", "sensing"),
@@ -690,7 +703,7 @@ class DepthTask:
         self._info_row = -(-n // 64) * 64 + 8
         self.info = self._new_info()
         self.info[...] = 0.0
-        self.vc = np.zeros((n, 3))
+        self.vc = np.zeros((n, 4))
         self.noise = np.zeros((n, NOISE_BLOCK, N_NOISE))
         stds = (cfg.current_gm_sigma, cfg.depth_noise_std, cfg.trim_noise_std)
         self._noise_cols = [k for k, std in enumerate(stds) if std > 0.0]  # sources drawn; the others stay 0
@@ -873,10 +886,7 @@ class DepthTask:
         for e in idx:
             rng = self.rngs[e]
             s = np.zeros(12)
-            s[2] = self.float_depth
             if start is not None:
-                if start.depth is not None:
-                    s[2] = start.depth
                 s[4] = start.trim
                 s[6:12] = start.nu
             if cfg.init_noise > 0:
@@ -884,7 +894,6 @@ class DepthTask:
                 s[8] += w
                 s[4] += th
                 s[10] += q
-            sim.reset(s, index=e)
             if fixed is None:
                 lo, hi = cfg.depth_range
                 depths = rng.uniform(lo, hi, size=n_random)
@@ -910,22 +919,31 @@ class DepthTask:
             thrust = rng.uniform(*cfg.thrust_scale_range) if cfg.thrust_scale_range is not None else 1.0
             added = rng.uniform(*cfg.added_mass_scale_range) if cfg.added_mass_scale_range is not None else 1.0
             sim.reset_params(int(e), buoyancy_margin=margin, thrust_scale=thrust, added_mass_scale=added)
+            # each vehicle starts at its own floating depth (its own weight and buoyancy), unless told
+            s[2] = start.depth if start is not None and start.depth is not None else sim.float_depth(int(e))
+            sim.reset(s, index=e)
             self._draw_noise(e)
             self.noise_idx[e] = 0
             self.t[e] = 0.0
             self.integral[e] = 0.0
             self.f_cmd[e] = 0.0  # the fins at rest (sim.reset stopped their drive)
             if start is not None and any(start.fin_frequency):
-                # fins already beating at this frequency, their circulation built up
+                # fins already beating at this frequency, their induced inflow built up
                 f = np.asarray(start.fin_frequency)
                 self.f_cmd[e] = f
                 sim.freq[e] = f
-                sim.lag[e] = np.repeat(f, 2)
                 sim.tbar[e] = sim.envp[e, K.E_THRUST] * sim.model.side_thrust(f)
+                sim.lag[e] = sim.steady_inflow(sim.tbar[e], float(np.linalg.norm(s[6:9])))
             self.delta[e] = math.pi / 2
             self.fin_z[e] = 0.0
             share = float(vertical_profile(float(s[2]), cfg.current_vertical_layer))
-            self.vc[e] = (speed * math.cos(direction), speed * math.sin(direction), vert * share)
+            slope = float(vertical_profile_slope(float(s[2]), cfg.current_vertical_layer))
+            self.vc[e] = (
+                speed * math.cos(direction),
+                speed * math.sin(direction),
+                vert * share,
+                vert * share * vert * slope,
+            )
             self.terms[e] = 0.0
             self.term[e] = 0
         if new_info:
