@@ -58,7 +58,7 @@ from buv_gym.dynamics.fossen import (
     rotation_from_trig,
     sincos,
 )
-from buv_gym.dynamics.params import GRAVITY, RAD_NT
+from buv_gym.dynamics.params import GRAVITY, RAD_DEGREE
 
 # --- packed layouts: one (name, width, unit) table each; the offsets are derived from it ----------
 
@@ -75,8 +75,10 @@ def layout(table: tuple[tuple[str, int, str], ...]) -> tuple[dict[str, int], int
     return offsets, k
 
 
-# The radiation damping's strip integrals are tabulated on RAD_NT axis depths from -R to R (see
-# ``params.radiation_tables``): T_bA, T_AA (heave) and their x^2-weighted T_bA2, T_AA2 (pitch), in turn.
+# The radiation damping's strip integrals T_bA, T_AA (heave) and their x^2-weighted T_bA2, T_AA2 (pitch)
+# are (1 + delta)^2.5 P(delta) in the axis depth delta R, each P of degree RAD_DEGREE
+# (``params.radiation_polynomials``); their coefficients, lowest first, in turn.
+RAD_NC = RAD_DEGREE + 1
 
 # The shared constant vector ``p`` (written once by ``simulator.pack_constants``).
 CONSTANTS: tuple[tuple[str, int, str], ...] = (
@@ -107,7 +109,7 @@ CONSTANTS: tuple[tuple[str, int, str], ...] = (
     ("spheroid", 1, "-, 1: buoyancy of the spheroid's exact submerged volume at its centroid, 0: circular section"),
     ("inflow_fin", 1, "m^2, 2 rho S of a fin's swept area for its induced inflow (0: no inflow lag)"),
     ("inflow_mass", 1, "kg, apparent mass of the fluid a fin's stroke accelerates"),
-    ("rad_tables", 4 * RAD_NT, "-, strip integrals of the radiation damping on the axis-depth grid"),
+    ("rad_polys", 4 * RAD_NC, "-, polynomial coefficients of the radiation damping's strip integrals"),
 )
 _P, N_CONST = layout(CONSTANTS)
 P_RHO, P_HULL_R, P_DLIN, P_DQUAD = _P["rho"], _P["hull_radius"], _P["d_lin"], _P["d_quad"]
@@ -116,7 +118,7 @@ P_FIN_AREA, P_FIN_CD, P_RIPPLE, P_SURFACE = _P["fin_area"], _P["fin_cd"], _P["ri
 P_FDYN, P_SLEW, P_STROKE = _P["fin_dynamics"], _P["fin_slew"], _P["fin_stroke"]
 P_ST0, P_INCAP = _P["inflow_strouhal"], _P["inflow_cap"]
 P_KB, P_XB, P_KT, P_XT = _P["body_lift"], _P["body_lift_x"], _P["tail_lift"], _P["tail_lift_x"]
-P_A, P_SPHEROID, P_RADTAB = _P["half_length"], _P["spheroid"], _P["rad_tables"]
+P_A, P_SPHEROID, P_RADPOLY = _P["half_length"], _P["spheroid"], _P["rad_polys"]
 P_IN2RS, P_INMASS, P_CACC = _P["inflow_fin"], _P["inflow_mass"], _P["current_accel"]
 
 # Per-vehicle constants ``envp``, drawn at reset (domain randomisation).
@@ -207,11 +209,23 @@ def spheroid_buoyancy(
     return frac, c * ar * an0, c * n1, c * n2
 
 
+@njit(cache=True, inline="always")
+def _poly_coeffs(p: np.ndarray, k0: int) -> tuple[float, ...]:
+    """The 13 coefficients ``p[k0 : k0 + 13]`` as a tuple: read once before the lane loop (reads of ``p``
+    inside it, which the block's stores might alias, would stop the vectorisation)."""
+    return (
+        p[k0], p[k0 + 1], p[k0 + 2], p[k0 + 3], p[k0 + 4], p[k0 + 5], p[k0 + 6], p[k0 + 7], p[k0 + 8],
+        p[k0 + 9], p[k0 + 10], p[k0 + 11], p[k0 + 12],
+    )  # fmt: skip
+
+
 @njit(cache=True, inline="always", error_model="numpy")
-def _table_uniform(p: np.ndarray, k0: int, i: int, w: float) -> float:
-    """Linear interpolation in the uniform table ``p[k0 : k0 + RAD_NT]`` at index ``i`` + fraction ``w``."""
-    lo = p[k0 + i]
-    return lo + w * (p[k0 + i + 1] - lo)
+def _horner(c: tuple[float, ...], d: float) -> float:
+    """The degree-12 polynomial with coefficients ``c`` (lowest first) at ``d``, written out (a loop here
+    can stop the vectorisation)."""
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12 = c
+    return c0 + d * (c1 + d * (c2 + d * (c3 + d * (c4 + d * (c5 + d * (c6 + d * (c7 + d * (c8 + d * (c9 + d * (
+        c10 + d * (c11 + d * c12)))))))))))  # fmt: skip
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -341,14 +355,17 @@ def rhs_block(
     inv_g = 1.0 / GRAVITY
     # radiation damping, strip theory (params.radiation_tables): per unit rho omega, heave
     # I_bb - 2 kappa E I_bA + kappa^2 E^2 I_AA with I_bb = (16/3) a R^2 s^3 in closed form and the others
-    # tabulated over the axis depth; pitch the same with x^2 (I_bb2 = (16/15) a^3 R^2 s^5)
+    # fitted over the axis depth; pitch the same with x^2 (I_bb2 = (16/15) a^3 R^2 s^5)
     c_bb = (16.0 / 3.0) * half_a * radius**2
     c_bb2 = (16.0 / 15.0) * half_a**3 * radius**2
     c_ba = half_a * radius**3
     c_aa = half_a * radius**4
     c_ba2 = half_a**3 * radius**3
     c_aa2 = half_a**3 * radius**4
-    grid = 0.5 * (RAD_NT - 1)
+    poly_ba = _poly_coeffs(p, P_RADPOLY)
+    poly_aa = _poly_coeffs(p, P_RADPOLY + RAD_NC)
+    poly_ba2 = _poly_coeffs(p, P_RADPOLY + 2 * RAD_NC)
+    poly_aa2 = _poly_coeffs(p, P_RADPOLY + 3 * RAD_NC)
     tfx = tail[0] * tail[1]
     tfy = tail[0] * tail[2]
     mrb = mat6_entries(M_RB)
@@ -372,15 +389,14 @@ def rhs_block(
             cbx, cby, cbz = xb, yb, zb
         # radiation damping at the axis depth (zero when its coefficients are: surface effects off)
         dlt = min(max(z_axis / radius, -1.0), 1.0)
-        tg = (dlt + 1.0) * grid
-        ig = min(int(tg), RAD_NT - 2)
-        wg = tg - ig
         s2 = 1.0 - dlt * dlt
         s3 = s2 * math.sqrt(s2)
-        i_ba = c_ba * _table_uniform(p, P_RADTAB, ig, wg)
-        i_aa = c_aa * _table_uniform(p, P_RADTAB + RAD_NT, ig, wg)
-        i_ba2 = c_ba2 * _table_uniform(p, P_RADTAB + 2 * RAD_NT, ig, wg)
-        i_aa2 = c_aa2 * _table_uniform(p, P_RADTAB + 3 * RAD_NT, ig, wg)
+        wet = 1.0 + dlt
+        env = wet * wet * math.sqrt(wet)
+        i_ba = c_ba * env * _horner(poly_ba, dlt)
+        i_aa = c_aa * env * _horner(poly_aa, dlt)
+        i_ba2 = c_ba2 * env * _horner(poly_ba2, dlt)
+        i_aa2 = c_aa2 * env * _horner(poly_aa2, dlt)
         h_sub = max(z_axis, 0.0)
         kap_h = S[(R_RAD + 2) * LANES + l] * exp_neg(S[(R_RAD + 1) * LANES + l] * h_sub)
         kap_p = S[(R_RAD + 5) * LANES + l] * exp_neg(S[(R_RAD + 4) * LANES + l] * h_sub)

@@ -26,7 +26,7 @@ from buv_gym.dynamics.thrust import ThrustTable, load_thrust_table
 from buv_gym.validation import number
 
 GRAVITY = 9.81  # m/s^2
-RAD_NT = 129  # axis depths of the radiation damping's strip-integral tables
+RAD_DEGREE = 12  # degree of the polynomial fits of the radiation damping's strip integrals
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 SIDE_FIN_TABLE = DATA_DIR / "side_fin_thrust.csv"
 TAIL_FIN_TABLE = DATA_DIR / "tail_fin_thrust.csv"
@@ -157,14 +157,14 @@ class VehicleParams:
         buoyancy: the spheroid's exact submerged volume at any depth and attitude, acting at the
             submerged part's centroid (kernel.spheroid_buoyancy). Heave, roll and pitch stiffness at
             the surface come from it (the waterplane's rho g A_wp and rho g I_wp): floating, heave
-            about 2.1 kN/m and pitch 70 N m/rad, beside W BG = 10.3 N m/rad.
+            1.0 kN/m in heave and 77 N m/rad in pitch, beside W BG = 10.3 N m/rad.
         radiation damping: strip theory, each section by the 2-D Haskind relation
             B' = omega |F'|^2 / (rho g^2) with the long-wave exciting force of a section at any
             depth, F' = rho g (beam - k (1 + k2) A_sub e^(-k h)) per unit wave height (Froude-Krylov
             plus diffraction: the waterplane's term alone for a thin piercing section, Ogilvie's
             (1963) submerged circle, rho omega (2 pi k R^2)^2 e^(-2 k h), deep down), at each mode's
             natural frequency from the vehicle's own linearisation at its floating equilibrium
-            (``radiation_tables``, ``Simulator.floating_modes``).
+            (``radiation_tables``, ``radiation_polynomials``, ``Simulator.floating_modes``).
     """
 
     length: float = 1.6
@@ -460,7 +460,12 @@ def floating_axis_depth(weight: float, buoyancy: float, radius: float, spheroid:
     """Depth (m) of the hull axis at which the level, floating hull displaces its weight: the spheroid's
     submerged volume (``spheroid``, the default model) or the circular section's (the paper preset)."""
     target = weight / buoyancy
-    fraction = spheroid_submerged_fraction if spheroid else submerged_area_fraction
+    if spheroid:
+        # t^2 (3 - t) / 4 = target for t = h / R in [0, 2]: the cubic's root in closed form
+        q = min(max(target, 0.0), 1.0)
+        t = 1.0 + 2.0 * math.cos((math.acos(1.0 - 2.0 * q) - 2.0 * math.pi) / 3.0)
+        return (t - 1.0) * radius
+    fraction = submerged_area_fraction
     lo, hi = -radius, radius
     for _ in range(80):
         mid = 0.5 * (lo + hi)
@@ -471,8 +476,8 @@ def floating_axis_depth(weight: float, buoyancy: float, radius: float, spheroid:
     return 0.5 * (lo + hi)
 
 
-@lru_cache(maxsize=1)
-def radiation_tables(n: int = RAD_NT, points: int = 4001) -> np.ndarray:
+@lru_cache(maxsize=4)
+def radiation_tables(n: int = 2049, points: int = 4001) -> np.ndarray:
     """Strip integrals of the radiation damping over a spheroid's length, on ``n`` axis depths.
 
     Row k of the (4, n) result holds, at the axis depth delta_k R (delta from -1 to 1, R the largest
@@ -493,19 +498,38 @@ def radiation_tables(n: int = RAD_NT, points: int = 4001) -> np.ndarray:
     return np.array([np.trapezoid(row, u, axis=1) for row in rows])
 
 
+@lru_cache(maxsize=1)
+def radiation_polynomials() -> np.ndarray:
+    """The strip integrals of :func:`radiation_tables` as ``(1 + delta)^2.5 P_k(delta)``, each P_k a
+    polynomial of degree RAD_DEGREE (a Chebyshev least-squares fit, returned as (4, RAD_DEGREE + 1)
+    power-series coefficients, lowest first). Within 5e-5 of each integral's largest value, zero where
+    the hull is dry, and branch-free for the kernel (a table lookup per vehicle would not vectorise)."""
+    tab = radiation_tables()
+    delta = np.linspace(-1.0, 1.0, tab.shape[1])
+    env = (1.0 + delta) ** 2.5
+    wet = env > 0.0
+    out = np.zeros((4, RAD_DEGREE + 1))
+    for k in range(4):
+        cheb = np.polynomial.chebyshev.chebfit(delta[wet], tab[k][wet] / env[wet], RAD_DEGREE)
+        out[k] = np.polynomial.chebyshev.cheb2poly(cheb)
+    return out
+
+
+def radiation_integrals(delta: float) -> np.ndarray:
+    """(T_bA, T_AA, T_bA2, T_AA2) at the axis depth ``delta`` R (clipped to [-1, 1]) from the fits."""
+    d = min(max(delta, -1.0), 1.0)
+    return (1.0 + d) ** 2.5 * np.array([np.polynomial.polynomial.polyval(d, c) for c in radiation_polynomials()])
+
+
 def radiation_damping(
     depth_axis: float, a: float, radius: float, rho_omega: float, k: float, kappa: float, pitch: bool
 ) -> float:
     """The radiation damping (kg/s, or N m s in pitch) of the level hull whose axis is at ``depth_axis``,
     at the wave number ``k`` of ``rho_omega / rho``, with ``kappa = k (1 + k2)``: the kernel's formula,
     for checks and bounds."""
-    tab = radiation_tables()
     dlt = min(max(depth_axis / radius, -1.0), 1.0)
-    grid = np.linspace(-1.0, 1.0, tab.shape[1])
-    t_ba, t_aa = (
-        float(np.interp(dlt, grid, tab[2 if pitch else 0])),
-        float(np.interp(dlt, grid, tab[3 if pitch else 1])),
-    )
+    ints = radiation_integrals(dlt)
+    t_ba, t_aa = float(ints[2 if pitch else 0]), float(ints[3 if pitch else 1])
     s2 = 1.0 - dlt * dlt
     e = kappa * math.exp(-k * max(depth_axis, 0.0))
     if pitch:

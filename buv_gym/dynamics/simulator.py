@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from buv_gym.dynamics import kernel as K
-from buv_gym.dynamics.params import GRAVITY, VehicleModel, VehicleParams, floating_axis_depth, radiation_tables
+from buv_gym.dynamics.params import GRAVITY, VehicleModel, VehicleParams, floating_axis_depth, radiation_polynomials
 
 CONTROL_DT = 1.0 / 18.0  # s, the paper's control period
 DEFAULT_SUBSTEPS = 2
@@ -71,7 +71,7 @@ def pack_constants(
     p[K.P_A] = 0.5 * prm.length
     p[K.P_SPHEROID] = 1.0 if free_surface and surface_effects else 0.0
     p[K.P_CACC] = 1.0 if current_acceleration else 0.0
-    p[K.P_RADTAB : K.P_RADTAB + 4 * K.RAD_NT] = radiation_tables().reshape(-1)
+    p[K.P_RADPOLY : K.P_RADPOLY + 4 * K.RAD_NC] = radiation_polynomials().reshape(-1)
     return p
 
 
