@@ -248,7 +248,8 @@ PRESET_TEXT = {
     "thrust act at once, thrust independent of the inflow, no hull or tail lift, no waterplane stiffness or "
     "radiation damping)",
     "full": "physics preset `full` (BUVDepth-v0's default: fin drive and thrust build-up, inflow-dependent thrust, "
-    "hull and tail lift, waterplane stiffness and radiation damping)",
+    "hull and tail lift, the hull spheroid's surface hydrostatics and radiation damping, the water's acceleration "
+    "through a vertical current's profile)",
 }
 
 

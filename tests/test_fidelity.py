@@ -77,8 +77,10 @@ def test_thrust_builds_up_with_the_induced_inflow_by_hand():
     steady = float(sim.model.side_thrust(3.0))
     v_fine, t_mean, v_ss, m_a, two_rho_s = _inflow_by_hand(prm, steady, 3.0, 0.0, 0.0, DT, 20000)
     sim.step(np.full((1, 2), 3.0))
+    # two implicit trapezoidal steps a period: the mean thrust within 1 % of the fine integration, the
+    # inflow itself (stiffest from rest: the time constant is 0.6 of a step) within 5 %
     assert sim.tbar[0, 0] == pytest.approx(t_mean, rel=0.01)
-    assert sim.lag[0, 0] == pytest.approx(v_fine, rel=0.01)
+    assert sim.lag[0, 0] == pytest.approx(v_fine, rel=0.05)
     assert steady < sim.tbar[0, 0] < 1.25 * steady  # more thrust before the inflow is built up
     # the inflow's time constant at 3 Hz, linearised: m_a / (T / U_0 + 2 rho S 2 v_ss)
     tau = m_a / (steady * prm.inflow_strouhal / (2 * prm.fin_stroke * 3.0) + two_rho_s * 2 * v_ss)
@@ -511,3 +513,18 @@ def test_the_water_accelerates_through_a_vertical_currents_profile_by_hand():
     paper = Simulator(**PAPER_PHYSICS)
     dp = paper.derivative(x, 0.0, (0, 0), (0, 0), (math.pi / 2,) * 2, current_accel=a_f, **kw)
     np.testing.assert_array_equal(dp, paper.derivative(x, 0.0, (0, 0), (0, 0), (math.pi / 2,) * 2, **kw))
+
+
+def test_the_shipped_radiation_polynomials_fit_the_strip_integrals():
+    """params.RADIATION_POLYS (printed by scripts/fit_radiation_polys.py) against the strip integrals
+    computed afresh on another grid: within 1e-4 of each integral's largest value, zero where dry."""
+    from buv_gym.dynamics.params import radiation_integrals, radiation_tables
+
+    tab = radiation_tables(n=161, points=2001)
+    deltas = np.linspace(-1.0, 1.0, 161)
+    fit = np.array([radiation_integrals(d) for d in deltas]).T
+    for k in range(4):
+        assert np.abs(fit[k] - tab[k]).max() < 1e-4 * tab[k].max()
+    assert np.all(radiation_integrals(-1.0) == 0.0)
+    # deep down every section is submerged: T_AA = pi^2 int (1 - u^2)^2 du = 16/15 pi^2
+    assert radiation_integrals(1.0)[1] == pytest.approx(16 / 15 * math.pi**2, rel=1e-4)

@@ -550,7 +550,7 @@ def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
     return ys[lo] + (ys[hi] - ys[lo]) / (xs[hi] - xs[lo]) * (x - xs[lo])
 
 
-INFLOW_SUBSTEPS = 4  # linearly implicit trapezoidal steps of a fin's induced inflow per control period
+INFLOW_SUBSTEPS = 2  # linearly implicit trapezoidal steps of a fin's induced inflow per control period
 
 
 @njit(cache=True, inline="always", error_model="numpy")

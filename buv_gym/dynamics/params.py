@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -476,7 +475,6 @@ def floating_axis_depth(weight: float, buoyancy: float, radius: float, spheroid:
     return 0.5 * (lo + hi)
 
 
-@lru_cache(maxsize=4)
 def radiation_tables(n: int = 2049, points: int = 4001) -> np.ndarray:
     """Strip integrals of the radiation damping over a spheroid's length, on ``n`` axis depths.
 
@@ -485,34 +483,100 @@ def radiation_tables(n: int = 2049, points: int = 4001) -> np.ndarray:
     submerged area A(u) (both in units of R): T_bA = int b A du, T_AA = int A^2 du, T_bA2 = int u^2 b A du,
     T_AA2 = int u^2 A^2 du (u from -1 to 1). The kernel scales them by a R^3, a R^4, a^3 R^3, a^3 R^4.
     Beyond delta = 1 every section is submerged (b = 0, A = pi r^2); above -1 none is wet.
+    Computed in blocks of depths (a few MB at a time); ``scripts/fit_radiation_polys.py`` fits them.
     """
-    delta = np.linspace(-1.0, 1.0, n)[:, None]
     u = np.linspace(-1.0, 1.0, points)[None, :]
     r = np.sqrt(np.clip(1.0 - u * u, 0.0, None))
     safe_r = np.where(r > 0.0, r, 1.0)
-    c = np.clip(-delta / safe_r, -1.0, 1.0)
-    area = np.where(r > 0.0, (np.arccos(c) - c * np.sqrt(1.0 - c * c)) * r * r, 0.0)
-    beam = 2.0 * np.sqrt(np.clip(r * r - delta * delta, 0.0, None))
     u2 = u * u
-    rows = [beam * area, area * area, u2 * beam * area, u2 * area * area]
-    return np.array([np.trapezoid(row, u, axis=1) for row in rows])
-
-
-@lru_cache(maxsize=1)
-def radiation_polynomials() -> np.ndarray:
-    """The strip integrals of :func:`radiation_tables` as ``(1 + delta)^2.5 P_k(delta)``, each P_k a
-    polynomial of degree RAD_DEGREE (a Chebyshev least-squares fit, returned as (4, RAD_DEGREE + 1)
-    power-series coefficients, lowest first). Within 5e-5 of each integral's largest value, zero where
-    the hull is dry, and branch-free for the kernel (a table lookup per vehicle would not vectorise)."""
-    tab = radiation_tables()
-    delta = np.linspace(-1.0, 1.0, tab.shape[1])
-    env = (1.0 + delta) ** 2.5
-    wet = env > 0.0
-    out = np.zeros((4, RAD_DEGREE + 1))
-    for k in range(4):
-        cheb = np.polynomial.chebyshev.chebfit(delta[wet], tab[k][wet] / env[wet], RAD_DEGREE)
-        out[k] = np.polynomial.chebyshev.cheb2poly(cheb)
+    out = np.zeros((4, n))
+    deltas = np.linspace(-1.0, 1.0, n)
+    for k0 in range(0, n, 64):
+        delta = deltas[k0 : k0 + 64, None]
+        c = np.clip(-delta / safe_r, -1.0, 1.0)
+        area = np.where(r > 0.0, (np.arccos(c) - c * np.sqrt(1.0 - c * c)) * r * r, 0.0)
+        beam = 2.0 * np.sqrt(np.clip(r * r - delta * delta, 0.0, None))
+        for row, f in enumerate((beam * area, area * area, u2 * beam * area, u2 * area * area)):
+            out[row, k0 : k0 + 64] = np.trapezoid(f, u, axis=1)
     return out
+
+
+# The strip integrals of :func:`radiation_tables` as ``(1 + delta)^2.5 P_k(delta)``, each P_k of degree
+# RAD_DEGREE, power-series coefficients lowest first: ``python scripts/fit_radiation_polys.py`` prints
+# them (a Chebyshev least-squares fit on 2049 depths; tests/test_fidelity.py refits and compares).
+RADIATION_POLYS = (
+    # T_bA: largest error 3.7e-05 of its largest value
+    (
+        3.701120976613831,
+        -3.919088856498562,
+        0.38884350229120146,
+        -0.1412379068999964,
+        -0.2108717443545405,
+        0.0031530540534776483,
+        0.33780142850775646,
+        0.08993647705413046,
+        -0.371263989067914,
+        -0.08861817219923275,
+        0.23972651975949774,
+        0.03321450469052762,
+        -0.06274933996335713,
+    ),
+    # T_AA: largest error 4.6e-06 of its largest value
+    (
+        2.6318930136046728,
+        0.8225284119737665,
+        -1.6574033256410157,
+        0.13201059171416518,
+        -0.05794107327628437,
+        -0.06025979725589921,
+        0.00960150846925368,
+        0.06621260908296905,
+        0.012761882599791542,
+        -0.04250441350067674,
+        -0.012959160786841336,
+        0.012535154719116122,
+        0.004563594122624216,
+    ),
+    # T_bA2: largest error 5.1e-05 of its largest value
+    (
+        0.6168707606952846,
+        -0.47508997762330407,
+        -0.5877166256979489,
+        0.36028968606152434,
+        -0.21230309721382085,
+        0.10814208514875577,
+        0.43561059901816956,
+        0.051807748654311425,
+        -0.4775804932642776,
+        -0.06945444481418214,
+        0.31110860970244086,
+        0.024335244611941954,
+        -0.08602742621973311,
+    ),
+    # T_AA2: largest error 4.4e-05 of its largest value
+    (
+        0.37598330391904045,
+        0.293809486742806,
+        -0.372401435257829,
+        -0.1507601335150165,
+        0.09327851929642529,
+        -0.05481185626196412,
+        0.03856127843969116,
+        0.08158363691716193,
+        0.0037790382253680152,
+        -0.050899576111020556,
+        -0.009669294521714038,
+        0.014019082335857688,
+        0.003401177218792765,
+    ),
+)
+
+
+def radiation_polynomials() -> np.ndarray:
+    """The (4, RAD_DEGREE + 1) coefficients of :data:`RADIATION_POLYS`: within 5e-5 of each strip
+    integral's largest value, zero where the hull is dry, and branch-free for the kernel (a table
+    lookup per vehicle would not vectorise)."""
+    return np.array(RADIATION_POLYS, dtype=np.float64)
 
 
 def radiation_integrals(delta: float) -> np.ndarray:
