@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from baselines.base import DepthController, check_gain
@@ -56,11 +58,13 @@ class PID(DepthController):
         return cls()
 
     @classmethod
-    def tuned(cls) -> PID:
-        """The gains of the shipped tuning study (``training/tuned/pid_study/best.json``, ``buv-gym tune``)."""
-        from baselines.tuned import tuned_params
+    def tuned(cls, path: str | Path | None = None) -> PID:
+        """The gains of the shipped tuning study (``training/tuned/pid_study/best.json``, ``buv-gym tune``),
+        or the ``best.json`` at ``path``. A corrupt file raises ValueError naming the file and the key
+        (``baselines.tuned``)."""
+        from baselines.tuned import tuned_controller
 
-        return cls(**tuned_params("pid"))
+        return tuned_controller(cls, "pid", path)
 
     def _frequency(self, e: np.ndarray, de: np.ndarray) -> np.ndarray:
         if self._d.shape != e.shape:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from baselines.base import DepthController, check_gain
@@ -28,11 +30,13 @@ class SMC(DepthController):
         return cls()
 
     @classmethod
-    def tuned(cls) -> SMC:
-        """The values of the shipped tuning study (``training/tuned/smc_study/best.json``, ``buv-gym tune``)."""
-        from baselines.tuned import tuned_params
+    def tuned(cls, path: str | Path | None = None) -> SMC:
+        """The values of the shipped tuning study (``training/tuned/smc_study/best.json``, ``buv-gym tune``),
+        or the ``best.json`` at ``path``. A corrupt file raises ValueError naming the file and the key
+        (``baselines.tuned``)."""
+        from baselines.tuned import tuned_controller
 
-        return cls(**tuned_params("smc"))
+        return tuned_controller(cls, "smc", path)
 
     def sliding_variable(self, e: np.ndarray, de: np.ndarray) -> np.ndarray:
         """The normalised, saturated s(k) of eqs. (18)-(19)."""

@@ -734,3 +734,170 @@ def test_cli_command_lines_never_traceback(cli_case_runner, data):
 @given(data=st.data())
 def test_cli_command_lines_never_traceback_many(cli_case_runner, data):
     _cli_contract(data.draw(_argv_strategy(cli_case_runner)))
+
+
+# -- the surfaces added last: snapshots, suite files, storage URLs, tuned files ----------------------
+def _values():
+    """Anything a mangled file or snapshot may hold in a key's place."""
+    shapes = hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=5)
+    arrays = st.one_of(
+        hnp.arrays(st.sampled_from([np.float64, np.float32, np.int64, np.int8, np.bool_, np.uint16]), shapes),
+        hnp.arrays(np.float64, shapes, elements=st.floats(allow_nan=True, allow_infinity=True, width=64)),
+        hnp.arrays(np.int64, shapes, elements=st.integers(-(2**40), 2**40)),
+    )
+    scalars = st.one_of(st.none(), st.booleans(), st.integers(-(2**70), 2**70), st.floats(), st.text(max_size=8))
+    return st.one_of(arrays, scalars, st.lists(scalars, max_size=4), st.dictionaries(st.text(max_size=4), scalars,
+                                                                                    max_size=3))  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def snapshot_env():
+    env = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", current_speed=0.2,
+                       depth_noise_std=0.01, scenario="random_steps")  # fmt: skip
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros((3, 1), dtype=np.float32))
+    return env
+
+
+def _check_snapshot_case(env, mangle) -> None:
+    from buv_gym.envs.snapshot import KEYS
+
+    u = env.unwrapped
+    good = u.get_state()
+    key, value, scale = mangle
+    bad = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in good.items()}
+    if key == "drop":
+        bad.pop(value if isinstance(value, str) and value in bad else "rng")
+    elif key in ("noise_idx", "sp_idx", "sp_count", "sp_mode", "term") and scale is not None:
+        bad[key] = np.full(3, scale, dtype=np.int64)  # an index anywhere, in a well-formed array
+    else:
+        bad[key] = value
+    before = snapshot(env)
+    try:
+        u.set_state(bad)
+    except (ValueError, TypeError) as exc:
+        assert str(exc).startswith("set_state: "), exc
+        assert same(before, snapshot(env)), "a refused set_state changed the env"
+        event("refused")
+        return
+    event("accepted")
+    assert key in (*KEYS, "elapsed", "autoreset", "drop")
+    for _ in range(2):  # an accepted snapshot steps safely: nothing read out of bounds, nothing non-finite out
+        obs, reward, *_ = env.step(np.zeros((3, 1), dtype=np.float32))
+        assert np.isfinite(obs).all() and np.isfinite(reward).all()
+    u.set_state(good)
+
+
+def _snapshot_mangles():
+    from buv_gym.envs.snapshot import KEYS
+
+    keys = st.sampled_from([*KEYS, "elapsed", "autoreset", "drop"])
+    return st.tuples(keys, _values(), st.one_of(st.none(), st.integers(-(2**40), 2**40)))
+
+
+@FAST
+@given(mangle=_snapshot_mangles())
+def test_snapshots(snapshot_env, mangle):
+    _check_snapshot_case(snapshot_env, mangle)
+
+
+@pytest.mark.slow
+@SLOW
+@given(mangle=_snapshot_mangles())
+def test_snapshots_many(snapshot_env, mangle):
+    _check_snapshot_case(snapshot_env, mangle)
+
+
+def _check_suite_case(tmp_path_factory, group, top) -> None:
+    import yaml
+
+    from training.suites import SuiteError, load_suite
+
+    path = tmp_path_factory.mktemp("suite") / "s.yml"
+    try:
+        path.write_text(yaml.safe_dump({"suite": "fuzz", "seeds": 1, **top, "groups": [group]}))
+    except (yaml.YAMLError, ValueError, TypeError):
+        return
+    try:
+        suite = load_suite(path)
+    except SuiteError as exc:
+        assert str(path) in str(exc)
+        event("refused")
+        return
+    event("accepted")
+    assert suite.scenarios
+
+
+def _suite_groups():
+    base = st.fixed_dictionaries({"name": st.just("g"), "setpoints": st.just([[0.0, 2.0]])})
+    extra = st.dictionaries(
+        st.sampled_from(["duration", "current", "env_kwargs", "interpolation", "initial_state", "generator"]),
+        st.one_of(_values().filter(lambda v: not isinstance(v, np.ndarray)),
+                  st.dictionaries(st.sampled_from(["max_episode_steps", "current_vertical", "depth_noise_std",
+                                                   "name", "mean", "amplitude", "period", "duration", "depth"]),
+                                  st.one_of(st.integers(-(2**70), 2**70), st.floats(-1e6, 1e6), st.text(max_size=6)),
+                                  max_size=3)),
+        max_size=3,
+    )  # fmt: skip
+    return st.tuples(base, extra).map(lambda t: {**t[0], **t[1]})
+
+
+@FAST
+@given(group=_suite_groups(), top=st.dictionaries(st.sampled_from(["seeds", "base_seed", "defaults"]),
+                                                   _values().filter(lambda v: not isinstance(v, np.ndarray)),
+                                                   max_size=2))  # fmt: skip
+def test_suite_files(tmp_path_factory, group, top):
+    pytest.importorskip("yaml")
+    if "generator" in group:
+        group.pop("setpoints")
+    _check_suite_case(tmp_path_factory, group, top)
+
+
+@FAST
+@given(scheme=st.sampled_from(["postgresql+psycopg2", "mysql", "sqlite", "", "post gres", "postgresql"]),
+       user=st.text("abc", max_size=5), password=st.text("xyz:@/!", max_size=6),
+       host=st.text("h.0:/@", max_size=6), port=st.text("0123a:-", max_size=6), db=st.text("d/?=", max_size=5))
+def test_storage_urls(scheme, user, password, host, port, db):  # fmt: skip
+    pytest.importorskip("sqlalchemy")
+    from training.tune import StorageError, check_storage_url
+
+    url = f"{scheme}://{user}:{password}@{host}:{port}/{db}"
+    try:
+        check_storage_url(url)
+        event("accepted")
+    except StorageError as exc:
+        msg = str(exc)
+        assert msg.startswith("--storage")
+        if len(password) >= 3:
+            assert f":{password}@" not in msg, msg
+        event("refused")
+
+
+@FAST
+@given(params=st.one_of(_values().filter(lambda v: not isinstance(v, np.ndarray)),
+                        st.dictionaries(st.sampled_from(["kp", "ki", "kd", "kb", "anti_windup", "derivative_filter",
+                                                         "lam", "gain"]),
+                                        st.one_of(st.floats(), st.integers(-(2**70), 2**70), st.text(max_size=4),
+                                                  st.sampled_from(["conditional", "none"]), st.none()),
+                                        max_size=6)),
+       name=st.sampled_from(["pid", "smc"]))  # fmt: skip
+def test_tuned_files(tmp_path_factory, params, name):
+    import json
+
+    from baselines import PID, SMC
+
+    path = tmp_path_factory.mktemp("tuned") / "best.json"
+    path.write_text(json.dumps({"params": params}, allow_nan=True))
+    cls = PID if name == "pid" else SMC
+    try:
+        ctrl = cls.tuned(path)
+    except ValueError as exc:
+        assert str(path) in str(exc)
+        event("refused")
+        return
+    event("accepted")
+    obs = np.zeros((1, 10), dtype=np.float32)
+    obs[0, 1] = 0.5
+    action, _ = ctrl.predict(obs)
+    assert np.isfinite(action).all()

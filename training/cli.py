@@ -7,6 +7,7 @@ plain install); running them checks the extra first and names it if it is missin
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -186,6 +187,14 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         raise UserError(str(exc)) from None
     if args.schedules is not None and args.suite != "train":
         raise UserError("--schedules selects schedules of the train suite; leave it out with --suite " + args.suite)
+    if args.tuned:  # the shipped tuned files, checked before any work
+        from baselines import PID, SMC
+
+        for cls in (PID, SMC):
+            try:
+                cls.tuned()
+            except (OSError, ValueError) as exc:
+                raise UserError(f"--tuned: {exc}") from None
     if args.suite not in ("train", "test"):
         from training.suites import SuiteError, load_suite
 
@@ -224,6 +233,25 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
 TUNE_MODULES = ("optuna", "yaml")
 
 
+def _check_storage_and_hyperparams(args: argparse.Namespace, algos: Sequence[str]) -> None:
+    """``--storage`` parsed (one line naming the URL, password masked) and, for RL, ``--hyperparams``
+    read for every algorithm, before any worker starts."""
+    from buv_gym.errors import UserError
+    from training.config import ConfigError, resolve_config
+    from training.tune import StorageError, check_storage_url
+
+    if args.storage is not None:
+        try:
+            check_storage_url(args.storage)
+        except StorageError as exc:
+            raise UserError(str(exc)) from None
+    for algo in algos:
+        try:
+            resolve_config(algo, 0, getattr(args, "timesteps", None), args.hyperparams, {})
+        except ConfigError as exc:
+            raise UserError(f"--hyperparams: {exc}") from None
+
+
 def _cmd_tune(args: argparse.Namespace) -> int:
     from buv_gym.cli import check_out_dir, require_extra
     from buv_gym.errors import UserError
@@ -232,28 +260,22 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if args.controller in ("ppo", "sac", "td3"):
         require_extra("tune", "train", TRAIN_MODULES)
     from training.suites import SCHEDULES
-    from training.tune import tune
+    from training.tune import StorageError, tune
 
     out = check_out_dir(args.out)
     unknown = [s for s in (args.schedules or []) if s not in SCHEDULES]
     if unknown:
         raise UserError(f"unknown schedule(s) {', '.join(unknown)}; choose from {', '.join(SCHEDULES)}")
-    if args.storage is not None and "://" not in args.storage:
-        raise UserError(
-            f"--storage must be an SQLAlchemy URL (e.g. postgresql+psycopg2://user@host/db), got {args.storage!r}"
-        )
-    if args.storage is not None and args.storage.startswith("sqlite"):
-        raise UserError(
-            "--storage: SQLite is not safe for parallel workers (Optuna's advice); use the default journal file on "
-            "one host, or PostgreSQL"
-        )
+    _check_storage_and_hyperparams(args, [args.controller] if args.controller in ("ppo", "sac", "td3") else [])
     try:
         result = tune(
             args.controller, args.trials, out, storage_url=args.storage, study_name=args.study, n_jobs=args.n_jobs,
             seed=args.seed, seeds=args.seeds, schedules=args.schedules, heartbeat=args.heartbeat, grace=args.grace,
             progress=not args.no_progress, argv=args.argv, timesteps=args.timesteps, evaluations=args.evaluations,
-            hyperparams=args.hyperparams,
+            hyperparams=args.hyperparams, storage_timeout=args.storage_timeout,
         )  # fmt: skip
+    except StorageError as exc:
+        raise UserError(str(exc)) from None
     except ImportError as exc:  # a database URL whose driver is missing
         raise UserError(
             f"tune: {exc} (is the database driver of --storage installed? pip install -e '.[tune]')"
@@ -276,15 +298,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     require_extra("sweep", "tune", TUNE_MODULES)
     require_extra("sweep", "train", TRAIN_MODULES)
-    from training.tune import sweep
+    from training.tune import StorageError, sweep
 
     out = check_out_dir(args.out)
-    if args.storage is not None and ("://" not in args.storage or args.storage.startswith("sqlite")):
-        raise UserError(f"--storage must be a PostgreSQL (or other server) SQLAlchemy URL, got {args.storage!r}")
     if len(set(args.seeds)) != len(args.seeds):
         raise UserError("--seeds lists a seed twice")
-    done = sweep(args.algos, args.seeds, args.timesteps, out, storage_url=args.storage, study_name=args.study,
-                 n_jobs=args.n_jobs, hyperparams=args.hyperparams, progress=not args.no_progress)  # fmt: skip
+    _check_storage_and_hyperparams(args, args.algos)
+    try:
+        done = sweep(args.algos, args.seeds, args.timesteps, out, storage_url=args.storage, study_name=args.study,
+                     n_jobs=args.n_jobs, hyperparams=args.hyperparams, progress=not args.no_progress,
+                     storage_timeout=args.storage_timeout)  # fmt: skip
+    except StorageError as exc:
+        raise UserError(str(exc)) from None
     print(f"{len(done)} runs complete in {out} (sweep.json); benchmark them with: buv-gym benchmark --sweep {out}")
     return 0
 
@@ -450,6 +475,9 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
                    help="seconds between a worker's heartbeats, database storage only (default: 10)")  # fmt: skip
     t.add_argument("--grace", type=whole_number(1, 36000), default=30,
                    help="seconds without a heartbeat before a trial is failed and re-queued (default: 30)")  # fmt: skip
+    t.add_argument("--storage-timeout", type=whole_number(1, 3600), default=10, metavar="S",
+                   help="seconds a worker waits for the --storage database to answer before it gives up with one "
+                   "line (default: 10)")  # fmt: skip
     t.add_argument("--no-progress", action="store_true", help="no line per trial (default: a line per trial)")
     t.set_defaults(func=_cmd_tune)
 
@@ -472,5 +500,8 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         "--n-jobs", type=whole_number(1, 64), default=1, help="worker processes on this machine (default: 1)"
     )
     s.add_argument("--hyperparams", default=None, help="YAML file of the runs (default: training/hyperparams/ALGO.yml)")
+    s.add_argument("--storage-timeout", type=whole_number(1, 3600), default=10, metavar="S",
+                   help="seconds a worker waits for the --storage database to answer before it gives up with one "
+                   "line (default: 10)")  # fmt: skip
     s.add_argument("--no-progress", action="store_true", help="no line per run (default: a line per run)")
     s.set_defaults(func=_cmd_sweep)

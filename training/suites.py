@@ -137,7 +137,7 @@ def load_suite(path: str | Path, preset: str = "full", n_seeds: int | None = Non
     base = _int(path, "base_seed", data.get("base_seed", 500_000), 0, 2**31)
     defaults = data.get("defaults") or {}
     if not isinstance(defaults, Mapping):
-        raise SuiteError(f"{path}: defaults must be a mapping of env kwargs")
+        raise SuiteError(f"{path}: defaults must be a mapping of env kwargs, got {type(defaults).__name__}")
     groups = data.get("groups")
     if not isinstance(groups, list) or not groups:
         raise SuiteError(f"{path}: groups must be a non-empty list")
@@ -177,7 +177,12 @@ def load_suite(path: str | Path, preset: str = "full", n_seeds: int | None = Non
                 "initial_state"]  # fmt: skip
         currents = g.get("current", 0.0)
         currents = currents if isinstance(currents, list) else [currents]
-        extra = {**defaults, **(g.get("env_kwargs") or {})}
+        if not currents:
+            raise SuiteError(f"{where}: current must be a speed or a non-empty list of speeds")
+        env_kwargs = g.get("env_kwargs") or {}
+        if not isinstance(env_kwargs, Mapping):
+            raise SuiteError(f"{where}: env_kwargs must be a mapping of env kwargs, got {type(env_kwargs).__name__}")
+        extra = {**defaults, **env_kwargs}
         for c in currents:
             speed = _num(where, "current", c, 0.0, 0.5)
             sc = Scenario(g["name"], schedule, speed, False, base + 100 * len(out), preset, options, extra, duration)
@@ -200,26 +205,36 @@ def suite_by_name(
 
 
 def _check_case(where: str, sc: Scenario) -> None:
-    from buv_gym.envs.config import TaskConfig
-    from buv_gym.envs.task import DepthTask
+    """Build the case as a benchmark runs it (the vector env with its kwargs, ``max_episode_steps``
+    included, and its reset options checked), so that a case that would fail at run time fails here."""
+    import gymnasium as gym
 
-    kw = sc.env_kwargs()
-    kw.pop("max_episode_steps", None)
+    from buv_gym import ENV_ID
+
     try:
-        task = DepthTask(TaskConfig.from_kwargs(**kw), 1)
-        task.reset_plan(sc.reset_options())
-    except (TypeError, ValueError) as exc:
+        venv = gym.make_vec(ENV_ID, num_envs=1, vectorization_mode="vector_entry_point", **sc.env_kwargs())
+        try:
+            venv.unwrapped.task.reset_plan(sc.reset_options())
+        finally:
+            venv.close()
+    except (TypeError, ValueError, OverflowError, MemoryError) as exc:
         raise SuiteError(f"{where}: {exc}") from None
 
 
 def _num(where: str, key: str, value: Any, lo: float, hi: float) -> float:
-    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-    if not ok or not lo <= value <= hi:
-        raise SuiteError(f"{where}: {key} must be a number in [{lo:g}, {hi:g}], got {value!r}")
+    ok = not isinstance(value, bool) and isinstance(value, (int, float))
+    try:
+        ok = ok and math.isfinite(float(value)) and lo <= value <= hi
+    except OverflowError:  # an integer beyond the float range
+        ok = False
+    if not ok:
+        shown = repr(value) if len(repr(value)) <= 40 else f"{repr(value)[:20]}... ({len(repr(value))} characters)"
+        raise SuiteError(f"{where}: {key} must be a number in [{lo:g}, {hi:g}], got {shown}")
     return float(value)
 
 
 def _int(where: Path, key: str, value: Any, lo: int, hi: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise SuiteError(f"{where}: {key} must be a whole number in [{lo}, {hi}], got {value!r}")
+        shown = repr(value) if len(repr(value)) <= 40 else f"{repr(value)[:20]}... ({len(repr(value))} characters)"
+        raise SuiteError(f"{where}: {key} must be a whole number in [{lo}, {hi}], got {shown}")
     return value

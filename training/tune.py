@@ -21,6 +21,7 @@ import contextlib
 import json
 import math
 import multiprocessing
+import re
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -154,8 +155,54 @@ def evaluate_params(controller: str, params: dict[str, Any], seeds: int, schedul
     return score(rows)
 
 
-def storage_for(url: str | None, journal: Path, heartbeat: int = 10, grace: int = 30) -> Any:
-    """A journal file (default) or an RDB storage with heartbeats and retries of dead workers' trials."""
+DEFAULT_STORAGE_TIMEOUT = 10  # s: the longest a worker waits for the --storage database to answer
+
+
+class StorageError(ValueError):
+    """A ``--storage`` URL that is malformed, or whose database cannot be reached in time; the message
+    names the URL with its password masked."""
+
+
+def mask_url(url: str) -> str:
+    """``url`` with the password of its ``user:password@`` part replaced by ``***``: everything from the
+    ``:`` after the user name to the last ``@`` (a password may hold ``:``, ``/`` or ``@``; masking a
+    little too much is the safe side)."""
+    m = re.match(r"^([^:/]*://[^:/@]*:)(.*)@", url)
+    return f"{m.group(1)}***{url[m.end() - 1 :]}" if m else url
+
+
+def check_storage_url(url: str) -> Any:
+    """The parsed SQLAlchemy URL of a ``--storage`` value (a database server: not SQLite, whose file
+    is not safe for parallel workers); StorageError naming the URL otherwise."""
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    shown = mask_url(url)
+    if "://" not in url:
+        raise StorageError(
+            f"--storage must be an SQLAlchemy URL (e.g. postgresql+psycopg2://user@host/db), got {shown}"
+        )
+    try:
+        parsed = make_url(url)
+        parsed.port  # noqa: B018  (the port is parsed lazily by some versions)
+    except (ArgumentError, ValueError, TypeError) as exc:
+        raise StorageError(f"--storage {shown} is not a valid SQLAlchemy URL: {exc}") from None
+    if parsed.get_backend_name() == "sqlite":
+        raise StorageError(
+            f"--storage {shown}: SQLite is not safe for parallel workers (Optuna's advice); use the default journal "
+            "file on one host, or PostgreSQL"
+        )
+    return parsed
+
+
+def storage_for(
+    url: str | None, journal: Path, heartbeat: int = 10, grace: int = 30, timeout: float = DEFAULT_STORAGE_TIMEOUT
+) -> Any:
+    """A journal file (default) or an RDB storage with heartbeats and retries of dead workers' trials.
+
+    A database URL is checked first (:func:`check_storage_url`) and connected to with a connection
+    timeout of ``timeout`` s (the driver's ``connect_timeout``, PostgreSQL and MySQL); a database that
+    does not answer within it, or refuses, raises StorageError naming the URL (password masked)."""
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
@@ -168,6 +215,11 @@ def storage_for(url: str | None, journal: Path, heartbeat: int = 10, grace: int 
 
     import sqlalchemy.exc
 
+    parsed = check_storage_url(url)
+    shown = mask_url(url)
+    connect_args = {}
+    if parsed.get_backend_name() in ("postgresql", "mysql", "mariadb"):
+        connect_args["connect_timeout"] = max(1, math.ceil(timeout))
     retry = (
         getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None) or optuna.storages.RetryFailedTrialCallback
     )
@@ -176,20 +228,39 @@ def storage_for(url: str | None, journal: Path, heartbeat: int = 10, grace: int 
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
                 return optuna.storages.RDBStorage(
-                    url, heartbeat_interval=heartbeat, grace_period=grace,
-                    heartbeat_stale_trial_callback=retry(max_retry=3),
+                    url, engine_kwargs={"connect_args": connect_args, "pool_pre_ping": True},
+                    heartbeat_interval=heartbeat, grace_period=grace, heartbeat_stale_trial_callback=retry(max_retry=3),
                 )  # fmt: skip
         except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.ProgrammingError):
             # two workers creating the tables of a new database at once: one wins, the other retries
             if attempt == 7:
                 raise
             time.sleep(0.2 + random.random())
+        except ImportError as exc:  # the URL's database driver is not installed
+            raise StorageError(
+                f"--storage {shown}: {exc} (is its database driver installed? pip install -e '.[tune]')"
+            ) from None
+        except (sqlalchemy.exc.SQLAlchemyError, OSError, ValueError) as exc:
+            first = str(getattr(exc, "orig", None) or exc).strip().splitlines()
+            raise StorageError(
+                f"--storage {shown}: the database did not answer within {timeout:g} s or refused: "
+                f"{first[0] if first else type(exc).__name__}"
+            ) from None
     raise AssertionError("unreachable")
+
+
+def resumed_seed(seed: int, study: Any) -> int:
+    """The sampler seed of a worker joining ``study``: ``seed`` on a fresh study (the paper's enqueued
+    gains do not count), else ``seed + 1,000,003 x`` the trials already there, so that a worker resumed
+    after a kill does not replay the suggestions of the run it resumes."""
+    done = sum(1 for t in study.get_trials(deepcopy=False) if not t.user_attrs.get("paper_gains"))
+    return (seed + 1_000_003 * done) % 2**32
 
 
 def run_worker(
     target: str, storage_url: str | None, journal: str, study_name: str, n_trials: int, seed: int, seeds: int,
     schedules: Sequence[str] | None, heartbeat: int, grace: int, progress: bool, rl: dict[str, Any] | None = None,
+    timeout: float = DEFAULT_STORAGE_TIMEOUT,
 ) -> None:  # fmt: skip
     """One worker: pull trials from the shared study until ``n_trials`` are complete (or pruned, for RL)."""
     import optuna
@@ -201,8 +272,9 @@ def run_worker(
         import torch
 
         torch.set_num_threads(1)  # workers x threads <= cores
-    storage = storage_for(storage_url, Path(journal), heartbeat, grace)
+    storage = storage_for(storage_url, Path(journal), heartbeat, grace, timeout)
     study = _create(study_name, storage, seed, target)
+    study.sampler = _sampler(resumed_seed(seed, study))
 
     def objective(trial: Any) -> float:
         if rl is not None:
@@ -236,15 +308,21 @@ def _create(study_name: str, storage: Any, seed: int, target: str) -> Any:
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0, n_min_trials=3) if rl else None
     return optuna.create_study(
         study_name=study_name, storage=storage, direction="maximize" if rl else "minimize", load_if_exists=True,
-        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=10), pruner=pruner,
+        sampler=_sampler(seed), pruner=pruner,
     )  # fmt: skip
+
+
+def _sampler(seed: int) -> Any:
+    import optuna
+
+    return optuna.samplers.TPESampler(seed=seed, n_startup_trials=10)
 
 
 def tune(
     controller: str, n_trials: int, out: Path, storage_url: str | None = None, study_name: str | None = None,
     n_jobs: int = 1, seed: int = 0, seeds: int = 1, schedules: Sequence[str] | None = None, heartbeat: int = 10,
     grace: int = 30, progress: bool = True, argv: Sequence[str] = (), timesteps: int = 200_000,
-    evaluations: int = 8, hyperparams: str | None = None,
+    evaluations: int = 8, hyperparams: str | None = None, storage_timeout: float = DEFAULT_STORAGE_TIMEOUT,
 ) -> dict[str, Any]:  # fmt: skip
     """Run (or join) a study with ``n_jobs`` worker processes; write ``best.json`` and the study's plots.
 
@@ -259,7 +337,7 @@ def tune(
     rl = controller in ALGOS
     study_name = study_name or f"{controller}"
     journal = out / f"{study_name}.journal"
-    storage = storage_for(storage_url, journal, heartbeat, grace)
+    storage = storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
     study = _create(study_name, storage, seed, controller)
     if not rl and not study.get_trials(deepcopy=False):
         study.enqueue_trial(PAPER[controller], user_attrs={"paper_gains": True}, skip_if_exists=True)
@@ -268,7 +346,7 @@ def tune(
     rl_args = {"timesteps": timesteps, "evaluations": evaluations, "out": str(out), "hyperparams": hyperparams}
     args = (controller, storage_url, str(journal), study_name, n_trials)
     rest: tuple[Any, ...] = (seeds, list(schedules) if schedules else None, heartbeat, grace, progress,
-                             rl_args if rl else None)  # fmt: skip
+                             rl_args if rl else None, storage_timeout)  # fmt: skip
     if n_jobs <= 1:
         run_worker(*args, seed, *rest)
     else:
@@ -362,6 +440,7 @@ def write_plots(study: Any, out: Path) -> list[Path]:
 def sweep_worker(
     storage_url: str | None, journal: str, study_name: str, grid: dict[str, list[Any]], timesteps: int,
     out: str, hyperparams: str | None, heartbeat: int, grace: int, progress: bool,
+    timeout: float = DEFAULT_STORAGE_TIMEOUT,
 ) -> None:  # fmt: skip
     """One sweep worker: train the grid's next (algo, seed) point, each in its own run directory."""
     import optuna
@@ -372,7 +451,7 @@ def sweep_worker(
 
     torch.set_num_threads(1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = storage_for(storage_url, Path(journal), heartbeat, grace)
+    storage = storage_for(storage_url, Path(journal), heartbeat, grace, timeout)
     study = optuna.create_study(
         study_name=study_name, storage=storage, direction="maximize", load_if_exists=True,
         sampler=optuna.samplers.GridSampler(grid, seed=0),  # one sampler seed for every worker
@@ -398,7 +477,7 @@ def sweep_worker(
 def sweep(
     algos: Sequence[str], seeds: Sequence[int], timesteps: int, out: Path, storage_url: str | None = None,
     study_name: str = "sweep", n_jobs: int = 1, hyperparams: str | None = None, heartbeat: int = 10,
-    grace: int = 30, progress: bool = True,
+    grace: int = 30, progress: bool = True, storage_timeout: float = DEFAULT_STORAGE_TIMEOUT,
 ) -> list[dict[str, Any]]:  # fmt: skip
     """A grid of algorithm x seed over the study's storage: every point one training run in ``out``.
     Workers started anywhere with the same storage and study share the grid; each point runs once."""
@@ -408,8 +487,11 @@ def sweep(
     grid = {"algo": list(algos), "seed": [int(s) for s in seeds]}
     journal = out / f"{study_name}.journal"
     args: tuple[Any, ...] = (
-        storage_url, str(journal), study_name, grid, timesteps, str(out), hyperparams, heartbeat, grace, progress
+        storage_url, str(journal), study_name, grid, timesteps, str(out), hyperparams, heartbeat, grace, progress,
+        storage_timeout,
     )  # fmt: skip
+    if storage_url is not None:  # a bad database fails here, before any folder or worker
+        storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
     out.mkdir(parents=True, exist_ok=True)
     if n_jobs <= 1:
         sweep_worker(*args)
@@ -420,7 +502,9 @@ def sweep(
             p.start()
         for p in procs:
             p.join()
-    study = optuna.load_study(study_name=study_name, storage=storage_for(storage_url, journal, heartbeat, grace))
+    study = optuna.load_study(
+        study_name=study_name, storage=storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
+    )
     rows = [{"algo": t.params.get("algo"), "seed": t.params.get("seed"), "state": t.state.name.lower(),
              "best_return": t.value, "run_dir": t.user_attrs.get("run_dir")}
             for t in study.get_trials(deepcopy=False)]  # fmt: skip

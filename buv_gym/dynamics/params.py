@@ -16,6 +16,7 @@ tables), so that nothing is recomputed per step.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from functools import lru_cache
 from pathlib import Path
@@ -31,38 +32,51 @@ DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 SIDE_FIN_TABLE = DATA_DIR / "side_fin_thrust.csv"
 TAIL_FIN_TABLE = DATA_DIR / "tail_fin_thrust.csv"
 
-# Accepted range of each scalar field: (low, high, low end open). Wide around the ABPP2-like
-# values, so that a user can model another vehicle of the class, but refusing values that make
-# the physics meaningless (a massless hull, negative drag, a fin larger than the hull).
-_RANGES: dict[str, tuple[float, float, bool]] = {
-    "length": (0.2, 20.0, False),
-    "diameter": (0.01, 5.0, False),
-    "mass": (0.1, 10_000.0, False),
-    "buoyancy_margin": (-10_000.0, 10_000.0, False),
-    "cb_above_cg": (0.0, 2.5, False),
-    "rho": (500.0, 2000.0, False),
-    "inertia_factor_roll": (0.05, 5.0, False),
-    "inertia_factor_pitch": (0.05, 5.0, False),
-    "cd_axial": (0.0, 10.0, False),
-    "cd_cross": (0.0, 10.0, False),
-    "cd_roll": (0.0, 10.0, False),
-    "r3": (-10.0, 10.0, False),
-    "r4": (0.0, 5.0, False),
-    "fin_height": (-1.0, 1.0, False),
-    "fin_area": (0.0, 1.0, True),
-    "fin_chord": (0.0, 1.0, True),
-    "fin_plate_cd": (0.0, 10.0, False),
-    "r1": (0.0, 20.0, False),
-    "r2": (0.0, 20.0, False),
-    "fin_stroke": (0.0, 1.0, True),
-    "fin_slew_rate": (0.0, 1000.0, True),
-    "inflow_strouhal": (0.0, 2.0, False),
-    "inflow_cap": (1.0, 10.0, False),
-    "body_lift_coefficient": (0.0, 10.0, False),
-    "body_lift_center": (0.5, 1.0, False),
-    "tail_fin_area": (0.0, 1.0, False),
-    "tail_fin_lift_slope": (0.0, 2 * math.pi, False),
+# Accepted range of each scalar field: (low, high, low end open, high end open). Wide around the
+# ABPP2-like values, so that a user can model another vehicle of the class, but refusing values that
+# make the physics meaningless (a massless hull, negative drag, a fin larger than the hull). A bound
+# may be a multiple of a field checked before it, ``(field, factor)``: the hull is slender (diameter
+# below its length), the CB lies inside the hull (BG below the radius), the side fins on the hull
+# (|r3| within half the length). This table is the one source of the ranges: the checks and
+# ``VehicleParams.accepted_ranges`` (the documented ranges) both read it.
+Bound = float | tuple[str, float]
+_RANGES: dict[str, tuple[Bound, Bound, bool, bool]] = {
+    "length": (0.2, 20.0, False, False),
+    "diameter": (0.01, ("length", 1.0), False, True),
+    "mass": (0.1, 10_000.0, False, False),
+    "buoyancy_margin": (-10_000.0, 10_000.0, False, False),
+    "cb_above_cg": (0.0, ("diameter", 0.5), False, True),
+    "rho": (500.0, 2000.0, False, False),
+    "inertia_factor_roll": (0.05, 5.0, False, False),
+    "inertia_factor_pitch": (0.05, 5.0, False, False),
+    "cd_axial": (0.0, 10.0, False, False),
+    "cd_cross": (0.0, 10.0, False, False),
+    "cd_roll": (0.0, 10.0, False, False),
+    "r3": (("length", -0.5), ("length", 0.5), False, False),
+    "r4": (0.0, 5.0, False, False),
+    "fin_height": (-1.0, 1.0, False, False),
+    "fin_area": (0.0, 1.0, True, False),
+    "fin_chord": (0.0, 1.0, True, False),
+    "fin_plate_cd": (0.0, 10.0, False, False),
+    "r1": (0.0, 20.0, False, False),
+    "r2": (0.0, 20.0, False, False),
+    "fin_stroke": (0.0, 1.0, True, False),
+    "fin_slew_rate": (0.0, 1000.0, True, False),
+    "inflow_strouhal": (0.0, 2.0, False, False),
+    "inflow_cap": (1.0, 10.0, False, False),
+    "body_lift_coefficient": (0.0, 10.0, False, False),
+    "body_lift_center": (0.5, 1.0, False, False),
+    "tail_fin_area": (0.0, 1.0, False, False),
+    "tail_fin_lift_slope": (0.0, 2 * math.pi, False, False),
 }
+
+
+def _bound(b: Bound, values: Mapping[str, float]) -> tuple[float, str]:
+    """A bound's value given the fields checked so far, and how it reads (``length * 0.5``)."""
+    if isinstance(b, tuple):
+        ref, factor = b
+        return values[ref] * factor, f"{factor:g} x {ref}"
+    return b, ""
 
 
 @dataclass(frozen=True)
@@ -215,26 +229,21 @@ class VehicleParams:
     def __post_init__(self) -> None:
         # Each field is checked against a physical range (a vehicle of this class, with a wide
         # margin), converted to a plain float, and named in the error as ``vehicle.<field>``.
-        for name, (lo, hi, lo_open) in _RANGES.items():
-            object.__setattr__(self, name, number(f"vehicle.{name}", getattr(self, name), lo, hi, lo_open=lo_open))
+        values: dict[str, float] = {}
+        for name, (lo_b, hi_b, lo_open, hi_open) in _RANGES.items():
+            (lo, lo_s), (hi, hi_s) = _bound(lo_b, values), _bound(hi_b, values)
+            try:
+                v = number(f"vehicle.{name}", getattr(self, name), lo, hi, lo_open=lo_open, hi_open=hi_open)
+            except ValueError as exc:
+                rule = " and ".join(f"{end} bound {how}" for end, how in (("lower", lo_s), ("upper", hi_s)) if how)
+                raise ValueError(f"{exc} ({rule})" if rule else str(exc)) from None
+            values[name] = v
+            object.__setattr__(self, name, v)
         lin = self.linear_damping
         if isinstance(lin, (str, bytes)) or not hasattr(lin, "__len__") or len(lin) != 6:
             raise ValueError(f"vehicle.linear_damping must be 6 numbers (N s/m, N m s), got {lin!r}")
         checked = tuple(number(f"vehicle.linear_damping[{i}]", d, 0.0, 1e4) for i, d in enumerate(lin))
         object.__setattr__(self, "linear_damping", checked)
-        if self.diameter >= self.length:
-            raise ValueError(
-                f"vehicle.diameter ({self.diameter} m) must be smaller than vehicle.length ({self.length} m): "
-                "a slender hull"
-            )
-        if self.cb_above_cg >= 0.5 * self.diameter:
-            raise ValueError(
-                f"vehicle.cb_above_cg ({self.cb_above_cg} m) must be below the hull radius ({0.5 * self.diameter} m)"
-            )
-        if abs(self.r3) > 0.5 * self.length:
-            raise ValueError(
-                f"vehicle.r3 ({self.r3} m) must lie on the hull: |r3| <= length / 2 = {0.5 * self.length} m"
-            )
         for name in ("side_fin_table", "tail_fin_table"):
             value = getattr(self, name)
             if not isinstance(value, (str, Path)) or not str(value):
@@ -244,6 +253,26 @@ class VehicleParams:
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
+
+    def accepted_ranges(self) -> dict[str, tuple[float, float, bool, bool]]:
+        """Each scalar field's accepted range for this vehicle: (low, high, low end open, high end open);
+        a bound that depends on another field (the diameter below the length, BG below the radius, |r3|
+        within half the length) is evaluated at this vehicle's value of it. The same table the checks use."""
+        values = {name: getattr(self, name) for name in _RANGES}
+        return {
+            name: (_bound(lo, values)[0], _bound(hi, values)[0], lo_open, hi_open)
+            for name, (lo, hi, lo_open, hi_open) in _RANGES.items()
+        }
+
+    @staticmethod
+    def range_table() -> str:
+        """The accepted ranges as a Markdown table (the spec's), bounds that depend on another field
+        written as a multiple of it."""
+        rows = ["| field | accepted range |", "|---|---|"]
+        for name, (lo, hi, lo_open, hi_open) in _RANGES.items():
+            show = [f"{b[1]:g} x {b[0]}" if isinstance(b, tuple) else f"{b:g}" for b in (lo, hi)]
+            rows.append(f"| {name} | {'(' if lo_open else '['}{show[0]}, {show[1]}{')' if hi_open else ']'} |")
+        return "\n".join(rows)
 
 
 def _spheroid_added_mass(a: float, b: float, rho: float) -> tuple[float, float, float, float]:

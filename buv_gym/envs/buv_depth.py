@@ -194,7 +194,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | dt | 1/18 | [0.001, 0.5] | s, control period |
     | n_substeps | 2 | integer in [1, 1000]; dt / n_substeps in [1e-4, 1/18] s and within the vehicle's RK4 stability limit | RK4 substeps per control period |
     | tail_fin_frequency, tail_fin_angle | 0.0, 0.0 | [0, 3], [-pi/2, pi/2] | Hz, rad: the tail fin (off) |
-    | vehicle | VehicleParams() | a VehicleParams or a dict of its fields, each in the range ``params.py`` states | vehicle parameters, or a dict of overrides |
+    | vehicle | VehicleParams() | a VehicleParams or a dict of its fields, each in its accepted range (``VehicleParams.range_table()``, docs/design.md "The vehicle's accepted ranges") | vehicle parameters, or a dict of overrides |
     | render_mode | None | None, "rgb_array", "human", "rgb_array_list" | how ``render()`` draws |
 
     ``reset(seed=..., options=...)``: ``seed`` is None or an integer >= 0 (Python or
@@ -272,9 +272,11 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
         puts it back (the TimeLimit wrapper's step count is not part of it)."""
         return self.task.get_state()
 
-    def set_state(self, snapshot: dict[str, Any]) -> None:
-        """Restore a :meth:`get_state` snapshot; stepping on from it gives bit-identical results."""
-        self.task.set_state(snapshot)
+    def set_state(self, snapshot: dict[str, Any], src: int | None = None) -> None:
+        """Restore a :meth:`get_state` snapshot (or vehicle ``src`` of a vector env's); stepping on from it
+        gives bit-identical results. The snapshot is checked whole first: a refused one raises ValueError
+        naming the key and changes nothing, one of an env with other settings names them."""
+        self.task.set_state(snapshot, None, None if src is None else [src])
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = self.task.check_action(action)

@@ -21,6 +21,8 @@ from buv_gym import MAX_EPISODE_STEPS as DEFAULT_MAX_EPISODE_STEPS
 from buv_gym import validation as V
 from buv_gym.envs.buv_depth import BUVDepthEnv, validate_seed
 from buv_gym.envs.config import TaskConfig
+from buv_gym.envs.snapshot import check as snapshot_check
+from buv_gym.envs.snapshot import restore as snapshot_restore
 from buv_gym.envs.task import INFO_KEYS, T_TOTAL, TERMINATION_REASONS, DepthTask
 
 _REASONS = np.array(TERMINATION_REASONS, dtype=object)
@@ -140,15 +142,33 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         return out
 
     def set_state(self, snapshot: dict[str, Any], dst: Any = None, src: Any = None) -> None:
-        """Put sub-envs ``src`` of ``snapshot`` into sub-envs ``dst`` (see ``DepthTask.set_state``)."""
-        self.task.set_state(snapshot, dst, src)
-        d = np.arange(self.num_envs) if dst is None else np.asarray(dst, dtype=np.int64).reshape(-1)
-        if src is None:
-            s = np.zeros(d.size, dtype=np.int64) if int(snapshot["n"]) == 1 else d
+        """Put sub-envs ``src`` of ``snapshot`` into sub-envs ``dst`` (see ``DepthTask.set_state``), with
+        their step counts and pending autoresets. A single env's snapshot (``BUVDepthEnv.get_state``,
+        which has neither) may be copied into one or many sub-envs: their step count is then the
+        episode's time in steps and no autoreset is pending. The whole snapshot is checked before
+        anything is written: a refused one raises ValueError naming the key and changes nothing."""
+        from buv_gym.envs.snapshot import refusal
+
+        d, s = snapshot_check(self.task, snapshot, dst, src)
+        n_src = int(snapshot["n"])
+        if "elapsed" in snapshot or "autoreset" in snapshot:
+            for key, kinds in (("elapsed", "iu"), ("autoreset", "b")):
+                arr = snapshot.get(key)
+                if not isinstance(arr, np.ndarray) or arr.shape != (n_src,) or arr.dtype.kind not in kinds:
+                    raise refusal(
+                        f"{key!r} must be an array of {n_src} {'integers' if key == 'elapsed' else 'bools'}, "
+                        f"got {type(arr).__name__} {getattr(arr, 'shape', None)}"
+                    )
+            if (snapshot["elapsed"] < 0).any():
+                raise refusal("'elapsed' must be >= 0 steps")
+            elapsed = snapshot["elapsed"][s].astype(np.int64)
+            autoreset = snapshot["autoreset"][s]
         else:
-            s = np.asarray(src, dtype=np.int64).reshape(-1)
-        self._elapsed[d] = snapshot["elapsed"][s]
-        self._autoreset[d] = snapshot["autoreset"][s]
+            elapsed = np.rint(snapshot["t"][s] / self.task.cfg.dt).astype(np.int64)
+            autoreset = np.zeros(d.size, dtype=np.bool_)
+        snapshot_restore(self.task, snapshot, d, s)
+        self._elapsed[d] = elapsed
+        self._autoreset[d] = autoreset
 
     def _infos(self) -> dict[str, Any]:
         infos = self.task.info_arrays()

@@ -12,12 +12,13 @@ import numpy as np
 
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
 from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS, PAPER_PHYSICS
+from buv_gym.envs.setpoints import MAX_POINTS
 from buv_gym.validation import flag, integer, is_real, number, number_pair
 
 SCENARIOS = ("paper", "random_steps", "constant")
 CURRENT_SPEED_BOUND = 0.5  # m/s, the paper's maximal sea current
 PAPER_SETPOINTS = ((0.0, 2.0), (30.0, 1.0))  # (time s, depth m): 0 -> 2 m, then 2 -> 1 m at 30 s
-MAX_SETPOINTS = 100_000  # points of one setpoint trajectory (an hour at 36 points per second)
+MAX_SETPOINTS = MAX_POINTS  # points of one setpoint trajectory (an hour at 36 points per second)
 INTERPOLATIONS = ("step", "linear")
 SURFACE_SETPOINT_MARGIN = 0.05  # m: the shallowest setpoint lies this far below the floating depth
 

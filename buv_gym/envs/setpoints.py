@@ -21,6 +21,15 @@ from buv_gym.validation import integer, number, seed
 
 Points = tuple[tuple[float, float], ...]
 MAX_TIME = 1e5  # s
+MAX_POINTS = 100_000  # points of one trajectory (config.MAX_SETPOINTS): refused before any is built
+
+
+def _check_count(name: str, count: float, why: str) -> None:
+    """Refuse a trajectory of ``count`` points before building it (its arguments give the count)."""
+    if count > MAX_POINTS:
+        raise ValueError(
+            f"setpoint generator {name!r} would make {count:.4g} points ({why}); at most {MAX_POINTS} are allowed"
+        )
 
 
 def ramp(start: float, end: float, start_time: float = 5.0, duration: float = 20.0) -> tuple[Points, str]:
@@ -49,6 +58,7 @@ def sinusoid(
     p = number("sinusoid period", period, 1.0, MAX_TIME)
     d = number("sinusoid duration", duration, 0.0, MAX_TIME, lo_open=True)
     k = integer("sinusoid points_per_period", points_per_period, 4, 10_000)
+    _check_count("sinusoid", math.floor((d + 1e-9) / (p / k)) + 1, "duration / period x points_per_period")
     t = np.arange(0.0, d + 1e-9, p / k)
     return tuple((float(ti), float(m + a * math.sin(2 * math.pi * ti / p))) for ti in t), "linear"
 
@@ -64,6 +74,7 @@ def random_smooth(
         raise ValueError(f"random_smooth low must be <= high, got {lo} > {hi}")
     d = number("random_smooth duration", duration, 0.0, MAX_TIME, lo_open=True)
     dk = number("random_smooth knot_interval", knot_interval, 1.0, MAX_TIME)
+    _check_count("random_smooth", math.floor((d + 1e-9) / 0.25) + 1, "one point every 0.25 s of duration")
     rng = np.random.default_rng(seed("random_smooth seed", seed_))
     n_knots = math.ceil(d / dk) + 1
     knots = rng.uniform(lo, hi, size=n_knots)

@@ -14,7 +14,6 @@ current, domain randomisation, sensor and current noise) from its own generator
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
 import os
@@ -31,6 +30,7 @@ from numba import njit
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.fossen import sincos
 from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
+from buv_gym.envs import snapshot
 from buv_gym.envs.config import (
     CURRENT_SPEED_BOUND,
     INTERPOLATIONS,
@@ -1051,68 +1051,24 @@ class DepthTask:
         out["termination_reason"] = TERMINATION_REASONS[code]
         return out
 
-    # -- batch state save / restore -----------------------------------------------------
-    # Per-vehicle arrays (vehicle first) copied by get_state / set_state: (owner, attribute).
-    _STATE_ARRAYS = (
-        ("sim", "state"), ("sim", "phase"), ("sim", "freq"), ("sim", "lag"), ("sim", "tbar"), ("sim", "envp"),
-        ("task", "f_cmd"), ("task", "delta"), ("task", "cur"), ("task", "vc"), ("task", "t"), ("task", "integral"),
-        ("task", "meas"), ("task", "noise"), ("task", "noise_idx"), ("task", "sp_idx"), ("task", "sp_count"),
-        ("task", "sp_mode"), ("task", "obs"), ("task", "fin_z"), ("task", "terms"), ("task", "term"),
-        ("task", "_action"),
-    )  # fmt: skip
-
+    # -- batch state save / restore (buv_gym.envs.snapshot) ------------------------------
     def get_state(self) -> dict[str, Any]:
         """A copy of every vehicle's physical and task state: the vehicle state, the fin drive, the
-        per-vehicle parameters (domain randomisation, M^-1), the current, the setpoint trajectory and
-        its cursor, the sensors' noise blocks and each vehicle's random generator, the last
-        observation, reward terms and info. :meth:`set_state` puts it back; stepping on from it gives
-        bit-identical results."""
-        out: dict[str, Any] = {"n": self.n}
-        for owner, name in self._STATE_ARRAYS:
-            src = self.sim if owner == "sim" else self
-            out[name] = getattr(src, name).copy()
-        cap = int(self.sp_count.max())
-        out["sp_times"] = self.sp_times[:, :cap].copy()
-        out["sp_depths"] = self.sp_depths[:, :cap].copy()
-        out["M_inv"] = self.sim.M_lanes.reshape(-1, 36, K.LANES).transpose(0, 2, 1).reshape(-1, 36)[: self.n].copy()
-        out["info"] = np.array(self.info).T.copy()  # (N, N_INFO)
-        out["rng"] = [copy.deepcopy(r.bit_generator.state) for r in self.rngs]
-        return out
+        per-vehicle parameters (domain randomisation, M^-1, radiation constants), the current, the
+        setpoint trajectory and its cursor, the sensors' noise blocks and each vehicle's random
+        generator, the last observation, reward terms and info, and the task's configuration.
+        :meth:`set_state` puts it back; stepping on from it gives bit-identical results."""
+        return snapshot.take(self)
 
     def set_state(
-        self, snapshot: Mapping[str, Any], dst: Sequence[int] | np.ndarray | None = None,
+        self, snap: Mapping[str, Any], dst: Sequence[int] | np.ndarray | None = None,
         src: Sequence[int] | np.ndarray | None = None,
     ) -> None:  # fmt: skip
-        """Put vehicles ``src`` of ``snapshot`` (:meth:`get_state`, of this task or another of the same
-        configuration) into this task's vehicles ``dst`` (default: all). ``src`` defaults to the same
-        indices, or to vehicle 0 for every ``dst`` when the snapshot holds one vehicle (a planner copying
-        one vehicle into many)."""
-        dst_i = np.arange(self.n) if dst is None else np.asarray(dst, dtype=np.int64).reshape(-1)
-        n_src = int(snapshot["n"])
-        if src is None:
-            src_i = np.zeros(dst_i.size, dtype=np.int64) if n_src == 1 else dst_i
-        else:
-            src_i = np.asarray(src, dtype=np.int64).reshape(-1)
-        if src_i.size != dst_i.size:
-            raise ValueError(f"set_state: {src_i.size} source vehicles for {dst_i.size} destinations")
-        if dst_i.size and (dst_i.min() < 0 or dst_i.max() >= self.n or src_i.min() < 0 or src_i.max() >= n_src):
-            raise ValueError(f"set_state: vehicle index out of range (this task: {self.n}, snapshot: {n_src})")
-        if snapshot["state"].shape[1:] != self.sim.state.shape[1:] or snapshot["obs"].shape[1:] != self.obs.shape[1:]:
-            raise ValueError("set_state: the snapshot is of a task with another layout")
-        for owner, name in self._STATE_ARRAYS:
-            target = getattr(self.sim if owner == "sim" else self, name)
-            target[dst_i] = snapshot[name][src_i]
-        self._ensure_setpoint_capacity(snapshot["sp_times"].shape[1])
-        cap = snapshot["sp_times"].shape[1]
-        self.sp_times[dst_i] = 0.0
-        self.sp_depths[dst_i] = 0.0
-        self.sp_times[dst_i, :cap] = snapshot["sp_times"][src_i]
-        self.sp_depths[dst_i, :cap] = snapshot["sp_depths"][src_i]
-        lanes = self.sim.M_lanes.reshape(-1, 36, K.LANES)
-        lanes[dst_i // K.LANES, :, dst_i % K.LANES] = snapshot["M_inv"][src_i]
-        info = np.array(self.info)  # a new info array: the ones handed out stay as they were
-        info[:, dst_i] = snapshot["info"][src_i].T
-        self.info = self._new_info()
-        self.info[...] = info
-        for d, s in zip(dst_i.tolist(), src_i.tolist(), strict=True):
-            self.rngs[d].bit_generator.state = copy.deepcopy(snapshot["rng"][s])
+        """Put vehicles ``src`` of ``snap`` (:meth:`get_state` of a task of the same configuration)
+        into this task's vehicles ``dst`` (default: all). ``src`` defaults to the same indices, or to
+        vehicle 0 for every ``dst`` when the snapshot holds one vehicle (a planner copying one vehicle
+        into many). The whole snapshot is checked first (``snapshot.check``): a refused one raises
+        ValueError naming the key (TypeError if it is not a mapping) and changes nothing; one of an env
+        with other settings is refused with the settings that differ."""
+        dst_i, src_i = snapshot.check(self, snap, dst, src)
+        snapshot.restore(self, snap, dst_i, src_i)
