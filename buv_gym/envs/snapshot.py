@@ -195,7 +195,7 @@ def check(
         if m > 1 and not (np.diff(t) > 0.0).all():
             raise refusal(f"vehicle {v}'s setpoint times must increase strictly")
     rngs = snapshot["rng"]
-    if isinstance(rngs, (str, bytes, Mapping)) or not hasattr(rngs, "__len__") or len(rngs) != n_src:
+    if not isinstance(rngs, (list, tuple)) or len(rngs) != n_src:
         raise refusal(f"'rng' must be a list of {n_src} generator states")
     kind = type(task.rngs[0].bit_generator)
     for v in np.unique(src_i).tolist():
