@@ -855,9 +855,14 @@ def test_suite_files(tmp_path_factory, group, top):
 
 
 @FAST
-@given(scheme=st.sampled_from(["postgresql+psycopg2", "mysql", "sqlite", "", "post gres", "postgresql"]),
-       user=st.text("abc", max_size=5), password=st.text("xyz:@/!", max_size=6),
-       host=st.text("h.0:/@", max_size=6), port=st.text("0123a:-", max_size=6), db=st.text("d/?=", max_size=5))
+@given(
+    scheme=st.sampled_from(["postgresql+psycopg2", "mysql", "sqlite", "", "post gres", "postgresql"]),
+    user=st.text("abc", max_size=5),
+    password=st.text("xyz:@/!", max_size=6),
+    host=st.text("h.0:/@", max_size=6),
+    port=st.text("0123a:-", max_size=6),
+    db=st.text("d/?=", max_size=5),
+)
 def test_storage_urls(scheme, user, password, host, port, db):  # fmt: skip
     pytest.importorskip("sqlalchemy")
     from training.tune import StorageError, check_storage_url

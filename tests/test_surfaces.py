@@ -6,8 +6,8 @@ and nothing is changed by a refused call."""
 from __future__ import annotations
 
 import json
-import re
 import math
+import re
 import socket
 import threading
 import time

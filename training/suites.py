@@ -214,7 +214,7 @@ def _check_case(where: str, sc: Scenario) -> None:
     try:
         venv = gym.make_vec(ENV_ID, num_envs=1, vectorization_mode="vector_entry_point", **sc.env_kwargs())
         try:
-            venv.unwrapped.task.reset_plan(sc.reset_options())
+            venv.unwrapped.task.reset_plan(sc.reset_options())  # type: ignore[attr-defined]
         finally:
             venv.close()
     except (TypeError, ValueError, OverflowError, MemoryError) as exc:
