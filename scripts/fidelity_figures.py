@@ -108,20 +108,36 @@ def floating() -> None:
           f"(ratio {b55 / (2 * m.M[4, 4] * w_p):.3f})")  # fmt: skip
 
 
-def lift_roll() -> None:
-    """Roll after 60 s at 3 m holding 1.95 Hz in a 0.3 m/s current flowing across at 45 deg."""
-    chi = math.radians(135.0)
+def _in_current(flow_to_deg: float) -> dict[str, np.ndarray]:
+    """States over 60 s at 3 m holding 1.95 Hz in a 0.3 m/s current flowing to ``flow_to_deg``, with the
+    hull and tail lift and without."""
+    chi = math.radians(flow_to_deg)
     current = np.array([[0.3 * math.cos(chi), 0.3 * math.sin(chi), 0.0]])
+    out = {}
     for name, kw in (("with hull and tail lift", {}), ("without", {"hull_lift": False})):
         sim = Simulator(**kw)
         s = np.zeros(12)
         s[2] = 3.0
         sim.reset(s)
-        rolls = []
+        states = []
         for _ in range(18 * 60):
             sim.step(np.full((1, 2), 1.95), current=current)
-            rolls.append(abs(math.degrees(sim.state[0, 3])))
-        print(f"0.3 m/s current at 45 deg off the stern, {name}: largest roll {max(rolls):.2f} deg in 60 s")
+            states.append(sim.state[0].copy())
+        out[name] = np.array(states)
+    return out
+
+
+def lift_roll() -> None:
+    """The largest roll in a 0.3 m/s current flowing across at 45 deg off the stern."""
+    for name, states in _in_current(135.0).items():
+        print(f"0.3 m/s current at 45 deg off the stern, {name}: largest roll "
+              f"{np.degrees(np.abs(states[:, 3])).max():.2f} deg in 60 s")  # fmt: skip
+
+
+def weathercocking() -> None:
+    """The yaw after 60 s with the water flowing past from 20 deg off the bow."""
+    for name, states in _in_current(200.0).items():
+        print(f"0.3 m/s current from 20 deg off the bow, {name}: yaw {math.degrees(states[-1, 5]):+.1f} deg after 60 s")
 
 
 def current_acceleration() -> None:
@@ -140,20 +156,6 @@ def current_acceleration() -> None:
         f"0.2 m/s vertical current, at rest at the base of its 2 m layer: the water accelerates by {a_f:.3f} m/s^2, "
         f"a force of {force:.2f} N down (the margin is {m.buoyancy - m.weight:.0f} N)"
     )
-
-
-def weathercocking() -> None:
-    chi = math.radians(200.0)  # flowing past from 20 deg off the bow
-    current = np.array([[0.3 * math.cos(chi), 0.3 * math.sin(chi), 0.0]])
-    for name, kw in (("with hull and tail lift", {}), ("without", {"hull_lift": False})):
-        sim = Simulator(**kw)
-        s = np.zeros(12)
-        s[2] = 3.0
-        sim.reset(s)
-        for _ in range(18 * 60):
-            sim.step(np.full((1, 2), 1.95), current=current)
-        yaw = math.degrees(sim.state[0, 5])
-        print(f"0.3 m/s current from 20 deg off the bow, {name}: yaw {yaw:+.1f} deg after 60 s")
 
 
 def no_trim_compensation() -> None:

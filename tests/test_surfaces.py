@@ -14,30 +14,16 @@ import time
 from pathlib import Path
 
 import pytest
+from test_cli import assert_one_line_error, run
 
-from buv_gym.cli import main
 from buv_gym.dynamics.params import _RANGES, VehicleParams
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def run(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    cap = capsys.readouterr()
-    return code, cap.out, cap.err
-
-
 def one_line(code: int, err: str, *fragments: str) -> str:
-    assert code == 2, err
-    assert "Traceback" not in err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, lines
-    for f in fragments:
-        assert f in lines[0], (f, lines[0])
-    return lines[0]
+    assert_one_line_error(code, err, *fragments)
+    return err.strip()
 
 
 # -- suites and generators ------------------------------------------------------------------------
