@@ -229,7 +229,7 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
     lanes = np.repeat(sim.M_inv[0].reshape(36, 1), K.LANES, axis=1).reshape(1, -1)  # M^-1 in every lane
     tbar = np.full((K.LANES, 2), float(sim.model.side_thrust(2.0)))  # 2 Hz, built up
     K.load_block(block, 0, K.LANES, vehicles, np.zeros((K.LANES, 2)), np.full((K.LANES, 2), 2.0), tbar,
-                 np.full((K.LANES, 2), 1.5), np.zeros((K.LANES, 3)), np.repeat(sim.envp[:1], K.LANES, 0),
+                 np.full((K.LANES, 2), 1.5), np.zeros((K.LANES, 4)), np.repeat(sim.envp[:1], K.LANES, 0),
                  lanes, sim.p)  # fmt: skip
     for i in range(12):
         block[(K.R_XS + i) * K.LANES : (K.R_XS + i + 1) * K.LANES] = block[
