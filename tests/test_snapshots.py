@@ -178,6 +178,8 @@ def test_a_single_envs_snapshot_copies_into_one_or_many_sub_envs():
     # and a vector env's vehicle into a single env
     vsnap = _vec(n=4).get_state()
     one = _single()
+    with pytest.raises(ValueError, match="give src=k"):
+        one.set_state(vsnap)
     one.set_state(vsnap, src=3)
     np.testing.assert_array_equal(one.get_state()["state"][0], vsnap["state"][3])
 

@@ -608,39 +608,42 @@ def radiation_polynomials() -> np.ndarray:
     return np.array(RADIATION_POLYS, dtype=np.float64)
 
 
-def radiation_integrals(delta: float) -> np.ndarray:
-    """(T_bA, T_AA, T_bA2, T_AA2) at the axis depth ``delta`` R (clipped to [-1, 1]) from the fits."""
-    d = min(max(delta, -1.0), 1.0)
+def radiation_integrals(delta: float | np.ndarray) -> np.ndarray:
+    """(T_bA, T_AA, T_bA2, T_AA2) at the axis depth ``delta`` R (clipped to [-1, 1]) from the fits; for an
+    array of depths, a (4, len) array."""
+    d = np.clip(np.asarray(delta, dtype=np.float64), -1.0, 1.0)
     return (1.0 + d) ** 2.5 * np.array([np.polynomial.polynomial.polyval(d, c) for c in radiation_polynomials()])
 
 
 def radiation_damping(
-    depth_axis: float, a: float, radius: float, rho_omega: float, k: float, kappa: float, pitch: bool
-) -> float:
-    """The radiation damping (kg/s, or N m s in pitch) of the level hull whose axis is at ``depth_axis``,
-    at the wave number ``k`` of ``rho_omega / rho``, with ``kappa = k (1 + k2)``: the kernel's formula,
-    for checks and bounds."""
-    dlt = min(max(depth_axis / radius, -1.0), 1.0)
+    depth_axis: float | np.ndarray, a: float, radius: float, rho_omega: float, k: float, kappa: float, pitch: bool
+) -> float | np.ndarray:
+    """The radiation damping (kg/s, or N m s in pitch) of the level hull whose axis is at ``depth_axis``
+    (a number or an array of depths), at the wave number ``k`` of ``rho_omega / rho``, with
+    ``kappa = k (1 + k2)``: the kernel's formula, for checks and bounds."""
+    z = np.asarray(depth_axis, dtype=np.float64)
+    dlt = np.clip(z / radius, -1.0, 1.0)
     ints = radiation_integrals(dlt)
-    t_ba, t_aa = float(ints[2 if pitch else 0]), float(ints[3 if pitch else 1])
+    t_ba, t_aa = ints[2 if pitch else 0], ints[3 if pitch else 1]
     s2 = 1.0 - dlt * dlt
-    e = kappa * math.exp(-k * max(depth_axis, 0.0))
+    e = kappa * np.exp(-k * np.maximum(z, 0.0))
     if pitch:
         i_bb, i_ba, i_aa = 16.0 / 15.0 * a**3 * radius**2 * s2**2.5, a**3 * radius**3 * t_ba, a**3 * radius**4 * t_aa
     else:
         i_bb, i_ba, i_aa = 16.0 / 3.0 * a * radius**2 * s2**1.5, a * radius**3 * t_ba, a * radius**4 * t_aa
-    return rho_omega * max(i_bb - 2.0 * e * i_ba + e * e * i_aa, 0.0)
+    out = rho_omega * np.maximum(i_bb - 2.0 * e * i_ba + e * e * i_aa, 0.0)
+    return float(out) if out.ndim == 0 else out
 
 
 def radiation_damping_bound(
     a: float, radius: float, rho: float, omega_heave: float, omega_pitch: float, k2: float
 ) -> tuple[float, float]:
     """The largest heave and pitch radiation damping over the axis depths at these frequencies."""
+    depths = np.linspace(-radius, 3.0 * radius, 81)
     out = []
     for omega, pitch in ((omega_heave, False), (omega_pitch, True)):
         k = omega * omega / GRAVITY
-        depths = np.linspace(-radius, 3.0 * radius, 81)
-        out.append(max(radiation_damping(z, a, radius, rho * omega, k, k * (1.0 + k2), pitch) for z in depths))
+        out.append(float(np.max(radiation_damping(depths, a, radius, rho * omega, k, k * (1.0 + k2), pitch))))
     return out[0], out[1]
 
 

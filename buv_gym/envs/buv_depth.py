@@ -276,6 +276,9 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
         """Restore a :meth:`get_state` snapshot (or vehicle ``src`` of a vector env's); stepping on from it
         gives bit-identical results. The snapshot is checked whole first: a refused one raises ValueError
         naming the key and changes nothing, one of an env with other settings names them."""
+        n = snapshot.get("n") if isinstance(snapshot, dict) else None
+        if src is None and isinstance(n, int) and n > 1:
+            raise ValueError(f"set_state: the snapshot holds {n} vehicles; give src=k to restore vehicle k of it")
         self.task.set_state(snapshot, None, None if src is None else [src])
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
