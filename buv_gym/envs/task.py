@@ -665,7 +665,6 @@ class DepthTask:
                 f"vehicle.buoyancy_margin must be > 0 N (the vehicle floats at the start of every episode), "
                 f"got {cfg.vehicle.buoyancy_margin}"
             )
-        self.float_depth = self.sim.float_depth()
         self._bounds: tuple[float, float] | None = None
         self.act_dim = 2 if cfg.independent_fins else 1
         self.obs_low, self.obs_high = observation_bounds(cfg)
