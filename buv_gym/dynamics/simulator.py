@@ -274,8 +274,6 @@ class Simulator:
         own weight and buoyancy, :meth:`reset_params`)."""
         m = self.model
         B = float(self.envp[index, K.E_B]) if index is not None else m.buoyancy
-        if m.weight + (m.buoyancy - m.weight) == B:  # the nominal vehicle (envp holds W + its margin)
-            B = m.buoyancy
         return float_depth(m, self.spheroid, float(m.weight), B)
 
     def reset(self, state: np.ndarray | None = None, index: int | slice = slice(None)) -> None:
