@@ -12,7 +12,40 @@ native vector version::
 
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+
 from gymnasium.envs.registration import register, registry
+
+# numba's on-disk cache (``cache=True``) is keyed on each compiled function's own source file, not on
+# the files of the functions it calls: ``envs/task.py``'s compiled step would keep a stale copy of
+# ``dynamics/kernel.py``'s physics after the kernel changed. So before any compiled module is imported,
+# the caches of the package's compiled sources are dropped whenever any of those sources changed.
+_COMPILED = ("dynamics", "envs")
+
+
+def _drop_stale_numba_caches(root: Path) -> None:
+    """Delete the numba cache files under ``root``'s compiled folders if their sources changed since the
+    last call (a digest in ``root/__pycache__``)."""
+    try:
+        sources = sorted(p for d in _COMPILED for p in (root / d).glob("*.py"))
+        digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
+        stamp = root / "__pycache__" / "numba_sources.sha256"
+        if stamp.is_file() and stamp.read_text().strip() == digest:
+            return
+        for d in _COMPILED:
+            for f in (root / d / "__pycache__").glob("*.nb[ic]"):
+                f.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        tmp = stamp.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(digest + "\n")
+        os.replace(tmp, stamp)
+    except OSError:  # a read-only install: numba then compiles in memory or uses its own locations
+        pass
+
+
+_drop_stale_numba_caches(Path(__file__).resolve().parent)
 
 __version__ = "0.1.0"
 
