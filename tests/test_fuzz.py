@@ -697,17 +697,19 @@ def cli_paths(tmp_path_factory) -> dict[str, str]:
     import shutil
     from pathlib import Path
 
-    root = Path(__file__).resolve().parent.parent
     d = tmp_path_factory.mktemp("cli")
     (d / "a_file").write_text("x")
     (d / "binary.yml").write_bytes(b"\x00\xff\xfe")
     (d / "hp.yml").write_text("BUVDepth-v0:\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n")
     run = d / "run"
     run.mkdir()
-    shutil.copy(root / "training" / "pretrained" / "config.yaml", run / "config.yaml")
+    from training.shipped import best_models
+
+    shipped = Path(best_models()["PPO (pretrained)"][0]).parent
+    shutil.copy(shipped / "config.yaml", run / "config.yaml")
     # copies: a command line may write to any path of the pool (bench --json MODEL overwrites it)
-    shutil.copy(root / "training" / "pretrained" / "ppo_buvdepth.zip", d / "model.zip")
-    shutil.copy(root / "training" / "pretrained" / "ppo_buvdepth_vecnormalize.pkl", d / "model_vecnormalize.pkl")
+    shutil.copy(shipped / "best_model.zip", d / "model.zip")
+    shutil.copy(shipped / "best_model_vecnormalize.pkl", d / "model_vecnormalize.pkl")
     return {
         "file": str(d / "a_file"), "below a file": str(d / "a_file" / "x"), "new dir": str(d / "new" / "dir"),
         "proc": "/proc/buv-gym-fuzz/x", "binary": str(d / "binary.yml"), "hp": str(d / "hp.yml"), "run": str(run),

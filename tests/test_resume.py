@@ -65,7 +65,7 @@ def test_resume_keeps_history_best_tensorboard_and_records_itself(run_2048, caps
     assert saved == [3072, 4096, 4096]
     # the best model is kept unless a better one came
     best_after = json.loads((run / "best" / "best.json").read_text())
-    assert best_after["mean_reward"] >= best_before["mean_reward"]
+    assert best_after["objective"] <= best_before["objective"]
     if best_after["num_timesteps"] == best_before["num_timesteps"]:
         assert best_after == best_before
     # one TensorBoard run, continued
@@ -257,11 +257,25 @@ def test_resuming_a_checkpoint_is_deterministic_and_plays_new_episodes(run_2048,
     assert T.resumed_seed(T.RunConfig(**cfg), 2048) == cfg["seed"] + 2**32 + 2048  # not the start's seeds
 
 
-def test_the_shipped_policys_run_configuration_is_valid():
+def test_the_shipped_policies_run_configurations_are_valid_and_match_the_index():
     from training.config import load_run_config
+    from training.shipped import PRETRAINED_DIR, read_index
 
-    cfg = load_run_config(Path(__file__).resolve().parent.parent / "training" / "pretrained")
-    assert (cfg.algo, cfg.seed, cfg.total_timesteps, cfg.n_envs) == ("ppo", 2, 8_000_000, 32)
+    index = read_index()
+    assert {"ppo", "sac", "td3", "ppo_lstm"} <= set(index["algos"])
+    for algo, rec in index["algos"].items():
+        runs = rec["runs"]
+        assert rec["best_seed"] == min(rec["seeds"], key=lambda s: runs[str(s)]["objective"])
+        for seed in rec["seeds"]:
+            d = PRETRAINED_DIR / algo / f"seed{seed}"
+            cfg = load_run_config(d)
+            assert (cfg.algo, cfg.seed) == (algo, seed)
+            best = json.loads((d / "best.json").read_text())
+            with np.load(d / "evaluations.npz") as ev:
+                assert best["objective"] == pytest.approx(float(ev["objective"].min()))
+            assert best["objective"] == pytest.approx(runs[str(seed)]["objective"])
+            for name in ("best_model.zip", "best_model_vecnormalize.pkl", "command.txt", "git_rev.txt"):
+                assert (d / name).is_file(), d / name
 
 
 def test_a_diverging_run_ends_in_one_line_and_saves_no_broken_model(tmp_path, capsys):

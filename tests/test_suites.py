@@ -16,16 +16,23 @@ from baselines.oracle import hover_frequency
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
 from buv_gym.evaluation import episode_metrics, run_episodes
 from training import report as R
-from training.suites import SUITES_DIR, SuiteError, load_suite, suite_by_name, train_suite
+from training.shipped import best_models
+from training.suites import SUITES_DIR, SuiteError, load_suite, suite_by_name, train_suite, training_env_kwargs
 
 ROOT = Path(__file__).resolve().parent.parent
+SHIPPED_PPO = Path(best_models()["PPO (pretrained)"][0]).parent
 
 
 def test_the_test_suite_is_held_out_from_the_training_distribution():
     suite = suite_by_name("test")
     assert suite.seeds == 5 and len(suite.scenarios) == 19 and len(suite.groups) == 18
-    train_cfg = yaml.safe_load((ROOT / "training" / "pretrained" / "config.yaml").read_text())
-    kw = train_cfg["env_kwargs"] if "env_kwargs" in train_cfg else train_cfg["BUVDepth-v0"]["env_kwargs"]
+    from training.shipped import PRETRAINED_DIR, read_index
+
+    for algo, rec in read_index()["algos"].items():
+        for seed in rec["seeds"]:
+            train_cfg = yaml.safe_load((PRETRAINED_DIR / algo / f"seed{seed}" / "config.yaml").read_text())
+            assert train_cfg["env_kwargs"] == training_env_kwargs()  # every shipped policy: one distribution
+    kw = training_env_kwargs()
     lo_b, hi_b = kw["buoyancy_margin_range"]
     by = {sc.name: sc for sc in suite.scenarios}
     assert by["light_vehicle"].env_extra["buoyancy_margin_range"][1] < lo_b
@@ -130,11 +137,11 @@ def test_benchmark_on_a_user_suite_with_the_oracle_and_seed_groups(tmp_path, cap
     for s in (1, 2):
         d = models / f"seed{s}"
         d.mkdir(parents=True)
-        for f in ("ppo_buvdepth.zip", "ppo_buvdepth_vecnormalize.pkl"):
-            shutil.copy(ROOT / "training" / "pretrained" / f, d / f)
+        for f in ("best_model.zip", "best_model_vecnormalize.pkl"):
+            shutil.copy(SHIPPED_PPO / f, d / f)
     out = tmp_path / "out"
     code = main(["benchmark", "--suite", str(suite), "--oracle", "--no-progress", "--out", str(out),
-                 "--model", f"PPO={models}/seed*/ppo_buvdepth.zip"])  # fmt: skip
+                 "--model", f"PPO={models}/seed*/best_model.zip"])  # fmt: skip
     assert code == 0
     md = (out / "report.md").read_text()
     assert "## Normalised score" in md and "### Hold quality" in md and "## Where each controller fails" in md

@@ -167,10 +167,12 @@ def test_a_resumed_worker_does_not_replay_completed_parameter_sets(tmp_path):
     from training.tune import storage_for, tune
 
     out = tmp_path / "study"
-    tune("pid", 4, out, seeds=1, schedules=["surface_to_1m"], progress=False)
+    tune("pid", 4, out, seeds=1, schedules=["surface_to_1m"], progress=False, suite_name="train")
     storage = storage_for(None, out / "pid.journal")
     first = optuna.load_study(study_name="pid", storage=storage).get_trials()
-    tune("pid", 7, out, seeds=1, schedules=["surface_to_1m"], progress=False)  # the same command, resumed
+    tune(
+        "pid", 7, out, seeds=1, schedules=["surface_to_1m"], progress=False, suite_name="train"
+    )  # the same command, resumed
     trials = optuna.load_study(study_name="pid", storage=storage).get_trials()
     assert len(trials) == 7
     seen = [tuple(sorted(t.params.items())) for t in trials]

@@ -33,7 +33,7 @@ def test_tiny_training_run_writes_a_rerunnable_directory(tiny_run):
         assert (tiny_run / name).is_file(), name
     cfg = yaml.safe_load((tiny_run / "config.yaml").read_text())
     assert cfg["algo"] == "ppo" and cfg["seed"] == 3 and cfg["total_timesteps"] == 1024
-    assert cfg["env_kwargs"]["scenario"] == "random_steps"
+    assert cfg["env_kwargs"]["scenario"] == "mission"
     assert "--seed 3" in (tiny_run / "command.txt").read_text()
     assert json.loads((tiny_run / "summary.json").read_text())["num_timesteps"] >= 1024
     assert not list(tiny_run.rglob("*.partial*"))  # no half-written files left
@@ -112,6 +112,45 @@ def test_malformed_yaml_gives_one_line_error(tmp_path):
 def test_cli_usage_error_exits_nonzero_without_traceback():
     out = _cli("train", "--timesteps", "many")
     assert out.returncode == 2 and "Traceback" not in out.stderr
+
+
+def test_selection_evaluations_use_the_same_episodes_and_keep_the_lowest_objective(tiny_run):
+    import numpy as np
+
+    with np.load(tiny_run / "eval" / "evaluations.npz") as d:
+        obj, wall, steps, res = d["objective"], d["wall_time"], d["timesteps"], d["results"]
+    assert np.all(np.isfinite(obj)) and np.all(np.diff(wall) > 0) and list(steps[:2]) == [512, 1024]
+    assert res.shape[1] == 12 * 2  # 4 mission kinds x 3 currents x --eval-episodes 2
+    best = json.loads((tiny_run / "best" / "best.json").read_text())
+    assert best["objective"] == pytest.approx(float(obj.min()))
+    assert best["num_timesteps"] == int(steps[int(np.argmin(obj))])
+
+
+def test_a_recurrent_policy_trains_and_plays_in_the_benchmark(tmp_path):
+    pytest.importorskip("sb3_contrib")
+    import numpy as np
+
+    from buv_gym.evaluation import run_episodes
+    from training.models import model_algo
+
+    out = tmp_path / "lstm"
+    assert main(["train", "--algo", "ppo_lstm", "--n-envs", "4", "--eval-freq", "512", "--eval-episodes", "1",
+                 "--checkpoint-freq", "512", "--no-progress", "--timesteps", "512", "--seed", "1",
+                 "--out", str(out)]) == 0  # fmt: skip
+    assert model_algo(out / "best" / "best_model.zip") == "ppo_lstm"
+    policy = SB3Policy(out / "best" / "best_model.zip")
+    # the LSTM's state is carried from step to step and reset at an episode's start
+    calls = []
+    real = policy.model.predict
+
+    def spy(obs, state=None, episode_start=None, deterministic=True):
+        calls.append((state is None, bool(np.all(episode_start)) if episode_start is not None else None))
+        return real(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+    policy.model.predict = spy
+    trajs = run_episodes(policy, 2, env_kwargs={"scenario": "constant", "target_depth": 2.0, "max_episode_steps": 20},
+                         seed=0)  # fmt: skip
+    assert len(trajs) == 2 and calls[0] == (True, True) and all(not first for first, _ in calls[1:])
 
 
 def test_same_command_trains_the_same_model(tmp_path):

@@ -23,7 +23,7 @@ from optuna.trial import TrialState  # noqa: E402
 
 from training.tune import PAPER, score  # noqa: E402
 
-FAST = ["--schedules", "surface_to_1m", "--no-progress"]
+FAST = ["--suite", "train", "--schedules", "surface_to_1m", "--no-progress"]
 
 
 def _tune(*args: str, **kw) -> subprocess.Popen:
@@ -53,8 +53,14 @@ def test_objective_weights_by_hand():
         {"IAE": 10.0, "HoldRMSE": 0.1, "Overshoot": 5.0, "FinTotalVariation": 100.0, "Terminated": 0.0},
         {"IAE": 20.0, "HoldRMSE": float("nan"), "Overshoot": 15.0, "FinTotalVariation": 300.0, "Terminated": 1.0},
     ]
-    # NaN hold RMSE counts as the worst (0.1): 15 + 100*0.1 + 0.1*10 + 0.01*200 + 50*0.5
+    # the NaN hold RMSE of an episode that ended early counts as the worst (0.1): 15 + 100*0.1 + 0.1*10 +
+    # 0.01*200 + 50*0.5
     assert score(rows) == pytest.approx(15 + 10 + 1 + 2 + 25)
+    # one that does not apply (a hold of its own setpoint: no step, so no overshoot) is left out of its mean
+    rows[1].update(Terminated=0.0, Overshoot=float("nan"))
+    assert score(rows) == pytest.approx(15 + 100 * 0.1 + 0.1 * 5 + 2 + 0)
+    rows[0]["Overshoot"] = float("nan")
+    assert score(rows) == pytest.approx(15 + 100 * 0.1 + 0 + 2 + 0)
 
 
 def test_journal_file_shared_by_two_processes(tmp_path):
@@ -126,8 +132,8 @@ def test_two_workers_share_a_study_on_postgresql(postgres_url, tmp_path):
 def test_a_killed_worker_trial_is_failed_and_retried(postgres_url, tmp_path):
     # trials of about 3 s (54 episodes), so that the kill lands inside one
     args = ["--controller", "smc", "--trials", "3", "--storage", postgres_url, "--study", "pg_kill",
-            "--heartbeat", "1", "--grace", "2", "--seeds", "3", "--schedules", "surface_to_1m", "4m_to_1m",
-            "5m_to_2m", "--no-progress"]  # fmt: skip
+            "--heartbeat", "1", "--grace", "2", "--suite", "train", "--seeds", "3", "--schedules", "surface_to_1m",
+            "4m_to_1m", "5m_to_2m", "--no-progress"]  # fmt: skip
     a = _tune(*args, "--out", str(tmp_path / "a"), start_new_session=True)
     storage = _rdb(postgres_url)
     deadline = time.time() + 120
@@ -162,7 +168,7 @@ def test_rl_tuning_reports_evaluations_to_the_pruner(tmp_path):
     from buv_gym.cli import main
 
     assert main(["tune", "--controller", "ppo", "--trials", "2", "--timesteps", "16384", "--evaluations", "2",
-                 "--out", str(tmp_path), "--no-progress"]) == 0  # fmt: skip
+                 "--seeds", "1", "--out", str(tmp_path), "--no-progress"]) == 0  # fmt: skip
     from training.tune import _create
 
     storage = JournalStorage(JournalFileBackend(str(tmp_path / "ppo.journal")))
@@ -176,7 +182,11 @@ def test_rl_tuning_reports_evaluations_to_the_pruner(tmp_path):
         assert len(t.intermediate_values) == 2  # every evaluation reported
         assert t.user_attrs["seed"] == t.number  # the seed fixed by the trial's number
     best = json.loads((tmp_path / "best.json").read_text())
-    assert "learning_rate" in best["params"] and best["objective"].startswith("best evaluation return")
+    assert "learning_rate" in best["params"] and best["objective"].startswith("mean IAE")
+    assert "selection suite, 1 seed(s) per case" in best["budget"]
+    # each trial's value is the best (lowest) objective its evaluations reported
+    for t in trials:
+        assert t.value == pytest.approx(min(t.intermediate_values.values()))
 
 
 def test_a_pruned_trial_stops_its_training_run(tmp_path):
@@ -209,7 +219,7 @@ def test_a_pruned_trial_stops_its_training_run(tmp_path):
 
     trial = PruneAtOnce()
     with pytest.raises(optuna.TrialPruned):
-        rl_objective(trial, "ppo", 81920, 10, 0, tmp_path, None)
+        rl_objective(trial, "ppo", 81920, 10, 0, tmp_path, None, eval_seeds=1)
     assert trial.reports == [8192]  # stopped after the first of ten evaluations
     summary = json.loads((tmp_path / "trials" / "fake_0000" / "summary.json").read_text())
     assert summary["num_timesteps"] < 81920

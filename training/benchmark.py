@@ -365,16 +365,23 @@ def run_benchmark(
 
 
 def training_distribution() -> str:
-    """A sentence stating the shipped policy's training distribution (its recorded env kwargs)."""
+    """A sentence stating the shipped policies' training distribution (the recorded env kwargs of the first
+    shipped algorithm's best seed; every shipped hyperparameter file holds the same, tested)."""
     import yaml
 
-    path = SUITES_DIR.parent / "pretrained" / "config.yaml"
+    from training.shipped import PRETRAINED_DIR, ShippedError, read_index
+
     try:
+        algo, rec = next(iter(read_index()["algos"].items()))
+        path = PRETRAINED_DIR / algo / f"seed{rec['best_seed']}" / "config.yaml"
         kw = yaml.safe_load(path.read_text()).get("env_kwargs", {})
-    except (OSError, yaml.YAMLError, AttributeError):
-        return "The shipped policy's training distribution is not recorded (training/pretrained/config.yaml)."
+    except (ShippedError, StopIteration, OSError, yaml.YAMLError, AttributeError, KeyError):
+        return "The shipped policies' training distribution is not recorded (training/pretrained/index.json)."
     shown = "; ".join(f"{k} = {v}" for k, v in kw.items())
-    return f"The shipped policy was trained on (training/pretrained/config.yaml, env_kwargs): {shown}."
+    return (
+        f"The shipped policies were trained on (training/pretrained/{algo}/seed{rec['best_seed']}/config.yaml, "
+        f"env_kwargs): {shown}."
+    )
 
 
 def read_csv(path: Path) -> list[dict[str, Any]]:

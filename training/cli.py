@@ -20,7 +20,6 @@ from training.config import (
     VEC_KINDS,
 )
 
-PRETRAINED = Path(__file__).resolve().parent / "pretrained" / "ppo_buvdepth.zip"
 # what a resumed run keeps from its config.yaml (the option, its value in args)
 FIXED_BY_RUN = (
     ("--algo", "algo"),
@@ -171,9 +170,17 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
                 raise UserError(f"--sweep {args.sweep}: {name} is also given with --model")
             paths[name] = ps
     if not args.model and not args.no_pretrained and args.sweep is None:
-        if not PRETRAINED.is_file():
-            raise UserError(f"the shipped pretrained policy is missing: {PRETRAINED}")
-        paths["PPO (pretrained)"] = [str(PRETRAINED)]
+        from training.shipped import ShippedError, best_models, seed_models
+
+        try:
+            shipped = seed_models() if args.pretrained_seeds else best_models()
+        except ShippedError as exc:
+            raise UserError(str(exc)) from None
+        paths.update(shipped)
+    elif args.pretrained_seeds:
+        raise UserError(
+            "--pretrained-seeds selects the shipped policies: leave out --model, --sweep and --no-pretrained"
+        )
     if args.no_baselines and not paths:
         raise UserError("nothing to evaluate: --no-baselines without any --model (and no pretrained policy)")
     if args.schedules is not None and not args.schedules:
@@ -195,7 +202,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
                 cls.tuned()
             except (OSError, ValueError) as exc:
                 raise UserError(f"--tuned: {exc}") from None
-    if args.suite not in ("train", "test"):
+    if args.suite not in ("train", "test", "selection"):
         from training.suites import SuiteError, load_suite
 
         try:
@@ -203,7 +210,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         except SuiteError as exc:
             raise UserError(str(exc)) from None
     t0 = time.perf_counter()
-    root = PRETRAINED.parent.parent.parent
+    root = Path(__file__).resolve().parent.parent
 
     def shown(path: str) -> str:
         p = Path(path).resolve()
@@ -257,22 +264,26 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from buv_gym.errors import UserError
 
     require_extra("tune", "tune", TUNE_MODULES)
-    if args.controller in ("ppo", "sac", "td3"):
+    if args.controller in ALGOS:
         require_extra("tune", "train", TRAIN_MODULES)
-    from training.suites import SCHEDULES
+    from training.suites import SCHEDULES, SELECTION_SEEDS
     from training.tune import StorageError, tune
 
     out = check_out_dir(args.out)
+    if args.schedules is not None and args.suite != "train":
+        raise UserError("--schedules selects schedules of the train suite; give --suite train with it")
+    if args.seeds is None:
+        args.seeds = 1 if args.suite == "train" else SELECTION_SEEDS
     unknown = [s for s in (args.schedules or []) if s not in SCHEDULES]
     if unknown:
         raise UserError(f"unknown schedule(s) {', '.join(unknown)}; choose from {', '.join(SCHEDULES)}")
-    _check_storage_and_hyperparams(args, [args.controller] if args.controller in ("ppo", "sac", "td3") else [])
+    _check_storage_and_hyperparams(args, [args.controller] if args.controller in ALGOS else [])
     try:
         result = tune(
             args.controller, args.trials, out, storage_url=args.storage, study_name=args.study, n_jobs=args.n_jobs,
             seed=args.seed, seeds=args.seeds, schedules=args.schedules, heartbeat=args.heartbeat, grace=args.grace,
             progress=not args.no_progress, argv=args.argv, timesteps=args.timesteps, evaluations=args.evaluations,
-            hyperparams=args.hyperparams, storage_timeout=args.storage_timeout,
+            hyperparams=args.hyperparams, storage_timeout=args.storage_timeout, suite_name=args.suite,
         )  # fmt: skip
     except StorageError as exc:
         raise UserError(str(exc)) from None
@@ -390,10 +401,18 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         default=None,
         metavar="NAME=PATH",
         help="SB3 model files to evaluate: NAME=PATH, NAME=PATH,PATH,... or NAME=GLOB (the runs of one controller, "
-        "one per training seed, aggregated over seeds), or PATH (default: the shipped pretrained PPO policy)",
+        "one per training seed, aggregated over seeds), or PATH (default: the shipped learned policies)",
     )
     b.add_argument(
-        "--no-pretrained", action="store_true", help="leave out the shipped pretrained policy (default: included)"
+        "--no-pretrained",
+        action="store_true",
+        help="leave out the shipped learned policies (default: each algorithm's best seed, training/pretrained)",
+    )
+    b.add_argument(
+        "--pretrained-seeds",
+        action="store_true",
+        help="each shipped algorithm with all its training seeds, one run per seed (the statistics over seeds) "
+        "(default: the best seed of each)",
     )
     b.add_argument(
         "--sweep", default=None, metavar="DIR",
@@ -409,8 +428,10 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         "--suite",
         default="train",
         metavar="SUITE",
-        help="train (the shipped policy's training distribution), test (the held-out suite, "
-        "training/suites/test.yml) or the path of a suite file in that format (default: train)",
+        help="train (setpoint steps from the surface and between 1..5 m, currents, randomisation off and on), "
+        "selection (the fixed held-out episodes of the training distribution that learned policies are selected "
+        "and PID/SMC tuned on), test (the held-out suite, training/suites/test.yml) or the path of a suite file in "
+        "that format (default: train)",
     )
     b.add_argument(
         "--oracle",
@@ -441,10 +462,14 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
 
     t = sub.add_parser("tune", help=helps["tune"], description=helps["tune"])
     t.add_argument(
-        "--controller", choices=("pid", "smc", "ppo", "sac", "td3"), required=True,
-        help="pid or smc (their gains on the train suite) or ppo, sac, td3 (RL hyperparameters, each trial a "
-        "training run with a median pruner on its evaluations) (required, no default)",
+        "--controller", choices=("pid", "smc", *ALGOS), required=True,
+        help="pid or smc (their gains) or ppo, sac, td3, ppo_lstm (RL hyperparameters, each trial a training run "
+        "with a median pruner on its evaluations); all scored by one objective on --suite (required, no default)",
     )  # fmt: skip
+    t.add_argument("--suite", choices=("selection", "train"), default="selection",
+                   help="selection: fixed held-out episodes of the training distribution (the shipped hyperparameter "
+                   "file's env kwargs; learned policies are selected on the same episodes); train: the train suite "
+                   "(RL trials always select on their run's selection suite) (default: selection)")  # fmt: skip
     t.add_argument("--timesteps", type=whole_number(1, 10**10), default=200_000,
                    help="RL only: training steps per trial (default: 200000)")  # fmt: skip
     t.add_argument("--evaluations", type=whole_number(1, 1000), default=8,
@@ -467,7 +492,10 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         "--seed", type=whole_number(0, 2**31), default=0, help="sampler seed; worker i uses seed + i (default: 0)"
     )
     t.add_argument(
-        "--seeds", type=whole_number(1, 100), default=1, help="episodes per case of the train suite (default: 1)"
+        "--seeds",
+        type=whole_number(1, 100),
+        default=None,
+        help="episodes per case of the suite (default: 4 on the selection suite, 1 on the train suite)",
     )
     t.add_argument("--schedules", nargs="+", default=None, metavar="NAME",
                    help="a subset of the train suite's schedules (default: all)")  # fmt: skip
@@ -482,7 +510,7 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
     t.set_defaults(func=_cmd_tune)
 
     s = sub.add_parser("sweep", help=helps["sweep"], description=helps["sweep"])
-    s.add_argument("--algos", nargs="+", choices=("ppo", "sac", "td3"), default=["ppo"],
+    s.add_argument("--algos", nargs="+", choices=ALGOS, default=["ppo"],
                    help="algorithms of the grid (default: ppo)")  # fmt: skip
     s.add_argument("--seeds", nargs="+", type=whole_number(0, 2**31), default=[0, 1, 2, 3, 4],
                    help="training seeds of the grid (default: 0 1 2 3 4)")  # fmt: skip

@@ -24,8 +24,10 @@ from buv_gym.validation import flag, number
 
 ENV_ID = "BUVDepth-v0"
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
-# the algorithms with a shipped hyperparameter file; A2C and DDPG are not offered (no tuned file)
-ALGOS = ("ppo", "sac", "td3")
+# the algorithms with a shipped hyperparameter file; A2C and DDPG are not offered (no tuned file).
+# ppo_lstm is sb3-contrib's RecurrentPPO: PPO with an LSTM in the policy (a memory of the episode)
+ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
+POLICIES = {"ppo": "MlpPolicy", "sac": "MlpPolicy", "td3": "MlpPolicy", "ppo_lstm": "MlpLstmPolicy"}
 VEC_KINDS = ("native", "dummy", "subproc")
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 MAX_TIMESTEPS = 10**10  # 10 billion env steps: days of training on this project's machines
@@ -192,6 +194,7 @@ ALGO_KEYS: dict[str, dict[str, Check]] = {
         "target_noise_clip": _num(0.0, 10.0),
     },
 }
+ALGO_KEYS["ppo_lstm"] = dict(ALGO_KEYS["ppo"])
 POLICY_KEYS: dict[str, dict[str, Check]] = {
     "ppo": {
         "net_arch": _net_arch(("pi", "vf")),
@@ -217,6 +220,13 @@ POLICY_KEYS: dict[str, dict[str, Check]] = {
         "n_critics": _int(1, 10),
         "share_features_extractor": _bool,
     },
+}
+POLICY_KEYS["ppo_lstm"] = {
+    **POLICY_KEYS["ppo"],
+    "lstm_hidden_size": _int(1, 4096),
+    "n_lstm_layers": _int(1, 8),
+    "shared_lstm": _bool,
+    "enable_critic_lstm": _bool,
 }
 # VecNormalize's arguments (``training`` is set by the run: on for training, off for evaluation)
 NORMALIZE_KEYS: dict[str, Check] = {
@@ -281,8 +291,10 @@ def check_hyperparams(algo: str, hp: Any, where: str) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in hp.items():
         if k == "policy":
-            if v != "MlpPolicy":
-                raise ConfigError(f"{where}: policy must be MlpPolicy (the observation is a vector), got {v!r}")
+            if v != POLICIES[algo]:
+                raise ConfigError(
+                    f"{where}: policy must be {POLICIES[algo]} for {algo} (the observation is a vector), got {v!r}"
+                )
             out[k] = v
         elif k == "policy_kwargs":
             out[k] = _mapping(f"{where}: policy_kwargs", v or {}, POLICY_KEYS[algo])
@@ -508,8 +520,8 @@ def rollout_size(cfg: RunConfig) -> int:
     trains a little more than asked unless the total is a multiple.
     """
     hp = cfg.hyperparams
-    if cfg.algo == "ppo":
-        return int(hp.get("n_steps", 2048)) * cfg.n_envs
+    if cfg.algo in ("ppo", "ppo_lstm"):
+        return int(hp.get("n_steps", 2048 if cfg.algo == "ppo" else 128)) * cfg.n_envs
     return int(hp.get("train_freq", 1)) * cfg.n_envs
 
 

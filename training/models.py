@@ -41,8 +41,13 @@ def model_algo(path: Path) -> str:
 
 
 def _looks_like(data: dict[str, Any], algo: str) -> bool:
-    keys = {"ppo": "n_epochs", "sac": "target_entropy", "td3": "policy_delay"}
-    return keys[algo] in data
+    keys = {"ppo": "n_epochs", "ppo_lstm": "n_epochs", "sac": "target_entropy", "td3": "policy_delay"}
+    if keys[algo] not in data:
+        return False
+    if algo in ("ppo", "ppo_lstm"):  # RecurrentPPO (sb3-contrib) saves PPO's keys and a recurrent policy class
+        recurrent = "Recurrent" in json.dumps(data.get("policy_class", ""))
+        return recurrent == (algo == "ppo_lstm")
+    return True
 
 
 def zip_data(path: Path) -> dict[str, Any]:
@@ -74,15 +79,15 @@ def zip_data(path: Path) -> dict[str, Any]:
 
 def load_model(path: str | Path, algo: str | None = None, env: Any = None, **kwargs: Any) -> Any:
     """The SB3 model in ``path`` (on the CPU), checked to be one of BUVDepth-v0's shape."""
-    import stable_baselines3 as sb3
-
     from buv_gym.envs.task import OBS_DIM
 
     path = Path(path)
     name = algo or model_algo(path)
     if algo is not None:
         zip_data(path)
-    cls = getattr(sb3, name.upper())
+    from training.train import algo_class
+
+    cls = algo_class(name)
     try:
         model = cls.load(path, env=env, device="cpu", **kwargs)
     except Exception as exc:  # a file-format boundary: whatever fails inside SB3 or torch, the file is bad

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 SUITES_DIR = Path(__file__).resolve().parent / "suites"
-SUITE_NAMES = ("train", "test")
+SUITE_NAMES = ("train", "test", "selection")
 DT = 1.0 / 18.0
 
 # the train suite: setpoint steps of the training distribution (surface/1..5 m), currents, DR off/on
@@ -105,6 +105,45 @@ def train_suite(n_seeds: int = N_SEEDS, schedules: Iterable[str] | None = None, 
     return Suite(
         "train", "the shipped policy's training distribution: setpoint steps from the surface and between 1..5 m, "
         "currents 0, 0.25 and 0.5 m/s, domain randomisation off and on", tuple(out), n_seeds, "training/suites.py",
+    )  # fmt: skip
+
+
+SELECTION_SEED = 3_000_000  # the selection suite's seeds: disjoint from training (< 2**20 + n_envs) and the test suite
+SELECTION_CURRENTS = (0.0, 0.25, 0.5)
+SELECTION_SEEDS = 4
+
+
+def training_env_kwargs(algo: str = "ppo") -> dict[str, Any]:
+    """The training distribution: the env kwargs of the shipped hyperparameter file of ``algo``."""
+    from training.config import load_hyperparams
+
+    return dict(load_hyperparams(algo).get("env_kwargs") or {})
+
+
+def selection_suite(env_kwargs: Mapping[str, Any] | None = None, n_seeds: int = SELECTION_SEEDS) -> Suite:
+    """Fixed held-out episodes of a training distribution (default: the shipped one), on which learned
+    policies are selected during training and PID/SMC are tuned: one case per mission kind (one case when
+    the scenario is not "mission") and current speed (0, 0.25, 0.5 m/s, seeded directions), each
+    ``n_seeds`` episodes. Everything else (randomisation, noise, vertical current, starts) is drawn as in
+    training, from seeds SELECTION_SEED + 100 k + i that no training run or test case uses."""
+    from buv_gym.envs.missions import MissionSpec
+
+    kw = dict(training_env_kwargs() if env_kwargs is None else env_kwargs)
+    steps = kw.pop("max_episode_steps", None)
+    duration = (int(steps) if steps is not None else round(60.0 / DT)) * DT
+    spec = MissionSpec.from_value(kw.get("mission")) if kw.get("scenario") == "mission" else None
+    kinds: list[str | None] = [k for k, w in spec.kinds if w > 0] if spec is not None else [None]
+    out = []
+    for g, (kind, current) in enumerate((k, c) for k in kinds for c in SELECTION_CURRENTS):
+        extra = {**kw, "current_speed": current, "current_direction": None}
+        if spec is not None and kind is not None:
+            extra["mission"] = {**spec.as_dict(), "kinds": {kind: 1.0}}
+        name = kind if kind is not None else str(kw.get("scenario", "paper"))
+        out.append(Scenario(name, (), current, False, SELECTION_SEED + 100 * g, str(kw.get("preset") or "full"),
+                            {}, extra, round(duration, 9)))  # fmt: skip
+    return Suite(
+        "selection", "fixed held-out episodes of the training distribution: one case per mission kind and current "
+        "(0, 0.25, 0.5 m/s), the rest drawn as in training", tuple(out), n_seeds, "training/suites.py",
     )  # fmt: skip
 
 
@@ -201,6 +240,8 @@ def suite_by_name(
         return train_suite(n_seeds if n_seeds is not None else N_SEEDS, schedules, preset)
     if name == "test":
         return load_suite(SUITES_DIR / "test.yml", preset, n_seeds)
+    if name == "selection":
+        return selection_suite(None, n_seeds if n_seeds is not None else SELECTION_SEEDS)
     return load_suite(name, preset, n_seeds)
 
 

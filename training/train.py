@@ -20,6 +20,7 @@ recorded configuration.
 
 from __future__ import annotations
 
+import copy
 import io
 import json
 import math
@@ -42,8 +43,8 @@ from training.config import (
     steps_to_train,
 )
 from training.models import ModelFileError, load_model, load_vecnormalize, zip_data
+from training.suites import selection_suite
 
-EVAL_SEED = 1_000_000  # held-out seeds for evaluation, disjoint from training seeds
 # files and folders a run writes; a restart from step 0 clears them (config.yaml is rewritten)
 GENERATED = ("tb", "eval", "best", "checkpoints", "final_model.zip", "final_model_vecnormalize.pkl", "summary.json")
 
@@ -53,6 +54,13 @@ class TrainingError(ConfigError):
 
 
 def algo_class(name: str) -> Any:
+    """The SB3 class of one of ALGOS; ``ppo_lstm`` is sb3-contrib's RecurrentPPO (an LSTM policy)."""
+    if name == "ppo_lstm":
+        try:
+            from sb3_contrib import RecurrentPPO
+        except ImportError:
+            raise TrainingError("ppo_lstm needs sb3-contrib (RecurrentPPO): pip install -e '.[train]'") from None
+        return RecurrentPPO
     import stable_baselines3 as sb3
 
     return getattr(sb3, name.upper())
@@ -173,6 +181,8 @@ class EvalHistory:
         self.timesteps: list[int] = []
         self.results: list[list[float]] = []
         self.ep_lengths: list[list[int]] = []
+        self.objective: list[float] = []  # the selection suite's objective at each evaluation (lower is better)
+        self.wall_time: list[float] = []  # s of training (all sessions) when each evaluation started
 
     @classmethod
     def load(cls, path: Path, up_to: int) -> EvalHistory:
@@ -187,46 +197,87 @@ class EvalHistory:
             raise ModelFileError(f"{path} is not an evaluation history ({type(exc).__name__}: {exc})") from None
         if ts.ndim != 1 or res.shape[:1] != ts.shape or lens.shape[:1] != ts.shape:
             raise ModelFileError(f"{path} is not an evaluation history (mismatched arrays)")
+            n = ts.shape[0]
+            obj = data["objective"] if "objective" in data else np.full(n, np.nan)
+            wall = data["wall_time"] if "wall_time" in data else np.full(n, np.nan)
+        if obj.shape != ts.shape or wall.shape != ts.shape:
+            raise ModelFileError(f"{path} is not an evaluation history (mismatched arrays)")
         keep = ts <= up_to
+        h.objective = [float(x) for x in obj[keep]]
+        h.wall_time = [float(x) for x in wall[keep]]
         h.timesteps = [int(t) for t in ts[keep]]
         h.results = [list(map(float, r)) for r in res[keep]]
         h.ep_lengths = [list(map(int, r)) for r in lens[keep]]
         return h
 
-    def append(self, step: int, rewards: list[float], lengths: list[int]) -> None:
+    def append(self, step: int, rewards: list[float], lengths: list[int], objective: float = math.nan,
+               wall_time: float = math.nan) -> None:  # fmt: skip
         self.timesteps.append(step)
         self.results.append(rewards)
         self.ep_lengths.append(lengths)
+        self.objective.append(float(objective))
+        self.wall_time.append(float(wall_time))
         self.save()
 
     def save(self) -> None:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         buf = io.BytesIO()
         np.savez(buf, timesteps=np.array(self.timesteps, dtype=np.int64), results=np.array(self.results),
-                 ep_lengths=np.array(self.ep_lengths, dtype=np.int64))  # fmt: skip
+                 ep_lengths=np.array(self.ep_lengths, dtype=np.int64), objective=np.array(self.objective),
+                 wall_time=np.array(self.wall_time))  # fmt: skip
         atomic_write_bytes(self.path, buf.getvalue())
 
 
 def _read_best(run_dir: Path) -> float:
-    """The mean reward of the saved best model (-inf if none)."""
+    """The selection objective of the saved best model (inf if none)."""
     p = run_dir / "best" / "best.json"
     if not (run_dir / "best" / "best_model.zip").is_file():
-        return -math.inf
+        return math.inf
     try:
-        value = float(json.loads(p.read_text())["mean_reward"])
-        return value if math.isfinite(value) else -math.inf
+        value = float(json.loads(p.read_text())["objective"])
+        return value if math.isfinite(value) else math.inf
     except (OSError, ValueError, KeyError, TypeError):
-        return -math.inf
+        return math.inf
 
 
 # -- callbacks ----------------------------------------------------------------------------
+class LivePolicy:
+    """The model being trained behind the benchmark's ``predict``: observations normalised with the
+    training VecNormalize's current statistics (frozen while it plays), deterministic actions."""
+
+    def __init__(self, model: Any, vecnorm: Any) -> None:
+        self.model = model
+        self.obs_rms = copy.deepcopy(vecnorm.obs_rms) if vecnorm is not None and vecnorm.norm_obs else None
+        self.clip_obs = vecnorm.clip_obs if vecnorm is not None else 10.0
+        self.epsilon = vecnorm.epsilon if vecnorm is not None else 1e-8
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> Any:  # fmt: skip
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.obs_rms is not None:
+            obs = np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs,
+                          self.clip_obs).astype(np.float32)  # fmt: skip
+        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+def evaluate_live(model: Any, vecnorm: Any, suite: Any) -> tuple[float, list[float], list[int]]:
+    """The model on ``suite``: the tuning objective (lower is better), each episode's return and length."""
+    from training.benchmark import evaluate
+    from training.tune import score
+
+    policy = LivePolicy(model, vecnorm)
+    rows, traces = evaluate({"policy": lambda: policy}, suite.scenarios, suite.seeds, progress=False,
+                            keep_traces=lambda sc: True)  # fmt: skip
+    lengths = [len(tr["time"]) - 1 for trs in traces.values() for tr in trs]
+    return score(rows), [float(r["Return"]) for r in rows], lengths
+
+
 def _callbacks(
-    cfg: RunConfig, run_dir: Path, eval_env: Any, vecnorm: Any, history: EvalHistory, best: float,
-    on_evaluation: Any = None,
+    cfg: RunConfig, run_dir: Path, eval_suite: Any, vecnorm: Any, history: EvalHistory, best: float,
+    clock: Any, on_evaluation: Any = None,
 ) -> list:  # fmt: skip
+    """``clock()``: the run's training wall time so far (s), before this evaluation."""
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.vec_env import sync_envs_normalization
 
     class AtomicCheckpoint(BaseCallback):
         """``checkpoints/latest.zip`` (+ VecNormalize) at each multiple of ``checkpoint_freq`` steps."""
@@ -241,8 +292,11 @@ def _callbacks(
             return True
 
     class Evaluation(BaseCallback):
-        """At each multiple of ``eval_freq`` steps: ``eval_episodes`` deterministic episodes on
-        held-out seeds, appended to the history; a new best is saved atomically."""
+        """At each multiple of ``eval_freq`` steps: the deterministic policy on the run's selection suite
+        (:func:`training.suites.selection_suite`: the same held-out episodes of the training distribution
+        at every evaluation, ``eval_episodes`` seeds per case), scored with the tuning objective
+        (:data:`training.tune.OBJECTIVE`, lower is better) and appended to the history; a new best
+        (lower objective) is saved atomically."""
 
         def __init__(self) -> None:
             super().__init__()
@@ -255,28 +309,22 @@ def _callbacks(
             if self.num_timesteps < self.next_at:
                 return True
             self.next_at = (self.num_timesteps // cfg.eval_freq + 1) * cfg.eval_freq
-            if vecnorm is not None:
-                sync_envs_normalization(self.training_env, eval_env)
-            # evaluation k plays the episodes of seeds EVAL_SEED + k n + i (n eval envs), as SB3's
-            # EvalCallback did on this env without an interruption; here a resumed run plays them too
-            eval_env.seed(EVAL_SEED + len(history.timesteps) * eval_env.num_envs)
-            rewards, lengths = evaluate_policy(
-                self.model, eval_env, n_eval_episodes=cfg.eval_episodes, deterministic=True,
-                return_episode_rewards=True, warn=False,
-            )  # fmt: skip
-            rewards, lengths = list(np.atleast_1d(rewards)), list(np.atleast_1d(lengths))
-            history.append(int(self.num_timesteps), [float(r) for r in rewards], [int(n) for n in lengths])
-            mean = float(np.mean(rewards))
-            self.logger.record("eval/mean_reward", mean)
+            started = clock()
+            value, rewards, lengths = evaluate_live(self.model, vecnorm, eval_suite)
+            history.append(int(self.num_timesteps), rewards, lengths, value, started)
+            self.logger.record("eval/objective", value)
+            self.logger.record("eval/mean_reward", float(np.mean(rewards)))
             self.logger.record("eval/mean_ep_length", float(np.mean(lengths)))
             self.logger.dump(self.num_timesteps)
-            if mean > self.best and finite_weights(self.model):
-                self.best = mean
+            if value < self.best and finite_weights(self.model):
+                self.best = value
                 save_atomic(self.model, vecnorm, run_dir / "best", "best_model")
-                record = {"num_timesteps": int(self.num_timesteps), "mean_reward": mean}
+                record = {"num_timesteps": int(self.num_timesteps), "objective": value,
+                          "mean_reward": float(np.mean(rewards)), "selection": eval_suite.description,
+                          "episodes": len(rewards)}  # fmt: skip
                 atomic_write_text(run_dir / "best" / "best.json", json.dumps(record, indent=2) + "\n")
             # a tuner's pruner: False stops the run here
-            return on_evaluation is None or bool(on_evaluation(int(self.num_timesteps), mean))
+            return on_evaluation is None or bool(on_evaluation(int(self.num_timesteps), value))
 
     return [AtomicCheckpoint(), Evaluation()]
 
@@ -290,23 +338,19 @@ def resumed_seed(cfg: RunConfig, step: int) -> int:
 
 
 def _build_envs(cfg: RunConfig, seed: int | None = None) -> tuple[Any, Any, Any]:
+    """The training envs (wrapped in VecNormalize if asked), the selection suite, the VecNormalize."""
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(cfg.torch_threads)
     try:
         venv = make_vec_env(cfg.vec_env, cfg.n_envs, cfg.seed if seed is None else seed, cfg.env_kwargs)
-        eval_env = make_vec_env("native", min(cfg.eval_episodes, 8), EVAL_SEED, cfg.env_kwargs)
     except ValueError as exc:  # the kwargs are checked already: what is left is memory and the like
         raise TrainingError(f"cannot build the training envs: {exc}") from None
     vecnorm = None
     if cfg.normalize is not None:
         venv = vecnorm = VecNormalize(venv, **cfg.normalize)
-        eval_env = VecNormalize(
-            eval_env, training=False, norm_reward=False,
-            **{k: v for k, v in cfg.normalize.items() if k not in ("norm_reward", "training")},
-        )  # fmt: skip
-    return venv, eval_env, vecnorm
+    return venv, selection_suite(cfg.env_kwargs, cfg.eval_episodes), vecnorm
 
 
 def _new_model(cfg: RunConfig, venv: Any, run_dir: Path) -> Any:
@@ -411,7 +455,7 @@ def train(
     done = checkpoint_steps(run_dir) if resume else None
     event = "start" if not resume else ("resume" if done is not None else "restart")
     train_seed = resumed_seed(cfg, max(done or 0, 0)) if event == "resume" else None
-    venv, eval_env, vecnorm = _build_envs(cfg, train_seed)
+    venv, eval_suite, vecnorm = _build_envs(cfg, train_seed)
     created = not run_dir.exists()
     try:
         if event == "resume":
@@ -434,7 +478,7 @@ def train(
             model = _new_model(cfg, venv, run_dir)  # bad hyperparameters fail here, before any file is written
             done = 0
             history = EvalHistory(run_dir / "eval" / "evaluations.npz")
-            best = -math.inf
+            best = math.inf
         target = steps_to_train(cfg, done)
         size = rollout_size(cfg)
         say(
@@ -456,18 +500,27 @@ def train(
         _record_command(run_dir, argv, cfg, event, done)
     except BaseException as exc:
         venv.close()
-        eval_env.close()
         if created and event == "start":
             shutil.rmtree(run_dir, ignore_errors=True)
         if isinstance(exc, OSError):
             raise TrainingError(f"cannot write the run directory {run_dir}: {exc.strerror or exc}") from None
         raise
     t0 = time.perf_counter()
+    before = _previous_wall(run_dir) if event == "resume" else 0.0
     interrupted = False
     try:
         model.learn(
             total_timesteps=cfg.total_timesteps - done,
-            callback=_callbacks(cfg, run_dir, eval_env, vecnorm, history, best, on_evaluation),
+            callback=_callbacks(
+                cfg,
+                run_dir,
+                eval_suite,
+                vecnorm,
+                history,
+                best,
+                lambda: before + time.perf_counter() - t0,
+                on_evaluation,
+            ),
             progress_bar=progress_bar,
             reset_num_timesteps=event != "resume",  # a resume continues the step count and its TensorBoard run
             tb_log_name=cfg.algo,
@@ -476,7 +529,6 @@ def train(
         interrupted = True
     except (ValueError, RuntimeError) as exc:
         venv.close()
-        eval_env.close()
         if isinstance(exc, DivergedError):
             raise
         text = str(exc)
@@ -505,7 +557,6 @@ def train(
     }
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     venv.close()
-    eval_env.close()
     if interrupted:
         raise KeyboardInterrupt
     return summary

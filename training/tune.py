@@ -28,14 +28,16 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from training.config import ALGOS  # ppo, sac, td3, ppo_lstm
+
 CONTROLLERS = ("pid", "smc")
-ALGOS = ("ppo", "sac", "td3")
 NET_ARCH = {"small": [64, 64], "medium": [128, 128], "large": [256, 256]}
 # the objective: weights on the suite means (lower is better); a termination costs as much as 50 m s of IAE
 OBJECTIVE = {"IAE": 1.0, "HoldRMSE": 100.0, "Overshoot": 0.1, "FinTotalVariation": 0.01, "Terminated": 50.0}
 OBJECTIVE_TEXT = (
     "mean IAE [m s] + 100 mean hold RMSE [m] + 0.1 mean overshoot [%] + 0.01 mean command total variation [Hz] "
-    "+ 50 x the fraction of episodes that ended early (NaN metrics count as their worst)"
+    "+ 50 x the fraction of episodes that ended early (each mean over the episodes the metric applies to; a NaN "
+    "metric of an episode that ended early counts as the worst)"
 )
 PAPER = {
     "pid": {"kp": 286.0, "ki": 0.11, "kd": 24.0, "anti_windup": "none", "derivative_filter": 0.0},
@@ -68,7 +70,7 @@ def suggest_rl(trial: Any, algo: str) -> dict[str, Any]:
     gamma = 1.0 - trial.suggest_float("one_minus_gamma", 1e-3, 0.05, log=True)
     arch = NET_ARCH[trial.suggest_categorical("net_arch", list(NET_ARCH))]
     hp: dict[str, Any] = {"gamma": gamma, "learning_rate": trial.suggest_float("learning_rate", 1e-5, 2e-3, log=True)}
-    if algo == "ppo":
+    if algo in ("ppo", "ppo_lstm"):
         hp.update(
             n_steps=trial.suggest_categorical("n_steps", [64, 128, 256, 512]),
             batch_size=trial.suggest_categorical("batch_size", [256, 512, 1024]),
@@ -78,6 +80,8 @@ def suggest_rl(trial: Any, algo: str) -> dict[str, Any]:
             ent_coef=trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True),
             policy_kwargs={"net_arch": arch, "activation_fn": "tanh", "log_std_init": 0.0},
         )
+        if algo == "ppo_lstm":
+            hp["policy_kwargs"]["lstm_hidden_size"] = trial.suggest_categorical("lstm_hidden_size", [32, 64, 128])
     else:
         hp.update(
             batch_size=trial.suggest_categorical("batch_size", [128, 256, 512]),
@@ -90,10 +94,18 @@ def suggest_rl(trial: Any, algo: str) -> dict[str, Any]:
 
 
 def rl_objective(
-    trial: Any, algo: str, timesteps: int, evaluations: int, seed: int, out: Path, hyperparams: str | None
+    trial: Any,
+    algo: str,
+    timesteps: int,
+    evaluations: int,
+    seed: int,
+    out: Path,
+    hyperparams: str | None,
+    eval_seeds: int = 4,
 ) -> float:
-    """Train one trial (seed fixed by the trial's number) and return its best evaluation return;
-    the evaluations are reported to the pruner, which may stop the run early."""
+    """Train one trial (seed fixed by the trial's number) and return its best evaluation's objective on
+    the selection suite (the objective PID and SMC are tuned with, lower is better); the evaluations
+    are reported to the pruner, which may stop the run early."""
     import optuna
 
     from training.config import check_hyperparams, resolve_config
@@ -102,20 +114,20 @@ def rl_objective(
     hp = suggest_rl(trial, algo)
     cfg = resolve_config(
         algo, seed + trial.number, timesteps, hyperparams, {}, eval_freq=max(1, timesteps // evaluations),
-        eval_episodes=8, checkpoint_freq=timesteps,
+        eval_episodes=eval_seeds, checkpoint_freq=timesteps,
     )  # fmt: skip
     merged = {**cfg.hyperparams, **hp}
-    if algo == "ppo" and merged["batch_size"] > merged["n_steps"] * cfg.n_envs:
+    if algo in ("ppo", "ppo_lstm") and merged["batch_size"] > merged["n_steps"] * cfg.n_envs:
         merged["batch_size"] = merged["n_steps"] * cfg.n_envs
     cfg.hyperparams = check_hyperparams(algo, merged, f"trial {trial.number}")
     trial.set_user_attr("seed", cfg.seed)
-    best = -math.inf
+    best = math.inf
     pruned = False
 
-    def on_eval(step: int, mean: float) -> bool:
+    def on_eval(step: int, value: float) -> bool:
         nonlocal best, pruned
-        best = max(best, mean)
-        trial.report(mean, step)
+        best = min(best, value)
+        trial.report(value, step)
         if trial.should_prune():
             pruned = True
             return False
@@ -141,15 +153,23 @@ def score(rows: Sequence[dict[str, Any]]) -> float:
         vals = [float(r[metric]) for r in rows]
         finite = [v for v in vals if math.isfinite(v)]
         worst = max(finite) if finite else 0.0
-        total += weight * float(sum(v if math.isfinite(v) else worst for v in vals) / len(vals))
+        # a NaN metric of an episode that ended early counts as the worst; one that does not apply to its
+        # episode (no step of 5 cm or more for the overshoot, no hold window for the hold RMSE) is left out
+        used = [v if math.isfinite(v) else worst for v, r in zip(vals, rows, strict=True)
+                if math.isfinite(v) or float(r.get("Terminated", 0.0))]  # fmt: skip
+        total += weight * (float(sum(used) / len(used)) if used else 0.0)
     return total
 
 
-def evaluate_params(controller: str, params: dict[str, Any], seeds: int, schedules: Sequence[str] | None) -> float:
+def evaluate_params(
+    controller: str, params: dict[str, Any], seeds: int, schedules: Sequence[str] | None, suite_name: str = "selection"
+) -> float:
+    """The objective of a controller on the selection suite (the training distribution's fixed held-out
+    episodes, on which learned policies are selected too) or, ``suite_name="train"``, the train suite."""
     from training.benchmark import evaluate
-    from training.suites import train_suite
+    from training.suites import selection_suite, train_suite
 
-    suite = train_suite(seeds, schedules)
+    suite = selection_suite(None, seeds) if suite_name == "selection" else train_suite(seeds, schedules)
     rows, _ = evaluate({controller: lambda: make_controller(controller, params)}, suite.scenarios, seeds,
                        progress=False)  # fmt: skip
     return score(rows)
@@ -260,7 +280,7 @@ def resumed_seed(seed: int, study: Any) -> int:
 def run_worker(
     target: str, storage_url: str | None, journal: str, study_name: str, n_trials: int, seed: int, seeds: int,
     schedules: Sequence[str] | None, heartbeat: int, grace: int, progress: bool, rl: dict[str, Any] | None = None,
-    timeout: float = DEFAULT_STORAGE_TIMEOUT,
+    timeout: float = DEFAULT_STORAGE_TIMEOUT, suite_name: str = "selection",
 ) -> None:  # fmt: skip
     """One worker: pull trials from the shared study until ``n_trials`` are complete (or pruned, for RL)."""
     import optuna
@@ -279,10 +299,10 @@ def run_worker(
     def objective(trial: Any) -> float:
         if rl is not None:
             return rl_objective(trial, target, rl["timesteps"], rl["evaluations"], seed, Path(rl["out"]),
-                                rl.get("hyperparams"))  # fmt: skip
+                                rl.get("hyperparams"), seeds)  # fmt: skip
         params = suggest(trial, target)
         trial.set_user_attr("controller", target)
-        return evaluate_params(target, params, seeds, schedules)
+        return evaluate_params(target, params, seeds, schedules, suite_name)
 
     counted = (TrialState.COMPLETE, TrialState.PRUNED) if rl is not None else (TrialState.COMPLETE,)
 
@@ -307,7 +327,7 @@ def _create(study_name: str, storage: Any, seed: int, target: str) -> Any:
     rl = target in ALGOS
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0, n_min_trials=3) if rl else None
     return optuna.create_study(
-        study_name=study_name, storage=storage, direction="maximize" if rl else "minimize", load_if_exists=True,
+        study_name=study_name, storage=storage, direction="minimize", load_if_exists=True,
         sampler=_sampler(seed), pruner=pruner,
     )  # fmt: skip
 
@@ -323,6 +343,7 @@ def tune(
     n_jobs: int = 1, seed: int = 0, seeds: int = 1, schedules: Sequence[str] | None = None, heartbeat: int = 10,
     grace: int = 30, progress: bool = True, argv: Sequence[str] = (), timesteps: int = 200_000,
     evaluations: int = 8, hyperparams: str | None = None, storage_timeout: float = DEFAULT_STORAGE_TIMEOUT,
+    suite_name: str = "selection",
 ) -> dict[str, Any]:  # fmt: skip
     """Run (or join) a study with ``n_jobs`` worker processes; write ``best.json`` and the study's plots.
 
@@ -334,6 +355,10 @@ def tune(
 
     if controller not in CONTROLLERS + ALGOS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLERS + ALGOS)}, got {controller!r}")
+    if suite_name not in ("selection", "train"):
+        raise ValueError(f"suite_name must be 'selection' or 'train', got {suite_name!r}")
+    if schedules and suite_name != "train":
+        raise ValueError("schedules select cases of the train suite: give suite_name='train' with them")
     rl = controller in ALGOS
     study_name = study_name or f"{controller}"
     journal = out / f"{study_name}.journal"
@@ -346,7 +371,7 @@ def tune(
     rl_args = {"timesteps": timesteps, "evaluations": evaluations, "out": str(out), "hyperparams": hyperparams}
     args = (controller, storage_url, str(journal), study_name, n_trials)
     rest: tuple[Any, ...] = (seeds, list(schedules) if schedules else None, heartbeat, grace, progress,
-                             rl_args if rl else None, storage_timeout)  # fmt: skip
+                             rl_args if rl else None, storage_timeout, suite_name)  # fmt: skip
     if n_jobs <= 1:
         run_worker(*args, seed, *rest)
     else:
@@ -375,9 +400,10 @@ def tune(
         "trials_complete": len(complete),
         "trials_pruned": sum(t.state == TrialState.PRUNED for t in trials),
         "trials_failed": sum(t.state == TrialState.FAIL for t in trials),
-        "objective": "best evaluation return (higher is better)" if rl else OBJECTIVE_TEXT,
-        "budget": f"{timesteps} steps per trial, {evaluations} evaluations, median pruner" if rl else
-        f"train suite, {seeds} seed(s) per case" + (f", schedules {', '.join(schedules)}" if schedules else ""),
+        "objective": OBJECTIVE_TEXT + (" (the best of the run's evaluations)" if rl else ""),
+        "budget": (f"{timesteps} steps per trial, {evaluations} evaluations, median pruner; " if rl else "")
+        + (f"{suite_name} suite, {seeds} seed(s) per case" + (f", schedules {', '.join(schedules)}"
+                                                             if schedules and suite_name == "train" else "")),
         "study": study_name,
         "storage": storage_url or str(journal),
         "command": "buv-gym " + " ".join(argv),
@@ -387,8 +413,37 @@ def tune(
     tmp = out / "best.json.tmp"
     tmp.write_text(json.dumps(result, indent=2) + "\n")
     tmp.replace(out / "best.json")
+    if rl:
+        write_best_hyperparams(controller, params, hyperparams, out / "hyperparams.yml", result)
     write_plots(study, out)
     return result
+
+
+def write_best_hyperparams(
+    algo: str, params: dict[str, Any], base: str | None, path: Path, result: dict[str, Any]
+) -> Path:  # fmt: skip
+    """The base hyperparameter file (default: the shipped one) with the best trial's values put in, as a
+    file ``buv-gym train/sweep --hyperparams`` takes; its header says where the values come from."""
+    import yaml
+
+    from training.config import ENV_ID, check_hyperparams, load_hyperparams
+
+    hp = load_hyperparams(algo, base)
+    merged = {**hp, **{k: v for k, v in params.items() if k != "policy_kwargs"}}
+    merged["policy_kwargs"] = {**(hp.get("policy_kwargs") or {}), **(params.get("policy_kwargs") or {})}
+    if isinstance(merged.get("normalize"), dict) and "gamma" in merged["normalize"] and "gamma" in params:
+        merged["normalize"] = {**merged["normalize"], "gamma": params["gamma"]}  # the return it normalises
+    run_keys = ("n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "env_kwargs")
+    check_hyperparams(algo, {k: v for k, v in merged.items() if k not in run_keys}, str(path))
+    header = (
+        f"# {algo} for BUVDepth-v0: the best trial ({result['trial']}, objective {result['value']:.4g}) of the study "
+        f"{result['study']!r}\n# ({result['trials_complete']} complete, {result['trials_pruned']} pruned trials; "
+        f"{result['budget']}),\n# written by: {result['command']}\n"
+    )
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(header + yaml.safe_dump({ENV_ID: merged}, sort_keys=False))
+    tmp.replace(path)
+    return path
 
 
 def _one_paper_trial(study: Any) -> None:
@@ -453,7 +508,7 @@ def sweep_worker(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = storage_for(storage_url, Path(journal), heartbeat, grace, timeout)
     study = optuna.create_study(
-        study_name=study_name, storage=storage, direction="maximize", load_if_exists=True,
+        study_name=study_name, storage=storage, direction="minimize", load_if_exists=True,
         sampler=optuna.samplers.GridSampler(grid, seed=0),  # one sampler seed for every worker
     )  # fmt: skip
 
@@ -465,10 +520,10 @@ def sweep_worker(
         run_dir = Path(out) / f"{algo}_seed{seed}"
         trial.set_user_attr("run_dir", str(run_dir))
         summary = train(cfg, run_dir, progress_bar=False)
-        best = json.loads((run_dir / "best" / "best.json").read_text())["mean_reward"] if (
-            run_dir / "best" / "best.json").is_file() else -math.inf  # fmt: skip
+        best = json.loads((run_dir / "best" / "best.json").read_text())["objective"] if (
+            run_dir / "best" / "best.json").is_file() else math.inf  # fmt: skip
         if progress:
-            print(f"{algo} seed {seed}: {summary['num_timesteps']} steps, best evaluation {best:.4g}", flush=True)
+            print(f"{algo} seed {seed}: {summary['num_timesteps']} steps, best objective {best:.4g}", flush=True)
         return float(best)
 
     study.optimize(objective, n_trials=None, gc_after_trial=False)
@@ -506,7 +561,7 @@ def sweep(
         study_name=study_name, storage=storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
     )
     rows = [{"algo": t.params.get("algo"), "seed": t.params.get("seed"), "state": t.state.name.lower(),
-             "best_return": t.value, "run_dir": t.user_attrs.get("run_dir")}
+             "best_objective": t.value, "run_dir": t.user_attrs.get("run_dir")}
             for t in study.get_trials(deepcopy=False)]  # fmt: skip
     done = [r for r in rows if r["state"] == TrialState.COMPLETE.name.lower()]
     (out / "sweep.json").write_text(json.dumps({"grid": grid, "timesteps": timesteps, "runs": rows}, indent=2) + "\n")

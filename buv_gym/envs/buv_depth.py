@@ -110,14 +110,22 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     The error integral (clipped to ``I = integral_limit``) lets a memoryless policy
     remove steady-state error when the buoyancy margin, the thrust or the current is
     unknown: at equilibrium the fin force must balance an unknown offset, which only
-    an integral state (or a history) can supply.
+    an integral state (or a history) can supply. It integrates the measured error
+    ``depth_error`` at every step, or, with ``integral_band`` set, only at the steps
+    where ``|depth_error| <= integral_band`` (conditional integration, the anti-windup
+    of PID practice): a descent of metres then leaves it where the last hold left it,
+    instead of pinned at its limit. The baseline controllers keep their own integral
+    (from ``depth_error``), whatever this setting.
 
     ## Rewards
 
     ``reward = reward_tracking + reward_effort + reward_smoothness + reward_termination``
     (each term in ``info``), with ``e`` the true depth error in m and ``f`` in Hz:
 
-    * ``reward_tracking = w_track * (1 - min(|e|, depth_error_scale) / depth_error_scale)``, in [0, w_track]
+    * ``reward_tracking = w_track * (1 - min(|e|, depth_error_scale) / depth_error_scale)
+      + w_hold * exp(-|e| / hold_error_scale)``, in [0, w_track + w_hold]: the linear
+      term pulls from metres away, the second (off by default) is a sharp peak that
+      tells 1 cm (0.82 w_hold at the 5 cm scale) from 5 cm (0.37 w_hold)
     * ``reward_effort = -w_effort * mean_fins((f / 3)^2)``, ``f`` the fins' actual frequency
     * ``reward_smoothness = -w_smooth * mean_fins(|c - c_prev|) / 3``, ``c`` the commanded frequency
     * ``reward_termination = -termination_penalty`` on the step that terminates, else 0
@@ -154,7 +162,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
 
     | argument | default | accepted | meaning |
     |---|---|---|---|
-    | scenario | "paper" | "paper", "random_steps", "constant" | setpoint schedule: "paper" (2 m, then 1 m at 30 s), "random_steps" (new depth in ``depth_range`` every ``step_interval``), "constant" (``target_depth``) |
+    | scenario | "paper" | "paper", "random_steps", "constant", "mission" | setpoint schedule: "paper" (2 m, then 1 m at 30 s), "random_steps" (new depth in ``depth_range`` every ``step_interval``), "constant" (``target_depth``), "mission" (a random mission per episode: steps, ramps, a smooth trajectory or a hold, and a submerged start or one from the surface; ``mission``) |
     | target_depth | 2.0 | a valid setpoint where used | m, the "constant" scenario's depth |
     | setpoints | None | 1..100000 (time, depth) pairs (a list or an (n, 2) array), first at 0 s, times strictly increasing, depths valid setpoints | explicit setpoint trajectory [(time s, depth m), ...]; overrides ``scenario`` |
     | setpoint_interpolation | "step" | "step", "linear" | between the trajectory's points: hold each point ("step") or move linearly to the next ("linear"); the last point is held |
@@ -162,6 +170,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | depth_range | (1.0, 5.0) | low <= high in [0, 1000], valid setpoints where a random schedule uses it | m, range of random setpoints |
     | step_interval | 30.0 | (0, 1e6], episode_duration / step_interval <= 100000 | s, time between random setpoints |
     | episode_duration | 60.0 | (0, 1e6] | s, span the random schedule covers |
+    | mission | None | None or a mapping of the fields of ``buv_gym.envs.missions.MissionSpec`` | the "mission" scenario's ranges (None: its defaults): ``kinds`` {steps, ramps, smooth, hold: weight}, ``depth_range`` (m, None: ``depth_range``), ``hold_range`` (s), ``step_range`` (m, log-uniform), ``ramp_rate_range`` (m/s), ``knot_range`` (s), ``submerged_start`` (probability), ``start_offset`` (m), ``start_heave_speed`` (m/s), ``start_trim`` (rad) |
     | independent_fins | False | bool | one action per side fin |
     | trim_compensation | True | bool | neutral angle follows the trim (False: the paper's "notC") |
     | neutral_angle_step_deg | 2.0 | [0, 45] | deg, quantisation of the neutral angle (0: none) |
@@ -185,12 +194,14 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | depth_noise_std | 0.0 | [0, 1] | m, depth sensor noise |
     | trim_noise_std | 0.0 | [0, 0.5] | rad, trim sensor noise |
     | init_noise | 0.0 | [0, 0.5] | size of the initial-state perturbation |
-    | w_track, w_effort, w_smooth | 1.0, 0.02, 0.05 | [0, 1e6] | reward weights |
+    | w_track, w_effort, w_smooth, w_hold | 1.0, 0.02, 0.05, 0.0 | [0, 1e6] | reward weights |
+    | hold_error_scale | 0.05 | (0, 1000] | m, width of the ``w_hold`` peak |
     | depth_error_scale | 5.0 | (0, 1000] | m, error at which tracking reward reaches 0 |
     | termination_penalty | 10.0 | [0, 1e6] | reward lost on termination |
     | max_depth | 10.0 | (0, 1000] | m, depth envelope |
     | max_trim_deg | 45.0 | (0, 80] | deg, trim limit |
     | integral_limit | 20.0 | (0, 1e6] | m s, clip of the error integral |
+    | integral_band | None | None or (0, 1000] | m: the error integral accumulates only while the measured error's magnitude is within it (None: always) |
     | dt | 1/18 | [0.001, 0.5] | s, control period |
     | n_substeps | 2 | integer in [1, 1000]; dt / n_substeps in [1e-4, 1/18] s and within the vehicle's RK4 stability limit | RK4 substeps per control period |
     | tail_fin_frequency, tail_fin_angle | 0.0, 0.0 | [0, 3], [-pi/2, pi/2] | Hz, rad: the tail fin (off) |

@@ -12,10 +12,11 @@ import numpy as np
 
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
 from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS, PAPER_PHYSICS
+from buv_gym.envs.missions import MissionSpec
 from buv_gym.envs.setpoints import MAX_POINTS
 from buv_gym.validation import flag, integer, is_real, number, number_pair
 
-SCENARIOS = ("paper", "random_steps", "constant")
+SCENARIOS = ("paper", "random_steps", "constant", "mission")
 CURRENT_SPEED_BOUND = 0.5  # m/s, the paper's maximal sea current
 PAPER_SETPOINTS = ((0.0, 2.0), (30.0, 1.0))  # (time s, depth m): 0 -> 2 m, then 2 -> 1 m at 30 s
 MAX_SETPOINTS = MAX_POINTS  # points of one setpoint trajectory (an hour at 36 points per second)
@@ -140,6 +141,7 @@ class TaskConfig:
     depth_range: tuple[float, float] = (1.0, 5.0)
     step_interval: float = 30.0
     episode_duration: float = 60.0
+    mission: MissionSpec | None = None
     independent_fins: bool = False
     trim_compensation: bool = True
     neutral_angle_step_deg: float = 2.0
@@ -165,11 +167,14 @@ class TaskConfig:
     w_track: float = 1.0
     w_effort: float = 0.02
     w_smooth: float = 0.05
+    w_hold: float = 0.0
+    hold_error_scale: float = 0.05
     depth_error_scale: float = 5.0
     termination_penalty: float = 10.0
     max_depth: float = 10.0
     max_trim_deg: float = 45.0
     integral_limit: float = 20.0
+    integral_band: float | None = None
     dt: float = CONTROL_DT
     n_substeps: int = DEFAULT_SUBSTEPS
     tail_fin_frequency: float = 0.0
@@ -232,11 +237,16 @@ class TaskConfig:
         put("depth_noise_std", number("depth_noise_std", self.depth_noise_std, 0.0, 1.0))
         put("trim_noise_std", number("trim_noise_std", self.trim_noise_std, 0.0, 0.5))
         put("init_noise", number("init_noise", self.init_noise, 0.0, 0.5))
-        for name in ("w_track", "w_effort", "w_smooth", "termination_penalty"):
+        for name in ("w_track", "w_effort", "w_smooth", "w_hold", "termination_penalty"):
             put(name, number(name, getattr(self, name), 0.0, MAX_WEIGHT))
+        put("hold_error_scale", number("hold_error_scale", self.hold_error_scale, 0.0, 1000.0, lo_open=True))
         put("depth_error_scale", number("depth_error_scale", self.depth_error_scale, 0.0, 1000.0, lo_open=True))
         put("max_trim_deg", number("max_trim_deg", self.max_trim_deg, 0.0, 80.0, lo_open=True))
         put("integral_limit", number("integral_limit", self.integral_limit, 0.0, MAX_INTEGRAL_LIMIT, lo_open=True))
+        if self.integral_band is not None:
+            put("integral_band", number("integral_band", self.integral_band, 0.0, 1000.0, lo_open=True))
+        if self.mission is not None or self.scenario == "mission":
+            put("mission", MissionSpec.from_value(self.mission))
         put("dt", number("dt", self.dt, MIN_DT, MAX_DT))
         put("n_substeps", integer("n_substeps", self.n_substeps, 1, MAX_SUBSTEPS))
         h = self.dt / self.n_substeps
@@ -267,11 +277,15 @@ class TaskConfig:
             put("setpoints", validate_setpoints(self.setpoints, lo, hi))
         elif self.scenario == "constant":
             check_depth_bounds("target_depth", self.target_depth, lo, hi)
-        elif self.scenario == "random_steps":
-            # a random schedule draws its depths from depth_range: they must be valid setpoints
-            if self.depth_range[0] < lo or self.depth_range[1] > hi:
+        elif self.scenario in ("random_steps", "mission"):
+            # a random schedule draws its depths from depth_range (or the mission's): they must be valid setpoints
+            rng = self.depth_range
+            name = "depth_range"
+            if self.scenario == "mission" and self.mission is not None and self.mission.depth_range is not None:
+                rng, name = self.mission.depth_range, "mission depth_range"
+            if rng[0] < lo or rng[1] > hi:
                 raise ValueError(
-                    f"depth_range {self.depth_range} m must lie within [{lo}, {hi}] m (from just below the floating "
+                    f"{name} {rng} m must lie within [{lo}, {hi}] m (from just below the floating "
                     f"depth to setpoint_margin = {self.setpoint_margin} m above max_depth = {self.max_depth} m; the "
                     "random schedule draws its setpoints from it)"
                 )
@@ -318,6 +332,12 @@ class TaskConfig:
         elif vehicle is None:
             kwargs.pop("vehicle", None)
         return cls(**kwargs)
+
+    def mission_points(self) -> int:
+        """Most points a drawn mission of this config can have (0 when the scenario is not "mission")."""
+        if self.scenario != "mission" or self.mission is None:
+            return 0
+        return self.mission.max_points(self.episode_duration)
 
     def schedule(self) -> tuple[tuple[float, float], ...] | None:
         """The fixed setpoint schedule of this config, or None when drawn per episode."""

@@ -30,7 +30,7 @@ from numba import njit
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.fossen import sincos
 from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
-from buv_gym.envs import snapshot
+from buv_gym.envs import missions, snapshot
 from buv_gym.envs.config import (
     CURRENT_SPEED_BOUND,
     INTERPOLATIONS,
@@ -40,6 +40,7 @@ from buv_gym.envs.config import (
     check_depth_bounds,
     validate_setpoints,
 )
+from buv_gym.envs.missions import MissionSpec
 from buv_gym.envs.setpoints import generate as setpoint_generator
 from buv_gym.validation import number
 
@@ -87,6 +88,9 @@ TASK_CONSTANTS: tuple[tuple[str, int, str], ...] = (
     ("max_fin_frequency", 1, "Hz"),
     ("independent_fins", 1, "-, 1: two actions"),
     ("current_vertical_layer", 1, "m"),
+    ("integral_band", 1, "m, the error integral accumulates while |error| <= this (inf: always)"),
+    ("w_hold", 1, "-"),
+    ("hold_error_scale", 1, "m"),
 )
 _C, N_CFG = K.layout(TASK_CONSTANTS)
 C_COMP, C_QSTEP = _C["trim_compensation"], _C["neutral_angle_step"]
@@ -99,6 +103,7 @@ C_ESCALE, C_TPEN, C_MAXDEPTH, C_MAXTRIM = (
 C_ILIM, C_FMAX, C_INDEP, C_VLAYER = (
     _C["integral_limit"], _C["max_fin_frequency"], _C["independent_fins"], _C["current_vertical_layer"]
 )  # fmt: skip
+C_IBAND, C_WHOLD, C_HSCALE = _C["integral_band"], _C["w_hold"], _C["hold_error_scale"]
 
 
 def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -341,11 +346,14 @@ def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_t
             sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
             err_meas = sp - meas[e, 0]
             lim = cfg[C_ILIM]
-            integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
+            if abs(err_meas) <= cfg[C_IBAND]:  # conditional integration: not while far from the setpoint
+                integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
             _observe(e, state, sp, integral, freq, meas, obs, low, high)
             err = abs(sp - state[e, 2])
             scale = cfg[C_ESCALE]
             terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
+            if cfg[C_WHOLD] > 0.0:  # a sharp peak at zero error: values centimetres near the setpoint
+                terms[e, 0] += cfg[C_WHOLD] * math.exp(-err / cfg[C_HSCALE])
             if state[e, 2] > cfg[C_MAXDEPTH]:
                 term[e] = 1
             elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
@@ -606,6 +614,7 @@ class ResetPlan:
     current_vertical_fixed: float | None = None
     interpolation: str = "step"
     initial_state: InitialState | None = None
+    random_kind: str = "random_steps"  # the draw when ``schedule`` is None: "random_steps" or "mission"
 
 
 # Memory a vehicle needs (bytes): the task's and the simulator's per-vehicle arrays (the noise
@@ -682,6 +691,8 @@ class DepthTask:
         c[C_ILIM], c[C_FMAX] = cfg.integral_limit, MAX_FIN_FREQUENCY
         c[C_INDEP] = 1.0 if cfg.independent_fins else 0.0
         c[C_VLAYER] = cfg.current_vertical_layer
+        c[C_IBAND] = math.inf if cfg.integral_band is None else cfg.integral_band
+        c[C_WHOLD], c[C_HSCALE] = cfg.w_hold, cfg.hold_error_scale
 
         self.t = np.zeros(n)
         self.freq = self.sim.freq  # the fins' actual frequencies (the simulator's fin drive state)
@@ -717,7 +728,7 @@ class DepthTask:
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
         self._default_plan = ResetPlan(
             cfg.schedule(), cfg.current_speed, cfg.current_direction, cfg.current_vertical_fixed,
-            cfg.setpoint_interpolation,
+            cfg.setpoint_interpolation, random_kind="mission" if cfg.scenario == "mission" else "random_steps",
         )  # fmt: skip
         self._bind_kernel_args()
 
@@ -778,6 +789,7 @@ class DepthTask:
         lo, hi = self.setpoint_bounds
         interpolation = cfg.setpoint_interpolation  # the env's own, unless a generator or the option says
         schedule: tuple[tuple[float, float], ...] | None
+        random_kind = self._default_plan.random_kind
         if "setpoints" in opts:
             schedule = validate_setpoints(opts["setpoints"], lo, hi)
         elif "setpoint_generator" in opts:
@@ -789,6 +801,7 @@ class DepthTask:
             if "target_depth" in opts:
                 target = check_depth_bounds("target_depth", number("target_depth", target), lo, hi)
             schedule = dataclasses.replace(cfg, scenario=scenario, target_depth=target, setpoints=None).schedule()
+            random_kind = "mission" if scenario == "mission" else "random_steps"
         else:
             schedule = cfg.schedule()
         if "setpoint_interpolation" in opts:
@@ -807,7 +820,7 @@ class DepthTask:
         if down is not None:
             down = number("current_vertical_fixed", down, -CURRENT_SPEED_BOUND, CURRENT_SPEED_BOUND)
         start = self._initial_state(opts["initial_state"]) if opts.get("initial_state") is not None else None
-        return ResetPlan(schedule, speed, direction, down, interpolation, start)
+        return ResetPlan(schedule, speed, direction, down, interpolation, start, random_kind)
 
     def _initial_state(self, value: Any) -> InitialState:
         """A checked ``initial_state`` option (see :class:`InitialState`)."""
@@ -878,13 +891,26 @@ class DepthTask:
         idx = np.asarray(idx, dtype=np.int64)
         sim = self.sim
         n_random = max(1, math.ceil(cfg.episode_duration / cfg.step_interval - 1e-9))
+        mission = None
+        if schedule is None and plan.random_kind == "mission":
+            mission = cfg.mission if cfg.mission is not None else MissionSpec()
+            n_random = mission.max_points(cfg.episode_duration)
         self._ensure_setpoint_capacity(n_random if schedule is None else len(schedule))
-        start = plan.initial_state
         fixed = np.asarray(schedule, dtype=np.float64) if schedule is not None else None
-        mode = 1 if plan.interpolation == "linear" else 0
         for e in idx:
             rng = self.rngs[e]
+            start = plan.initial_state
+            mode = 1 if plan.interpolation == "linear" else 0
             s = np.zeros(12)
+            if mission is not None:
+                # the mission first (its trajectory and start), then the perturbation as for every start
+                drawn, how, sub = missions.draw(rng, mission, cfg.depth_range, cfg.episode_duration,
+                                                self.setpoint_bounds)  # fmt: skip
+                pts = np.asarray(drawn, dtype=np.float64)
+                mode = 1 if how == "linear" else 0
+                if start is None and sub is not None:
+                    start = InitialState(sub.depth, sub.trim, (0.0, 0.0, sub.heave_speed, 0.0, 0.0, 0.0),
+                                         (sub.fin_frequency, sub.fin_frequency))  # fmt: skip
             if start is not None:
                 s[4] = start.trim
                 s[6:12] = start.nu
@@ -893,11 +919,11 @@ class DepthTask:
                 s[8] += w
                 s[4] += th
                 s[10] += q
-            if fixed is None:
+            if mission is None and fixed is None:
                 lo, hi = cfg.depth_range
                 depths = rng.uniform(lo, hi, size=n_random)
                 pts = np.column_stack((np.arange(n_random) * cfg.step_interval, depths))
-            else:
+            elif mission is None:
                 pts = fixed
             m = pts.shape[0]
             self.sp_count[e] = m

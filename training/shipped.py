@@ -1,0 +1,124 @@
+"""The shipped learned policies: ``training/pretrained/ALGO/seedS/`` per training seed, and the index.
+
+Each seed folder holds one sweep run's best model (``best_model.zip`` with its VecNormalize statistics
+``best_model_vecnormalize.pkl``), chosen during training on the selection suite, and the run's record:
+``config.yaml`` (the whole configuration the run was built from), ``command.txt`` (the command that
+trained it, to rerun at the commit of ``git_rev.txt``), ``summary.json`` (steps, wall time),
+``best.json`` (the selected step and objective) and ``evaluations.npz`` (the learning curve).
+``index.json`` names, per algorithm, the seeds and the best seed (lowest selection objective:
+selected on the training side, never on the test suite).
+
+``buv-gym benchmark`` runs each algorithm's best seed by default (``--pretrained-seeds``: every seed as
+one controller with a run per seed). ``python scripts/ship_pretrained.py SWEEP_DIR...`` fills the
+folder from ``buv-gym sweep`` folders.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
+INDEX = PRETRAINED_DIR / "index.json"
+NAMES = {"ppo": "PPO", "sac": "SAC", "td3": "TD3", "ppo_lstm": "RecurrentPPO"}
+RUN_FILES = ("config.yaml", "command.txt", "git_rev.txt", "summary.json", "args.json")
+
+
+class ShippedError(ValueError):
+    """A missing or inconsistent shipped-policy folder; the message names the file."""
+
+
+def read_index(path: Path = INDEX) -> dict[str, Any]:
+    """The index of the shipped policies: {algo: {"best_seed", "seeds": {seed: record}}}."""
+    if not path.is_file():
+        raise ShippedError(f"the index of the shipped policies is missing: {path}")
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ShippedError(f"{path} is not a JSON index of shipped policies: {exc}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("algos"), dict):
+        raise ShippedError(f"{path} is not an index of shipped policies (no 'algos' mapping)")
+    return data
+
+
+def model_path(algo: str, seed: int, root: Path = PRETRAINED_DIR) -> Path:
+    return root / algo / f"seed{seed}" / "best_model.zip"
+
+
+def best_models(root: Path = PRETRAINED_DIR) -> dict[str, list[str]]:
+    """{"PPO (pretrained)": [path of the best seed's model], ...}, in the index's order; files checked."""
+    out: dict[str, list[str]] = {}
+    for algo, rec in read_index(root / "index.json")["algos"].items():
+        p = model_path(algo, int(rec["best_seed"]), root)
+        if not p.is_file():
+            raise ShippedError(f"the shipped {NAMES.get(algo, algo)} policy is missing: {p}")
+        out[f"{NAMES.get(algo, algo)} (pretrained)"] = [str(p)]
+    return out
+
+
+def seed_models(root: Path = PRETRAINED_DIR) -> dict[str, list[str]]:
+    """{"PPO (5 seeds)": [every seed's model], ...}: each algorithm as one controller, a run per seed."""
+    out: dict[str, list[str]] = {}
+    for algo, rec in read_index(root / "index.json")["algos"].items():
+        paths = [model_path(algo, int(s), root) for s in rec["seeds"]]
+        missing = [p for p in paths if not p.is_file()]
+        if missing:
+            raise ShippedError(f"a shipped {NAMES.get(algo, algo)} policy is missing: {missing[0]}")
+        out[f"{NAMES.get(algo, algo)} ({len(paths)} seeds)"] = [str(p) for p in paths]
+    return out
+
+
+def ship(sweep_dirs: list[Path], algos: list[str] | None = None, root: Path = PRETRAINED_DIR) -> dict[str, Any]:
+    """Copy the best model and record of every finished ``ALGO_seedS`` run of the sweep folders into
+    ``root/ALGO/seedS`` and update the index (an algorithm's entry is replaced whole)."""
+    runs: dict[str, list[tuple[int, Path]]] = {}
+    for sweep_dir in sweep_dirs:
+        for d in sorted(sweep_dir.glob("*_seed*")):
+            algo, _, seed = d.name.rpartition("_seed")
+            if not seed.isdigit() or (algos and algo not in algos):
+                continue
+            if (d / "best" / "best_model.zip").is_file() and (d / "summary.json").is_file():
+                if any(s == int(seed) for s, _ in runs.get(algo, [])):
+                    raise ShippedError(f"{d}: {algo} seed {seed} is in two sweep folders")
+                runs.setdefault(algo, []).append((int(seed), d))
+    if not runs:
+        raise ShippedError(f"{', '.join(map(str, sweep_dirs))}: no finished ALGO_seedS run (best/best_model.zip "
+                           "and summary.json)")  # fmt: skip
+    index = read_index(root / "index.json") if (root / "index.json").is_file() else {"algos": {}}
+    for algo, items in runs.items():
+        target = root / algo
+        if target.exists():
+            shutil.rmtree(target)
+        seeds: dict[str, Any] = {}
+        for seed, d in sorted(items):
+            dst = target / f"seed{seed}"
+            dst.mkdir(parents=True)
+            for name in ("best_model.zip", "best_model_vecnormalize.pkl", "best.json"):
+                if (d / "best" / name).is_file():
+                    shutil.copy2(d / "best" / name, dst / name)
+            for name in RUN_FILES:
+                if (d / name).is_file():
+                    shutil.copy2(d / name, dst / name)
+            shutil.copy2(d / "eval" / "evaluations.npz", dst / "evaluations.npz")
+            best = json.loads((d / "best" / "best.json").read_text())
+            summary = json.loads((d / "summary.json").read_text())
+            seeds[str(seed)] = {
+                "objective": best["objective"],
+                "selected_at_step": best["num_timesteps"],
+                "num_timesteps": summary["num_timesteps"],
+                "wall_time_s": summary["wall_time_s"],
+            }
+        best_seed = min(seeds, key=lambda s: seeds[s]["objective"])
+        index["algos"][algo] = {
+            "name": NAMES.get(algo, algo),
+            "best_seed": int(best_seed),
+            "seeds": [int(s) for s in seeds],
+            "runs": seeds,
+            "selection": "the lowest objective on the selection suite (training side)",
+        }
+    tmp = root / "index.json.tmp"
+    tmp.write_text(json.dumps(index, indent=2) + "\n")
+    tmp.replace(root / "index.json")
+    return index
