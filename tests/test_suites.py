@@ -171,3 +171,15 @@ def test_a_hold_that_starts_at_its_setpoint_has_no_overshoot_percentage():
     row = episode_row(traj)
     assert math.isnan(row["Overshoot"]) and math.isnan(row["SettlingTime"])  # a 0 m step: no percentage
     assert math.isfinite(row["HoldRMSE"]) and row["HoldRMSE"] < 0.05  # but its hold quality counts
+
+
+def test_probability_of_improvement_interval_brackets_its_estimate_and_narrows_with_runs():
+    rng = np.random.default_rng(0)
+    y = rng.normal(0.5, 0.1, (1, 40))
+    few = rng.normal(0.6, 0.1, (2, 40))
+    many = rng.normal(0.6, 0.1, (12, 40))
+    pe, lo, hi = R.probability_of_improvement_ci(few, y)
+    assert pe == pytest.approx(R.probability_of_improvement(few, y)) and lo <= pe <= hi
+    pe2, lo2, hi2 = R.probability_of_improvement_ci(many, y)
+    assert lo2 <= pe2 <= hi2 and 0.5 < pe2 and hi2 - lo2 < hi - lo
+    assert R.probability_of_improvement_ci(y, y)[0] == pytest.approx(0.5)

@@ -90,6 +90,18 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
     return float(metrics.probability_of_improvement(np.nan_to_num(x), np.nan_to_num(y)))
 
 
+def probability_of_improvement_ci(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """P(X > Y) with its 95 % stratified-bootstrap interval (runs resampled within tasks, each side on its
+    own; rliable's ``get_interval_estimates``, NumPy's generator seeded)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    pair = {"x,y": (np.nan_to_num(x), np.nan_to_num(y))}
+    np.random.seed(BOOTSTRAP_SEED)
+    pe, ci = rly.get_interval_estimates(pair, metrics.probability_of_improvement, reps=BOOTSTRAP_REPS)
+    return float(np.ravel(pe["x,y"])[0]), float(np.ravel(ci["x,y"])[0]), float(np.ravel(ci["x,y"])[1])
+
+
 def _fmt(mean: float, half: float) -> str:
     if not math.isfinite(mean):
         return "NaN"
@@ -184,6 +196,17 @@ def score_section(
             n = min(mats[a].shape[1], mats[b].shape[1])
             cells.append(f"{probability_of_improvement(mats[a][:, :n], mats[b][:, :n]):.2f}")
         lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    multi = [c for c in controllers if mats[c].shape[0] >= 2]
+    if multi:
+        lines += ["", "With 95 % stratified-bootstrap intervals over runs (controllers with two runs or more "
+                  "against every other):", ""]  # fmt: skip
+        for a in multi:
+            for b in controllers:
+                if a == b:
+                    continue
+                n = min(mats[a].shape[1], mats[b].shape[1])
+                pe, lo, hi = probability_of_improvement_ci(mats[a][:, :n], mats[b][:, :n])
+                lines.append(f"- P({a} > {b}) = {pe:.3f} [{lo:.3f}, {hi:.3f}]")
     lines.append("")
     return lines, mats
 
