@@ -542,7 +542,7 @@ def test_reset_many(case, vector):
 # option -> (command, inclusive range of accepted whole numbers)
 CLI_NUMBERS = {
     "--n-envs": ("train", 1, 65_536),
-    "--eval-episodes": ("train", 1, 100_000),
+    "--eval-episodes": ("train", 1, 100),
     "--eval-freq": ("train", 1, 10**10),
     "--checkpoint-freq": ("train", 1, 10**10),
     "--timesteps": ("train", 1, 10**10),

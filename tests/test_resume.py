@@ -60,7 +60,9 @@ def test_resume_keeps_history_best_tensorboard_and_records_itself(run_2048, caps
     # the history keeps its rows and goes on at the same multiples of eval_freq
     assert list(evaluations(run)) == [512, 1024, 1536, 2048, 2560, 3072, 3584, 4096]
     with np.load(run / "eval" / "evaluations.npz") as d:
-        assert d["results"].shape == (8, 2) and d["ep_lengths"].shape == (8, 2)
+        # each evaluation: the selection suite's 12 cases x --eval-episodes 2
+        assert d["results"].shape == (8, 24) and d["ep_lengths"].shape == (8, 24)
+        assert d["objective"].shape == (8,) and d["wall_time"].shape == (8,) and np.all(np.diff(d["wall_time"]) > 0)
     # checkpoints continue on multiples of checkpoint_freq (not a burst from step 0), then the final one
     assert saved == [3072, 4096, 4096]
     # the best model is kept unless a better one came

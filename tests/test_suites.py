@@ -181,5 +181,31 @@ def test_probability_of_improvement_interval_brackets_its_estimate_and_narrows_w
     pe, lo, hi = R.probability_of_improvement_ci(few, y)
     assert pe == pytest.approx(R.probability_of_improvement(few, y)) and lo <= pe <= hi
     pe2, lo2, hi2 = R.probability_of_improvement_ci(many, y)
-    assert lo2 <= pe2 <= hi2 and 0.5 < pe2 and hi2 - lo2 < hi - lo
+    assert lo2 <= pe2 <= hi2 and pe2 > 0.5 and hi2 - lo2 < hi - lo
     assert R.probability_of_improvement_ci(y, y)[0] == pytest.approx(0.5)
+
+
+def test_the_benchmark_runs_every_shipped_algorithm_by_default_and_all_seeds_when_asked(tmp_path, capsys):
+    import csv
+
+    from buv_gym.cli import main
+    from training.shipped import NAMES, read_index
+
+    index = read_index()["algos"]
+    suite = _write(tmp_path, {**ONE, "groups": [{"name": "hold", "setpoints": [[0.0, 2.0]], "duration": 3}]})
+    out = tmp_path / "best"
+    assert main(["benchmark", "--suite", str(suite), "--no-baselines", "--no-progress", "--out", str(out)]) == 0
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {r["controller"] for r in rows} == {f"{NAMES[a]} (pretrained)" for a in index} | {"Hover (trivial)"}
+    out = tmp_path / "seeds"
+    assert main(["benchmark", "--suite", str(suite), "--no-baselines", "--no-progress", "--pretrained-seeds",
+                 "--out", str(out)]) == 0  # fmt: skip
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    for algo, rec in index.items():
+        name = f"{NAMES[algo]} ({len(rec['seeds'])} seeds)"
+        assert len({r["run"] for r in rows if r["controller"] == name}) == len(rec["seeds"]), name
+    capsys.readouterr()
+    assert main(["benchmark", "--pretrained-seeds", "--no-pretrained", "--out", str(tmp_path / "x")]) == 2
+    assert "--pretrained-seeds selects the shipped policies" in capsys.readouterr().err

@@ -33,8 +33,7 @@ FIXED_BY_RUN = (
     ("--checkpoint-freq", "checkpoint_freq"),
     ("--out", "out"),
 )
-DEFAULT_EVAL_FREQ = 20_000
-DEFAULT_EVAL_EPISODES = 8
+DEFAULT_EVAL_EPISODES = 4
 DEFAULT_CHECKPOINT_FREQ = 50_000
 
 
@@ -77,7 +76,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             cfg = resolve_config(
                 args.algo or "ppo", args.seed if args.seed is not None else 0, args.timesteps, args.hyperparams,
                 parse_env_kwargs(args.env_kwargs), n_envs=args.n_envs, vec_env=args.vec_env,
-                eval_freq=args.eval_freq or DEFAULT_EVAL_FREQ,
+                eval_freq=args.eval_freq,
                 eval_episodes=args.eval_episodes or DEFAULT_EVAL_EPISODES,
                 checkpoint_freq=args.checkpoint_freq or DEFAULT_CHECKPOINT_FREQ,
             )  # fmt: skip
@@ -366,13 +365,14 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         "--eval-freq",
         type=whole_number(1, MAX_TIMESTEPS),
         default=None,
-        help=f"env steps between evaluations on held-out seeds (default: {DEFAULT_EVAL_FREQ})",
+        help="env steps between evaluations on the selection suite (default: the run's steps / 20)",
     )
     p.add_argument(
         "--eval-episodes",
-        type=whole_number(1, 100_000),
+        type=whole_number(1, 100),
         default=None,
-        help=f"episodes per evaluation (default: {DEFAULT_EVAL_EPISODES})",
+        help="episodes per case of the selection suite at each evaluation (12 cases for the mission scenario) "
+        f"(default: {DEFAULT_EVAL_EPISODES})",
     )
     p.add_argument(
         "--checkpoint-freq",

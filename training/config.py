@@ -34,6 +34,7 @@ MAX_TIMESTEPS = 10**10  # 10 billion env steps: days of training on this project
 MAX_N_ENVS = 65_536
 MAX_SEED = 2**32 - 1 - MAX_N_ENVS  # NumPy's legacy seeding takes < 2**32; sub-env i gets seed + i
 MAX_TORCH_THREADS = 256
+EVALUATIONS = 20  # evaluations over a run unless --eval-freq says otherwise
 # the packages of the train extra that the commands import (checked by buv_gym.cli.missing_modules)
 TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich")
 
@@ -460,11 +461,13 @@ def resolve_config(
     env_kwargs_cli: Mapping[str, Any],
     n_envs: int | None = None,
     vec_env: str | None = None,
-    eval_freq: int = 20_000,
-    eval_episodes: int = 8,
+    eval_freq: int | None = None,
+    eval_episodes: int = 4,
     checkpoint_freq: int = 50_000,
 ) -> RunConfig:
-    """A new run's configuration: the YAML file, then the command line on top; checked whole."""
+    """A new run's configuration: the YAML file, then the command line on top; checked whole.
+    ``eval_freq`` None: EVALUATIONS evaluations over the run; ``eval_episodes``: episodes per case of the
+    selection suite."""
     if algo not in ALGOS:
         raise ConfigError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
     where = str(hyperparams_file) if hyperparams_file is not None else str(HYPERPARAMS_DIR / f"{algo}.yml")
@@ -487,10 +490,13 @@ def resolve_config(
         raise ConfigError(str(exc)) from None
     normalize = check_normalize(hp.pop("normalize", None), f"{where}: normalize")
     hyperparams = check_hyperparams(algo, hp, where)
+    total = total if total is not None else yaml_total
+    if eval_freq is None:
+        eval_freq = max(1, -(-total // EVALUATIONS))
     return RunConfig(
         algo=algo,
         seed=check_seed(seed, "--seed"),
-        total_timesteps=total if total is not None else yaml_total,
+        total_timesteps=total,
         hyperparams=hyperparams,
         env_kwargs=env_kwargs,
         n_envs=n_envs if n_envs is not None else yaml_n,

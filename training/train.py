@@ -193,13 +193,13 @@ class EvalHistory:
         try:
             with np.load(path) as data:
                 ts, res, lens = data["timesteps"], data["results"], data["ep_lengths"]
+                # histories written before the objective and wall time were recorded have neither
+                obj = data["objective"] if "objective" in data else np.full(ts.shape, np.nan)
+                wall = data["wall_time"] if "wall_time" in data else np.full(ts.shape, np.nan)
         except Exception as exc:  # a file-format boundary
             raise ModelFileError(f"{path} is not an evaluation history ({type(exc).__name__}: {exc})") from None
         if ts.ndim != 1 or res.shape[:1] != ts.shape or lens.shape[:1] != ts.shape:
             raise ModelFileError(f"{path} is not an evaluation history (mismatched arrays)")
-            n = ts.shape[0]
-            obj = data["objective"] if "objective" in data else np.full(n, np.nan)
-            wall = data["wall_time"] if "wall_time" in data else np.full(n, np.nan)
         if obj.shape != ts.shape or wall.shape != ts.shape:
             raise ModelFileError(f"{path} is not an evaluation history (mismatched arrays)")
         keep = ts <= up_to

@@ -431,8 +431,7 @@ def write_best_hyperparams(
     hp = load_hyperparams(algo, base)
     merged = {**hp, **{k: v for k, v in params.items() if k != "policy_kwargs"}}
     merged["policy_kwargs"] = {**(hp.get("policy_kwargs") or {}), **(params.get("policy_kwargs") or {})}
-    if isinstance(merged.get("normalize"), dict) and "gamma" in merged["normalize"] and "gamma" in params:
-        merged["normalize"] = {**merged["normalize"], "gamma": params["gamma"]}  # the return it normalises
+    # the trials ran with the base file's normalize (its VecNormalize gamma included): kept as it was
     run_keys = ("n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "env_kwargs")
     check_hyperparams(algo, {k: v for k, v in merged.items() if k not in run_keys}, str(path))
     header = (
@@ -516,7 +515,6 @@ def sweep_worker(
         algo = trial.suggest_categorical("algo", grid["algo"])
         seed = trial.suggest_categorical("seed", grid["seed"])
         cfg = resolve_config(algo, int(seed), timesteps, hyperparams, {})
-        cfg.eval_freq = min(cfg.eval_freq, max(1, cfg.total_timesteps // 4))  # a best model even for a short run
         run_dir = Path(out) / f"{algo}_seed{seed}"
         trial.set_user_attr("run_dir", str(run_dir))
         summary = train(cfg, run_dir, progress_bar=False)

@@ -1,51 +1,77 @@
-# PPO for BUVDepth-v0 (rl-baselines3-zoo style: top-level keys are env ids).
-# Run-level keys: n_timesteps, n_envs, vec_env (native | dummy | subproc), normalize
-# (VecNormalize kwargs), env_kwargs, policy, policy_kwargs, torch_threads; every other
-# key is passed to stable_baselines3.PPO.
+# ppo for BUVDepth-v0: the best trial (18, objective 48.72) of the study 'ppo'
+# (11 complete, 14 pruned trials; 1000000 steps per trial, 5 evaluations, median pruner; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller ppo --trials 24 --timesteps 1000000 --evaluations 5 --n-jobs 2 --out runs/tune/ppo
+# adopted with: python scripts/adopt_hyperparams.py runs/tune/ppo/hyperparams.yml --algo ppo --timesteps 1500000
 BUVDepth-v0:
-  n_timesteps: 5000000
+  n_timesteps: 1500000
   n_envs: 32
   vec_env: native
   torch_threads: 1
-  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, gamma: 0.995}
-  # The training distribution (the selection suite and the PID/SMC tuning use the same kwargs; the
-  # four shipped files hold the same env_kwargs, tested): a random mission per episode over the
-  # vehicle's envelope, currents with a vertical part, parameter randomisation and sensor noise.
+  normalize:
+    norm_obs: true
+    norm_reward: true
+    clip_obs: 10.0
+    gamma: 0.995
   env_kwargs:
     scenario: mission
-    depth_range: [0.3, 8.5]
+    depth_range:
+    - 0.3
+    - 8.5
     mission:
-      kinds: {steps: 0.4, ramps: 0.25, smooth: 0.2, hold: 0.15}
-      hold_range: [5.0, 30.0]
-      step_range: [0.05, 4.0]
-      ramp_rate_range: [0.05, 0.4]
-      knot_range: [6.0, 20.0]
+      kinds:
+        steps: 0.4
+        ramps: 0.25
+        smooth: 0.2
+        hold: 0.15
+      hold_range:
+      - 5.0
+      - 30.0
+      step_range:
+      - 0.05
+      - 4.0
+      ramp_rate_range:
+      - 0.05
+      - 0.4
+      knot_range:
+      - 6.0
+      - 20.0
       submerged_start: 0.5
       start_offset: 1.0
       start_heave_speed: 0.2
       start_trim: 0.1
-    current_speed: null          # drawn in [0, 0.5] m/s per episode
+    current_speed: null
     current_direction: null
-    current_vertical: 0.1        # deep vertical current drawn in [-0.1, 0.1] m/s
-    buoyancy_margin_range: [9.0, 15.0]
-    thrust_scale_range: [0.85, 1.15]
-    added_mass_scale_range: [0.9, 1.1]
+    current_vertical: 0.1
+    buoyancy_margin_range:
+    - 9.0
+    - 15.0
+    thrust_scale_range:
+    - 0.85
+    - 1.15
+    added_mass_scale_range:
+    - 0.9
+    - 1.1
     depth_noise_std: 0.005
     trim_noise_std: 0.002
     init_noise: 0.02
-    integral_band: 0.3           # the error integral accumulates within 0.3 m of the setpoint only
-    w_hold: 1.0                  # a sharp tracking peak at zero error (5 cm scale)
+    integral_band: 0.3
+    w_hold: 1.0
     hold_error_scale: 0.05
-    depth_error_scale: 10.0      # the linear tracking term pulls over the whole envelope
+    depth_error_scale: 10.0
     w_smooth: 0.1
   policy: MlpPolicy
-  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: 0.0}
+  policy_kwargs:
+    net_arch:
+    - 256
+    - 256
+    activation_fn: tanh
+    log_std_init: 0.0
   n_steps: 256
-  batch_size: 1024
-  n_epochs: 5
-  gamma: 0.995
-  gae_lambda: 0.95
-  learning_rate: lin_3e-4
-  clip_range: 0.2
-  ent_coef: 0.0
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.9947001010067239
+  gae_lambda: 0.9472519410166982
+  learning_rate: 0.00019456673438891336
+  clip_range: 0.15020733443278642
+  ent_coef: 4.953871837643281e-06
   max_grad_norm: 0.5

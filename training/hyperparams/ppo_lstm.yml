@@ -1,6 +1,8 @@
 # RecurrentPPO (sb3-contrib, an LSTM policy) for BUVDepth-v0 (see ppo.yml for the run-level keys).
+# Not tuned on its own (a trial costs about 7x a PPO trial's wall time): PPO's tuned values (trial 18
+# of training/tuned/ppo_study) for the optimiser, a 64x64 network after a 64-unit LSTM, 128-step rollouts.
 BUVDepth-v0:
-  n_timesteps: 2000000
+  n_timesteps: 600000
   n_envs: 32
   vec_env: native
   torch_threads: 1
@@ -38,11 +40,11 @@ BUVDepth-v0:
   policy: MlpLstmPolicy
   policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: 0.0, lstm_hidden_size: 64}
   n_steps: 128
-  batch_size: 1024
-  n_epochs: 5
-  gamma: 0.995
-  gae_lambda: 0.95
-  learning_rate: lin_3e-4
-  clip_range: 0.2
-  ent_coef: 0.0
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.9947001010067239
+  gae_lambda: 0.9472519410166982
+  learning_rate: 0.00019456673438891336
+  clip_range: 0.15020733443278642
+  ent_coef: 4.953871837643281e-06
   max_grad_norm: 0.5
