@@ -121,4 +121,44 @@ def ship(sweep_dirs: list[Path], algos: list[str] | None = None, root: Path = PR
     tmp = root / "index.json.tmp"
     tmp.write_text(json.dumps(index, indent=2) + "\n")
     tmp.replace(root / "index.json")
+    (root / "README.md").write_text(readme(index, root))
     return index
+
+
+def readme(index: dict[str, Any], root: Path = PRETRAINED_DIR) -> str:
+    """The folder's README: what each algorithm's seeds are, how they were trained, their figures."""
+    lines = [
+        "# Shipped learned depth controllers",
+        "",
+        "Written by `python scripts/ship_pretrained.py` from `buv-gym sweep` folders (training/shipped.py).",
+        "Each `ALGO/seedS/` holds one training run's best model, `best_model.zip` with its VecNormalize",
+        "statistics `best_model_vecnormalize.pkl`: the evaluation with the lowest tuning objective on the",
+        'selection suite (fixed held-out episodes of the training distribution; docs/design.md, "Training',
+        "with equal care\"), and the run's record: `config.yaml` (everything it was built from),",
+        "`command.txt`, `git_rev.txt`, `summary.json`, `best.json` and `evaluations.npz` (the learning",
+        "curve: objective and wall time at each evaluation). `index.json` names each algorithm's best seed,",
+        "the one `buv-gym benchmark` runs by default; `--pretrained-seeds` runs every seed.",
+        "",
+        "| algorithm | seed | objective at selection (lower is better) | selected at step | steps trained | "
+        "wall time, s | command |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for algo, rec in index["algos"].items():
+        for seed in rec["seeds"]:
+            r = rec["runs"][str(seed)]
+            cmd_path = root / algo / f"seed{seed}" / "command.txt"
+            cmd = cmd_path.read_text().strip().splitlines()[0] if cmd_path.is_file() else ""
+            best = " (best)" if seed == rec["best_seed"] else ""
+            lines.append(f"| {rec['name']} | {seed}{best} | {r['objective']:.4g} | {r['selected_at_step']:,} | "
+                         f"{r['num_timesteps']:,} | {r['wall_time_s']:.0f} | `{cmd}` |")  # fmt: skip
+    total = sum(r["wall_time_s"] for rec in index["algos"].values() for r in rec["runs"].values())
+    lines += [
+        "",
+        f"Training wall time of all {sum(len(rec['seeds']) for rec in index['algos'].values())} runs: "
+        f"{total:.0f} s of worker time (two workers side by side on 2 cores, one torch thread each).",
+        "A sweep point's command is `buv-gym sweep`'s: the run is `buv-gym train --algo ALGO --seed S` with",
+        "the hyperparameter file of its commit (`training/hyperparams/ALGO.yml` at `git_rev.txt`), 20",
+        "evaluations of 4 seeds per case.",
+        "",
+    ]
+    return "\n".join(lines)

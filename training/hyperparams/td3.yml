@@ -1,6 +1,7 @@
-# TD3 for BUVDepth-v0 (see ppo.yml for the run-level keys).
+# TD3 for BUVDepth-v0 (see ppo.yml for the run-level keys). Not tuned: hand-set values (its study did not
+# fit in the session that tuned PPO and SAC; buv-gym tune --controller td3 runs it).
 BUVDepth-v0:
-  n_timesteps: 300000
+  n_timesteps: 150000
   n_envs: 4
   vec_env: native
   torch_threads: 1
