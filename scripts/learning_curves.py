@@ -4,7 +4,8 @@
 
 For every algorithm in training/pretrained/index.json: each training seed's evaluations (the objective
 on the selection suite, lower is better, at each evaluation: ``evaluations.npz``), drawn against the
-run's wall time and its env steps, the mean over seeds with the 95 % t-interval, beside the objectives
+run's wall time and its env steps, the geometric mean over seeds with its 95 % t-interval (of log10 of
+the objective, which spans decades), beside the objectives
 of tuned PID and SMC on the same suite (training/tuned/*/best.json, "value") and of the paper's gains.
 Prints, per seed, the wall time and the steps at which the run first reached tuned SMC's objective
 (the issue's target: at most 10 minutes), and writes the figures to ``OUT`` with ``.json``.
@@ -45,15 +46,16 @@ def first_reach(curve: dict[str, np.ndarray], level: float) -> tuple[float, floa
 
 
 def _band(xs: list[np.ndarray], ys: list[np.ndarray], grid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean and 95 % t-interval over seeds of curves interpolated on ``grid`` (where every seed has data)."""
+    """Geometric mean and its 95 % t-interval over seeds (the mean and interval of log10 of the objective,
+    which spans decades) of curves interpolated on ``grid`` (where every seed has data)."""
     from scipy import stats
 
-    vals = np.array([np.interp(grid, x, y, left=np.nan, right=np.nan) for x, y in zip(xs, ys, strict=True)])
+    vals = np.array([np.interp(grid, x, np.log10(y), left=np.nan, right=np.nan) for x, y in zip(xs, ys, strict=True)])
     mean = np.nanmean(vals, axis=0)
     n = np.sum(np.isfinite(vals), axis=0)
     sd = np.nanstd(vals, axis=0, ddof=1) if len(xs) > 1 else np.zeros_like(mean)
     half = np.where(n > 1, stats.t.ppf(0.975, np.maximum(n - 1, 1)) * sd / np.sqrt(np.maximum(n, 1)), 0.0)
-    return mean, mean - half, mean + half
+    return 10**mean, 10 ** (mean - half), 10 ** (mean + half)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -106,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             ax.fill_between(grid, lo, hi, color=color, alpha=0.2)
     for ax in axes:
         refs = ((smc, "SMC (tuned)", "--"), (pid, "PID (tuned)", ":"), (smc_paper, "SMC (paper)", "-."),
-                (pid_paper, "PID (paper)", (0, (1, 3))))  # fmt: skip
+                (pid_paper, "PID (paper)", (0, (3, 1, 1, 1, 1, 1))))  # fmt: skip
         for level, name, style in refs:
             ax.axhline(level, color="k", ls=style, lw=1, label=name)
         ax.set_yscale("log")
@@ -115,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     axes[0].set_xlabel("training wall time [s] (2-core machine, two runs side by side)")
     axes[1].set_xlabel("env steps")
     axes[1].legend(fontsize=8)
-    fig.suptitle("learning curves: mean and 95 % interval over training seeds; thin lines: each seed")
+    fig.suptitle("learning curves: geometric mean and its 95 % t-interval over training seeds; thin lines: each seed")
     fig.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out, dpi=100)

@@ -113,19 +113,33 @@ def suite_table(rows: list[dict], refs: list[dict] | None, curves: dict | None, 
     return [*lines, ""]
 
 
+def merged_rows(folders: list[Path]) -> list[dict]:
+    """The rows of several benchmark runs of one suite: each controller from the first folder that has it."""
+    rows: list[dict] = []
+    seen: set[str] = set()
+    for folder in folders:
+        mine = read_csv(folder / "results.csv")
+        names = {r["controller"] for r in mine} - seen
+        rows += [r for r in mine if r["controller"] in names]
+        seen |= names
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--test", type=Path, default=ROOT / "docs" / "benchmark_test")
+    ap.add_argument("--test", type=Path, nargs="+", default=[ROOT / "docs" / "benchmark_test"],
+                    help="benchmark folders of the test suite (merged: each controller from the first with it)")  # fmt: skip
     ap.add_argument("--train", type=Path, default=ROOT / "docs" / "benchmark")
     ap.add_argument("--curves", type=Path, default=ROOT / "docs" / "learning_curves.json")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "targets.md")
     args = ap.parse_args(argv)
     curves = json.loads(args.curves.read_text()) if args.curves.is_file() else None
     refs = [dict(r, controller=ORACLE) for r in read_csv(SUITES_DIR / "test_references.csv")]
-    lines = ["# The learned controllers' targets", "", f"`python scripts/targets.py` on `{args.test.name}` and "
+    tests = ", ".join(f"`{t.name}`" for t in args.test)
+    lines = ["# The learned controllers' targets", "", f"`python scripts/targets.py` on {tests} and "
              f"`{args.train.name}` (and `{args.curves.name}`). Means +- 95 % t-intervals over the "
              "episodes.", ""]  # fmt: skip
-    lines += suite_table(read_csv(args.test / "results.csv"), refs, curves, "test")
+    lines += suite_table(merged_rows(args.test), refs, curves, "test")
     lines += suite_table(read_csv(args.train / "results.csv"), None, curves, "train")
     text = "\n".join(lines) + "\n"
     args.out.write_text(text)

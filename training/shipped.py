@@ -101,6 +101,12 @@ def ship(sweep_dirs: list[Path], algos: list[str] | None = None, root: Path = PR
             for name in RUN_FILES:
                 if (d / name).is_file():
                     shutil.copy2(d / name, dst / name)
+            cmd = (dst / "command.txt").read_text().strip() if (dst / "command.txt").is_file() else ""
+            if cmd in ("", "buv-gym"):  # a sweep point recorded before sweeps wrote their points' commands
+                (dst / "command.txt").write_text(
+                    f"buv-gym train --algo {algo} --seed {seed} --out {d} --no-progress"
+                    f"   # a point of: buv-gym sweep --out {sweep_dir_of(d)}\n"
+                )
             shutil.copy2(d / "eval" / "evaluations.npz", dst / "evaluations.npz")
             best = json.loads((d / "best" / "best.json").read_text())
             summary = json.loads((d / "summary.json").read_text())
@@ -123,6 +129,10 @@ def ship(sweep_dirs: list[Path], algos: list[str] | None = None, root: Path = PR
     tmp.replace(root / "index.json")
     (root / "README.md").write_text(readme(index, root))
     return index
+
+
+def sweep_dir_of(run_dir: Path) -> Path:
+    return run_dir.parent
 
 
 def readme(index: dict[str, Any], root: Path = PRETRAINED_DIR) -> str:

@@ -491,6 +491,15 @@ def write_plots(study: Any, out: Path) -> list[Path]:
     return paths
 
 
+STALE_AFTER = 1800.0  # s: a sweep point's run directory unwritten this long is a dead worker's
+
+
+def last_write(run_dir: Path) -> float:
+    """The latest modification time of anything in ``run_dir`` (s since the epoch)."""
+    times = [p.stat().st_mtime for p in run_dir.rglob("*") if p.is_file()]
+    return max(times, default=run_dir.stat().st_mtime)
+
+
 def sweep_worker(
     storage_url: str | None, journal: str, study_name: str, grid: dict[str, list[Any]], timesteps: int,
     out: str, hyperparams: str | None, heartbeat: int, grace: int, progress: bool,
@@ -499,9 +508,10 @@ def sweep_worker(
     """One sweep worker: train the grid's next (algo, seed) point, each in its own run directory."""
     import optuna
     import torch
+    from optuna.trial import TrialState
 
     from training.config import resolve_config
-    from training.train import train
+    from training.train import clear_generated, train
 
     torch.set_num_threads(1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -517,7 +527,26 @@ def sweep_worker(
         cfg = resolve_config(algo, int(seed), timesteps, hyperparams, {})
         run_dir = Path(out) / f"{algo}_seed{seed}"
         trial.set_user_attr("run_dir", str(run_dir))
-        summary = train(cfg, run_dir, progress_bar=False)
+        # When every point has started, Optuna's GridSampler hands out the points still running, so that
+        # a dead worker's point is not lost. A point another worker is training now (its run directory
+        # written within STALE_AFTER s) is left to it: training it twice in one directory would clobber
+        # the run. A stale one (its worker killed) starts over, its directory cleared.
+        others = [
+            t for t in study.get_trials(deepcopy=False)
+            if t.number != trial.number and t.params == trial.params and t.state == TrialState.RUNNING
+        ]  # fmt: skip
+        if others and run_dir.is_dir():
+            if time.time() - last_write(run_dir) < STALE_AFTER:
+                trial.set_user_attr("duplicate_of", others[0].number)
+                raise optuna.TrialPruned(f"{algo} seed {seed} is being trained by trial {others[0].number}")
+            clear_generated(run_dir)
+        # the point's run, recorded as the train command that gives it (its own command.txt and args.json)
+        argv = ["train", "--algo", algo, "--seed", str(seed), "--out", str(run_dir), "--no-progress"]
+        if hyperparams is not None:
+            argv[1:1] = ["--hyperparams", str(hyperparams)]
+        if timesteps is not None:
+            argv[1:1] = ["--timesteps", str(timesteps)]
+        summary = train(cfg, run_dir, argv=argv, progress_bar=False)
         best = json.loads((run_dir / "best" / "best.json").read_text())["objective"] if (
             run_dir / "best" / "best.json").is_file() else math.inf  # fmt: skip
         if progress:
