@@ -128,7 +128,7 @@ def merged_rows(folders: list[Path]) -> list[dict]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--test", type=Path, nargs="+", default=[ROOT / "docs" / "benchmark_test"],
-                    help="benchmark folders of the test suite (merged: each controller from the first with it)")  # fmt: skip
+                    help="test-suite benchmark folders (merged: each controller from the first with it)")  # fmt: skip
     ap.add_argument("--train", type=Path, default=ROOT / "docs" / "benchmark")
     ap.add_argument("--curves", type=Path, default=ROOT / "docs" / "learning_curves.json")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "targets.md")
