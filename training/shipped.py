@@ -167,8 +167,10 @@ def readme(index: dict[str, Any], root: Path = PRETRAINED_DIR) -> str:
         f"Training wall time of all {sum(len(rec['seeds']) for rec in index['algos'].values())} runs: "
         f"{total:.0f} s of worker time (two workers side by side on 2 cores, one torch thread each).",
         "A sweep point's command is `buv-gym sweep`'s: the run is `buv-gym train --algo ALGO --seed S` with",
-        "the hyperparameter file of its commit (`training/hyperparams/ALGO.yml` at `git_rev.txt`), 20",
-        "evaluations of 4 seeds per case.",
+        "the shipped hyperparameter file (`training/hyperparams/ALGO.yml`), 20 evaluations of 4 seeds per",
+        "case. Its `config.yaml` is the exact configuration (everything resolved): `git_rev.txt` is the",
+        "commit the run started from, and the working tree may have held hyperparameter files adopted",
+        "from a tuning study and committed just after (`scripts/adopt_hyperparams.py`).",
         "",
     ]
     return "\n".join(lines)
