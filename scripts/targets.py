@@ -129,18 +129,20 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--test", type=Path, nargs="+", default=[ROOT / "docs" / "benchmark_test"],
                     help="test-suite benchmark folders (merged: each controller from the first with it)")  # fmt: skip
-    ap.add_argument("--train", type=Path, default=ROOT / "docs" / "benchmark")
+    ap.add_argument("--train", type=Path, nargs="+", default=[ROOT / "docs" / "benchmark"],
+                    help="train-suite benchmark folders (merged as --test)")  # fmt: skip
     ap.add_argument("--curves", type=Path, default=ROOT / "docs" / "learning_curves.json")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "targets.md")
     args = ap.parse_args(argv)
     curves = json.loads(args.curves.read_text()) if args.curves.is_file() else None
     refs = [dict(r, controller=ORACLE) for r in read_csv(SUITES_DIR / "test_references.csv")]
     tests = ", ".join(f"`{t.name}`" for t in args.test)
+    trains = ", ".join(f"`{t.name}`" for t in args.train)
     lines = ["# The learned controllers' targets", "", f"`python scripts/targets.py` on {tests} and "
-             f"`{args.train.name}` (and `{args.curves.name}`). Means +- 95 % t-intervals over the "
+             f"{trains} (and `{args.curves.name}`). Means +- 95 % t-intervals over the "
              "episodes.", ""]  # fmt: skip
     lines += suite_table(merged_rows(args.test), refs, curves, "test")
-    lines += suite_table(read_csv(args.train / "results.csv"), None, curves, "train")
+    lines += suite_table(merged_rows(args.train), None, curves, "train")
     text = "\n".join(lines) + "\n"
     args.out.write_text(text)
     print(text)
