@@ -1,7 +1,7 @@
 """The learned controllers' targets, checked per algorithm on benchmark results against tuned PID and SMC.
 
     python scripts/targets.py --test docs/benchmark_test --train docs/benchmark \
-        --curves docs/learning_curves.json --out docs/targets.md
+        --curves docs/learning_curves.json --out targets.md
 
 Reads the ``results.csv`` of two ``buv-gym benchmark --tuned --pretrained-seeds`` runs (the held-out test
 suite, scored against the oracle's stored IAE, and the train suite) and the learning curves' figures
@@ -132,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--train", type=Path, nargs="+", default=[ROOT / "docs" / "benchmark"],
                     help="train-suite benchmark folders (merged as --test)")  # fmt: skip
     ap.add_argument("--curves", type=Path, default=ROOT / "docs" / "learning_curves.json")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "targets.md")
+    ap.add_argument("--out", type=Path, default=Path("targets.md"))
     args = ap.parse_args(argv)
     curves = json.loads(args.curves.read_text()) if args.curves.is_file() else None
     refs = [dict(r, controller=ORACLE) for r in read_csv(SUITES_DIR / "test_references.csv")]

@@ -45,7 +45,8 @@ def test_the_test_suite_is_held_out_from_the_training_distribution():
     assert {"ramp", "sinusoid", "random_smooth", "staircase"} <= {
         sc.options["setpoint_generator"]["name"] for sc in suite.scenarios if "setpoint_generator" in sc.options
     }
-    assert "vertical" not in str(kw) and by["downwelling"].env_extra["current_vertical_fixed"] == 0.2
+    # the test suite's vertical currents (0.2 m/s, fixed) lie beyond the training's (drawn in +-0.1 m/s)
+    assert kw["current_vertical"] < by["downwelling"].env_extra["current_vertical_fixed"] == 0.2
     assert len({sc.seed for sc in suite.scenarios}) == len(suite.scenarios)  # seeded, case by case
     assert not ({sc.seed for sc in suite.scenarios} & {sc.seed for sc in train_suite().scenarios})
 
