@@ -35,6 +35,16 @@ from buv_gym.validation import number, number_pair
 
 KINDS = ("steps", "ramps", "smooth", "hold")
 SMOOTH_SAMPLE = 0.5  # s between the points of a smooth trajectory
+# the accepted range of each field of MissionSpec (a (low, high) pair, or a number)
+PAIRS = {
+    "depth_range": (0.0, 1e3),
+    "hold_range": (0.5, 1e5),
+    "step_range": (0.001, 100.0),
+    "ramp_rate_range": (0.001, 10.0),
+    "knot_range": (1.0, 1e5),
+}
+SCALARS = {"submerged_start": (0.0, 1.0), "start_offset": (0.0, 100.0), "start_heave_speed": (0.0, 1.0),
+           "start_trim": (0.0, 0.5)}  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,24 +96,12 @@ class MissionSpec:
             where = f"mission {name}"
             if name == "kinds":
                 kw[name] = _kinds(v)
-            elif name == "depth_range":
-                kw[name] = None if v is None else number_pair(where, v, 0.0, 1e3)
-            elif name == "hold_range":
-                kw[name] = number_pair(where, v, 0.5, 1e5)
-            elif name == "step_range":
-                kw[name] = number_pair(where, v, 0.001, 100.0)
-            elif name == "ramp_rate_range":
-                kw[name] = number_pair(where, v, 0.001, 10.0)
-            elif name == "knot_range":
-                kw[name] = number_pair(where, v, 1.0, 1e5)
-            elif name == "submerged_start":
-                kw[name] = number(where, v, 0.0, 1.0)
-            elif name == "start_offset":
-                kw[name] = number(where, v, 0.0, 100.0)
-            elif name == "start_heave_speed":
-                kw[name] = number(where, v, 0.0, 1.0)
+            elif name == "depth_range" and v is None:
+                kw[name] = None
+            elif name in PAIRS:
+                kw[name] = number_pair(where, v, *PAIRS[name])
             else:
-                kw[name] = number(where, v, 0.0, 0.5)
+                kw[name] = number(where, v, *SCALARS[name])
         return cls(**kw)
 
     def as_dict(self) -> dict[str, Any]:
