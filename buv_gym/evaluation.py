@@ -1,7 +1,11 @@
 """Run a policy through an episode and score it: one code path for PID, SMC and SB3 models.
 
 A *policy* is anything with SB3's ``predict(obs, state, episode_start, deterministic)``;
-it may also have ``reset()``, called before each episode.
+it may also have ``reset()``, called before each episode, and ``env_overrides``, a mapping of
+the env's policy-interface arguments (:data:`buv_gym.envs.config.POLICY_INTERFACE`: the error
+integral's band and limit, the fin actions, the control period) that it was trained with. Those
+are laid over every case's env kwargs, so that a learned policy observes what it learned on; the
+case keeps everything else (physics, currents, noise, setpoints).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import numpy as np
 
 from buv_gym import ENV_ID
 from buv_gym import metrics as M
+from buv_gym.envs.config import POLICY_INTERFACE
 
 MIN_SEGMENT = 10.0  # s: a constant setpoint held at least this long is a step and a hold
 
@@ -49,6 +54,22 @@ class Policy(Protocol):
     ) -> tuple[np.ndarray, Any]: ...
 
 
+def policy_env_kwargs(policy: Any, env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """A case's env kwargs with the policy's ``env_overrides`` laid over them.
+
+    Raises ValueError when the overrides name anything but the policy interface (a policy does not
+    get to change the case's physics, currents or setpoints)."""
+    over = getattr(policy, "env_overrides", None) or {}
+    if not isinstance(over, Mapping):
+        raise ValueError(f"env_overrides must be a mapping of env arguments, got {type(over).__name__}")
+    extra = sorted(set(over) - set(POLICY_INTERFACE))
+    if extra:
+        raise ValueError(
+            f"env_overrides may set only the policy interface ({', '.join(POLICY_INTERFACE)}); got {', '.join(extra)}"
+        )
+    return {**dict(env_kwargs or {}), **over}
+
+
 def run_episodes(
     policy: Policy,
     n_episodes: int = 1,
@@ -63,9 +84,11 @@ def run_episodes(
     episode, arrays of the info quantities (index 0 = the reset state): the
     :data:`TRACE_KEYS`, ``reward``, ``fin_force_z_mean`` (the cycle-averaged side-fin
     Z force of each step, N) and one-element ``terminated`` / ``truncated``. An
-    episode that terminates early ends there.
+    episode that terminates early ends there. The policy's ``env_overrides`` (its interface, see the
+    module's docstring) are laid over ``env_kwargs``.
     """
-    venv = gym.make_vec(ENV_ID, num_envs=n_episodes, vectorization_mode="vector_entry_point", **dict(env_kwargs or {}))
+    kwargs = policy_env_kwargs(policy, env_kwargs)
+    venv = gym.make_vec(ENV_ID, num_envs=n_episodes, vectorization_mode="vector_entry_point", **kwargs)
     try:
         obs, info = venv.reset(seed=seed, options=dict(options) if options else None)
         if hasattr(policy, "reset"):

@@ -164,3 +164,56 @@ def test_same_command_trains_the_same_model(tmp_path):
         policy = SB3Policy(out / "final_model.zip")
         params.append([t.detach().clone() for t in policy.model.policy.parameters()])
     assert all(torch.equal(x, y) for x, y in zip(*params, strict=True))
+
+
+def test_a_learned_policy_is_benchmarked_with_the_observation_it_was_trained_on(tiny_run, tmp_path):
+    """The policy interface of the training config (here the integral band) is laid over every case's env
+    kwargs; the case's physics and setpoints stay the case's."""
+    import shutil
+
+    import numpy as np
+
+    from buv_gym.evaluation import run_episodes
+
+    cfg = yaml.safe_load((tiny_run / "config.yaml").read_text())
+    assert cfg["env_kwargs"]["integral_band"] == 0.3  # the shipped training files' band
+    for where in ("best/best_model.zip", "final_model.zip"):  # config.yaml one folder up, or beside the model
+        assert SB3Policy(tiny_run / where).env_overrides == {"integral_band": 0.3}
+    # a 4 m step: far from the setpoint for seconds; with the band the integral stays 0 meanwhile
+    case = {"scenario": "constant", "target_depth": 4.0, "max_episode_steps": 36}
+
+    class Spy:
+        env_overrides = {"integral_band": 0.3}
+        seen: list = []
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            self.seen.append(np.asarray(obs)[:, -1].copy())
+            return np.zeros((len(obs), 1), dtype=np.float32), None
+
+    spy = Spy()
+    run_episodes(spy, 1, env_kwargs=case, seed=0)
+    assert np.all(np.concatenate(spy.seen) == 0.0)
+    spy.env_overrides, spy.seen = {}, []
+    run_episodes(spy, 1, env_kwargs=case, seed=0)
+    assert np.concatenate(spy.seen)[-1] > 1.0  # m s: without the band it winds up
+    # a model without a config beside it runs with the env's defaults; a broken config is named
+    lone = tmp_path / "lone"
+    lone.mkdir()
+    shutil.copy(tiny_run / "final_model.zip", lone / "model.zip")
+    assert SB3Policy(lone / "model.zip").env_overrides == {}
+    (lone / "config.yaml").write_text("env_kwargs: {integral_band: -1}\n")
+    with pytest.raises(ValueError, match=r"config\.yaml.*integral_band"):
+        SB3Policy(lone / "model.zip")
+
+
+def test_a_policy_may_not_change_the_case_through_its_overrides():
+    from buv_gym.evaluation import policy_env_kwargs
+
+    class P:
+        env_overrides = {"integral_band": 0.5, "current_speed": 0.0}
+
+    with pytest.raises(ValueError, match="current_speed"):
+        policy_env_kwargs(P(), {"scenario": "constant"})
+    P.env_overrides = {"integral_band": 0.5}
+    assert policy_env_kwargs(P(), {"scenario": "constant", "integral_band": 2.0}) == {
+        "scenario": "constant", "integral_band": 0.5}  # fmt: skip

@@ -70,13 +70,20 @@ class SB3Policy:
     Raises :class:`training.models.ModelFileError` (a ValueError) naming the file for a
     missing, corrupt or foreign model or statistics file, and for a model with two fin
     actions (``independent_fins``), which the suite's env does not take.
+
+    ``env_overrides`` holds the env's policy-interface arguments of the model's training (its
+    run's ``config.yaml``, :func:`training.models.trained_interface`): every evaluation runs
+    the model with them over the case's env kwargs, so it observes what it learned on.
     """
 
     def __init__(self, path: str | Path, act_dim: int = 1) -> None:
-        from training.models import ModelFileError, load_model, read_vecnormalize
+        from training.models import ModelFileError, load_model, read_vecnormalize, trained_interface
 
         path = Path(path)
         self.model = load_model(path)
+        # the observation it learned on: run with the integral band/limit, fins and control period
+        # of its training (config.yaml beside it), whatever the case (buv_gym.evaluation)
+        self.env_overrides, self.config_path = trained_interface(path)
         if self.model.action_space.shape != (act_dim,):
             raise ModelFileError(
                 f"{path}: the model takes {self.model.action_space.shape[0]} fin actions, this env {act_dim} "
@@ -277,6 +284,16 @@ def write_plots(
     return paths
 
 
+def interface_text(policies: Sequence[Any]) -> str:
+    """The policy-interface arguments of one controller's runs, as one phrase."""
+    texts = []
+    for p in policies:
+        over = dict(getattr(p, "env_overrides", None) or {})
+        texts.append(", ".join(f"{k} = {v}" for k, v in over.items()) or "the env's defaults")
+    distinct = list(dict.fromkeys(texts))
+    return distinct[0] if len(distinct) == 1 else " / ".join(f"run {i}: {t}" for i, t in enumerate(texts))
+
+
 def _constant(policy: Any) -> Callable[[], Any]:
     def factory() -> Any:
         return policy
@@ -322,12 +339,18 @@ def run_benchmark(
         if tuned:  # the shipped tuning studies' gains (training/tuned)
             runs["PID (tuned)"] = [("", PID.tuned)]
             runs["SMC (tuned)"] = [("", SMC.tuned)]
+    interfaces: list[str] = []
     for name, model in (models or {}).items():
         items = model if isinstance(model, (list, tuple)) else [model]
         # loaded now: a bad file fails before any work
-        runs[name] = [
-            (str(m) if len(items) > 1 else "", _constant(m if hasattr(m, "predict") else SB3Policy(m))) for m in items
-        ]
+        loaded = [m if hasattr(m, "predict") else SB3Policy(m) for m in items]
+        runs[name] = [(str(m) if len(items) > 1 else "", _constant(p)) for m, p in zip(items, loaded, strict=True)]
+        interfaces.append(f"{name}: {interface_text(loaded)}")
+    if interfaces:
+        header = (header + "\n\n" if header else "") + (
+            "Each learned policy observes what it was trained on (buv_gym.evaluation): the env's policy-interface "
+            "arguments of its training run's config.yaml are laid over every case's (" + "; ".join(interfaces) + ")."
+        )
     if not runs:
         raise ValueError("nothing to evaluate: no baselines and no models")
     runs[TRIVIAL] = [("", Hover)]

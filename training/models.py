@@ -23,10 +23,41 @@ class ModelFileError(ConfigError):
     """A model, checkpoint or VecNormalize file that cannot be used; the message names it."""
 
 
+def run_configs(path: Path) -> list[Path]:
+    """The run configurations that may describe the model at ``path``, nearest first: ``config.yaml``
+    beside it (a shipped policy) or one folder up (a run's ``best/best_model.zip``)."""
+    return [cfg for cfg in (path.parent / "config.yaml", path.parent.parent / "config.yaml") if cfg.is_file()]
+
+
+def trained_interface(path: str | Path) -> tuple[dict[str, Any], Path | None]:
+    """The env's policy-interface arguments (:data:`buv_gym.envs.config.POLICY_INTERFACE`) that the
+    model at ``path`` was trained with, from its run's config.yaml, and that file (None: no config
+    found, the env's defaults apply). A config that cannot be read raises :class:`ModelFileError`."""
+    from buv_gym.envs.config import TaskConfig, policy_interface
+
+    found = run_configs(Path(path))
+    if not found:
+        return {}, None
+    cfg = found[0]
+    try:
+        data = read_yaml(cfg, "run configuration")
+    except ConfigError as exc:
+        raise ModelFileError(str(exc)) from None
+    kw = data.get("env_kwargs") if isinstance(data, dict) else None
+    if not isinstance(kw, dict):
+        raise ModelFileError(f"{cfg}: a run configuration with an env_kwargs mapping was expected beside the model")
+    over = policy_interface(kw)
+    try:
+        TaskConfig(**over)
+    except (TypeError, ValueError) as exc:
+        raise ModelFileError(f"{cfg}: env_kwargs: {exc}") from None
+    return over, cfg
+
+
 def model_algo(path: Path) -> str:
     """Which of :data:`ALGOS` saved ``path``: from the run's config.yaml if any, else from the file."""
     data = zip_data(path)
-    for cfg in (path.parent / "config.yaml", path.parent.parent / "config.yaml"):
+    for cfg in run_configs(path):
         if cfg.is_file():
             try:
                 algo = (read_yaml(cfg, "run configuration") or {}).get("algo")

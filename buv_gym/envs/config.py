@@ -35,6 +35,18 @@ PRESETS: dict[str, dict[str, bool]] = {
     "paper": dict(PAPER_PHYSICS),
 }
 
+# The controller's side of the env: the arguments that define what a policy observes and how its
+# action is applied (the error integral's anti-windup and limit, one or two fin actions, the control
+# period). A learned policy is evaluated with the values it was trained with, whatever case it meets;
+# every other argument (physics, currents, noise, setpoints, reward) belongs to the case. PID and SMC
+# read only ``depth_error`` and keep their own integrators, so these do not change them.
+POLICY_INTERFACE = ("integral_band", "integral_limit", "independent_fins", "dt")
+
+
+def policy_interface(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """The :data:`POLICY_INTERFACE` arguments of a (training) configuration's env kwargs."""
+    return {k: env_kwargs[k] for k in POLICY_INTERFACE if k in env_kwargs}
+
 
 # Bounds that keep the physics and the reward meaningful (and every output finite):
 MIN_DT, MAX_DT = 1e-3, 0.5  # s, control period
