@@ -352,3 +352,11 @@ def test_benchmark_refuses_a_model_of_another_env(tmp_path, capsys):
     code, _, err = run(["benchmark", "--model", str(tmp_path / "pend.zip"), "--out", str(tmp_path / "o")], capsys)
     assert_one_line_error(code, err, "a model of another environment")
     assert not (tmp_path / "o").exists()
+
+
+def test_benchmark_model_flag_may_be_repeated():
+    """``--model A=x --model B=y`` evaluates both (a repeated flag used to keep only the last)."""
+    from buv_gym.cli import build_parser
+
+    args = build_parser().parse_args(["benchmark", "--model", "A=a.zip", "--model", "B=b.zip", "C=c.zip"])
+    assert args.model == ["A=a.zip", "B=b.zip", "C=c.zip"]

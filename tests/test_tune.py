@@ -244,3 +244,50 @@ def test_sweep_runs_each_grid_point_once_and_benchmark_groups_its_seeds(tmp_path
     assert sum(line.startswith("PPO,") for line in rows) == 2  # two seeds of one controller
     assert main(["sweep", "--seeds", "1", "1", "--out", str(tmp_path / "x")]) == 2
     assert "twice" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("stale", [False, True])
+def test_a_sweep_worker_leaves_a_running_point_to_its_worker_and_restarts_a_stale_one(tmp_path, monkeypatch, stale):
+    """Optuna's GridSampler hands a running point to a second worker once the grid has started. A point whose
+    run directory was written within STALE_AFTER is another worker's: pruned as a duplicate, its directory
+    untouched. A stale one (its worker killed long ago) is cleared and trained again."""
+    import training.train as T
+    from training.tune import STALE_AFTER, storage_for, sweep_worker
+
+    out = tmp_path / "sweep"
+    out.mkdir()
+    journal = out / "sweep.journal"
+    grid = {"algo": ["ppo"], "seed": [0]}
+    study = optuna.create_study(study_name="sweep", storage=storage_for(None, journal, 10, 30), direction="minimize",
+                                sampler=optuna.samplers.GridSampler(grid, seed=0))  # fmt: skip
+    first = study.ask()  # the first worker's trial: started, never told (still RUNNING)
+    first.suggest_categorical("algo", grid["algo"])
+    first.suggest_categorical("seed", grid["seed"])
+    run_dir = out / "ppo_seed0"
+    (run_dir / "best").mkdir(parents=True)
+    marker = run_dir / "best" / "best_model.zip"
+    marker.write_bytes(b"the first worker's model")
+    if stale:
+        old = time.time() - STALE_AFTER - 60
+        for p in (marker, marker.parent, run_dir):
+            os.utime(p, (old, old))
+    trained = []
+
+    def fake_train(cfg, rd, argv=None, progress_bar=False):
+        trained.append(Path(rd))
+        (Path(rd) / "best").mkdir(parents=True, exist_ok=True)
+        (Path(rd) / "best" / "best.json").write_text(json.dumps({"objective": 12.5}))
+        return {"num_timesteps": 1}
+
+    monkeypatch.setattr(T, "train", fake_train)
+    sweep_worker(None, str(journal), "sweep", grid, 512, str(out), None, 10, 30, False)
+    trials = optuna.load_study(study_name="sweep", storage=storage_for(None, journal, 10, 30)).get_trials()
+    second = [t for t in trials if t.number != first.number]
+    assert len(second) == 1
+    if stale:
+        assert trained == [run_dir] and second[0].state == TrialState.COMPLETE and second[0].value == 12.5
+        assert not marker.exists()  # the dead worker's files were cleared before the restart
+    else:
+        assert trained == [] and second[0].state == TrialState.PRUNED
+        assert second[0].user_attrs["duplicate_of"] == first.number
+        assert marker.read_bytes() == b"the first worker's model"

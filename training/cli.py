@@ -397,11 +397,13 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
     b.add_argument("--out", default="results/benchmark", help="output folder (default: results/benchmark)")
     b.add_argument(
         "--model",
-        nargs="*",
+        nargs="+",
+        action="extend",
         default=None,
         metavar="NAME=PATH",
         help="SB3 model files to evaluate: NAME=PATH, NAME=PATH,PATH,... or NAME=GLOB (the runs of one controller, "
-        "one per training seed, aggregated over seeds), or PATH (default: the shipped learned policies)",
+        "one per training seed, aggregated over seeds), or PATH; repeat it or list several (default: the shipped learned "
+        "policies)",
     )
     b.add_argument(
         "--no-pretrained",

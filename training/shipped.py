@@ -149,6 +149,13 @@ def readme(index: dict[str, Any], root: Path = PRETRAINED_DIR) -> str:
         "curve: objective and wall time at each evaluation). `index.json` names each algorithm's best seed,",
         "the one `buv-gym benchmark` runs by default; `--pretrained-seeds` runs every seed.",
         "",
+        "To run one by hand, load it with `training.benchmark.SB3Policy(path)`: it normalises the observation",
+        "with the VecNormalize statistics and holds `env_overrides`, the env's policy-interface arguments of",
+        "its training (`buv_gym.envs.config.POLICY_INTERFACE`; for these policies `integral_band` = 0.3 m).",
+        'Make the env with them over the case\'s arguments, `gym.make("BUVDepth-v0", **case, **policy.env_overrides)`',
+        "(`buv_gym.evaluation.run_episodes` does this): without the band the error integral winds up on every",
+        "large step, an input the policy never saw in training.",
+        "",
         "| algorithm | seed | objective at selection (lower is better) | selected at step | steps trained | "
         "wall time, s | command |",
         "|---|---|---|---|---|---|---|",
