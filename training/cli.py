@@ -402,8 +402,8 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         default=None,
         metavar="NAME=PATH",
         help="SB3 model files to evaluate: NAME=PATH, NAME=PATH,PATH,... or NAME=GLOB (the runs of one controller, "
-        "one per training seed, aggregated over seeds), or PATH; repeat it or list several (default: the shipped learned "
-        "policies)",
+        "one per training seed, aggregated over seeds), or PATH; repeat it or list several (default: the shipped "
+        "learned policies)",
     )
     b.add_argument(
         "--no-pretrained",
