@@ -72,7 +72,7 @@ def test_out_of_range_action_is_clipped():
         ({"setpoints": [(1.0, 2.0)]}, ValueError, "first setpoint must be at time 0"),
         ({"depth_noise_std": float("nan")}, ValueError, "depth_noise_std must be finite"),
         ({"buoyancy_margin_range": (-1.0, 5.0)}, ValueError, "buoyancy_margin_range"),
-        ({"warp_drive": True}, TypeError, "unknown argument.*'warp_drive'"),
+        ({"warp_drive": True}, TypeError, "unexpected keyword argument 'warp_drive'"),
     ],
 )
 def test_invalid_kwargs_fail_at_make(kwargs, error, message):

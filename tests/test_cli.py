@@ -168,7 +168,7 @@ HYPERPARAMS = {
     "unknown top key": (b"BUVDepth-v0:\n  n_step: 64\n", "unknown key(s) 'n_step'"),
     "unknown normalize key": (b"BUVDepth-v0:\n  normalize: {foo: 1}\n", "unknown key(s) 'foo'"),
     "unknown policy key": (b"BUVDepth-v0:\n  policy_kwargs: {netarch: [64]}\n", "unknown key(s) 'netarch'"),
-    "unknown env kwarg": (b"BUVDepth-v0:\n  env_kwargs: {warp: 1}\n", "unknown argument(s) 'warp'"),
+    "unknown env kwarg": (b"BUVDepth-v0:\n  env_kwargs: {warp: 1}\n", "unexpected keyword argument 'warp'"),
     "unknown vehicle field": (b"BUVDepth-v0:\n  env_kwargs: {vehicle: {wings: 2}}\n", "'wings'"),
     "bad vehicle value": (b"BUVDepth-v0:\n  env_kwargs: {vehicle: {mass: fat}}\n", "vehicle.mass must be a number"),
     "torch_threads 0": (b"BUVDepth-v0:\n  torch_threads: 0\n", "torch_threads must be a whole number in [1, 256]"),
@@ -204,7 +204,7 @@ def test_yaml_exponents_without_a_dot_are_numbers():
     ("kwarg", "fragment"),
     [
         ("current_speed=0.9", "current_speed must be in [0, 0.5]"),
-        ("warp=1", "unknown argument(s) 'warp'"),
+        ("warp=1", "unexpected keyword argument 'warp'"),
         ("dt=fast", "dt must be a number"),
         ("n_substeps=1000000000", "n_substeps must be an integer in [1, 1000]"),
         ("nokey", "--env-kwargs takes key=value"),

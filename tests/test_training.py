@@ -75,7 +75,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
     [
         (["benchmark", "--model", "x=/nonexistent/model.zip"], "model file not found: /nonexistent/model.zip"),
         (["train", "--algo", "dqn", "--timesteps", "10"], "argument --algo: invalid choice: 'dqn'"),
-        (["train", "--timesteps", "10", "--env-kwargs", "warp=1"], "unknown argument(s) 'warp'"),
+        (["train", "--timesteps", "10", "--env-kwargs", "warp=1"], "unexpected keyword argument 'warp'"),
         (["train", "--timesteps", "10", "--env-kwargs", "current_speed=0.9"], "current_speed must be in"),
         (["train", "--resume", "/nonexistent/run"], "is not a run directory"),
         (["bench", "--repeats", "0"], "argument --repeats: must be a whole number in [1, 1000], got 0"),

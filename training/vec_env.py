@@ -76,6 +76,7 @@ class NativeVecEnv(VecEnv):
                 infos[i]["terminal_observation"] = obs[i].copy()
                 infos[i]["TimeLimit.truncated"] = bool(truncated[i])
                 infos[i]["termination_reason"] = TERMINATION_REASONS[int(task.term[i])]
+                infos[i]["termination_code"] = int(task.term[i])
             task.reset_envs(done_idx, new_info=False)
             self._elapsed[done_idx] = 0
             obs[done_idx] = task.obs[done_idx]

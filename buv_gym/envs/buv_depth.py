@@ -143,7 +143,10 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     * termination: depth beyond ``max_depth`` (the envelope), ``|trim| > max_trim_deg``,
       or a non-finite or diverging state (a body velocity above 100 m/s or rad/s,
       ``info["nonfinite"] = True``; the last finite observation and info are
-      returned). ``info["termination_reason"]`` names the cause. The accepted
+      returned). ``info["termination_reason"]`` names the cause and
+      ``info["termination_code"]`` numbers it (an int: 0 not terminated, 1
+      ``depth_envelope``, 2 ``trim_limit``, 3 ``nonfinite_state``; ``task.TERMINATION_REASONS``
+      in that order), for clients that batch infos into numeric arrays. The accepted
       arguments below keep the integration stable, so this is a safety net: no
       observation, reward or info value is ever NaN or infinite.
     * truncation: ``max_episode_steps`` (1080 steps = 60 s), by the TimeLimit wrapper.

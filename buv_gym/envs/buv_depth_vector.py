@@ -3,12 +3,24 @@
 ``gym.make_vec("BUVDepth-v0", num_envs=N, vectorization_mode="vector_entry_point")``.
 It runs the same :class:`~buv_gym.envs.task.DepthTask` as the single env, so sub-env
 ``i`` seeded with ``seed + i`` gives exactly the trajectory of a single env seeded
-with ``seed + i``. Autoreset is Gymnasium's NEXT_STEP mode: the step after an
-episode ends resets that sub-env (its action is ignored, reward 0).
+with ``seed + i``. Gymnasium's three autoreset modes (``autoreset_mode``), each as
+Gymnasium's ``SyncVectorEnv`` of single envs gives it, bit for bit:
+
+* ``NEXT_STEP`` (the default): the step after an episode ends resets that sub-env
+  (its action is ignored, reward 0, not terminated nor truncated);
+* ``SAME_STEP``: the ending step resets it at once and returns the new episode's first
+  observation; the last observation and info of the ended episode are in
+  ``infos["final_obs"]`` (an object array, None for the others) and ``infos["final_info"]``
+  (a dict of arrays with their ``_name`` masks), each with its mask ``_final_obs`` /
+  ``_final_info``;
+* ``DISABLED``: nothing resets by itself; ``reset(options={"reset_mask": mask})`` resets
+  the sub-envs of a boolean mask (any mode accepts it), and stepping a sub-env that has
+  ended before it is reset raises ValueError.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -49,8 +61,11 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         num_envs: int = 1,
         max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
         render_mode: str | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **kwargs: Any,
     ) -> None:
+        self.autoreset_mode = autoreset_mode_of(autoreset_mode)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         num_envs = V.integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
         if max_episode_steps is not None:
             max_episode_steps = V.integer("max_episode_steps", max_episode_steps, 1, 2**62)
@@ -73,7 +88,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._mask = np.ones(self.num_envs, dtype=bool)
         self._no_reasons = np.full(self.num_envs, "", dtype=object)
         self._no_reasons.setflags(write=False)  # shared by every step without a termination
-        keys = (*INFO_KEYS, "nonfinite", "termination_reason")
+        keys = (*INFO_KEYS, "nonfinite", "termination_code", "termination_reason")
         self._masks = {f"_{k}": self._mask for k in keys}
         self._np_random_seed: int | None = None
         self._np_random: np.random.Generator | None = None
@@ -83,9 +98,18 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset all sub-envs; ``seed`` int seeds sub-env i with ``seed + i``, a list one seed each.
 
+        ``options["reset_mask"]`` (a boolean array of ``num_envs``, at least one True; any
+        autoreset mode) resets only those sub-envs, as Gymnasium's ``SyncVectorEnv`` does: the
+        seeds apply to them, the other sub-envs keep their episodes, and ``infos`` holds the reset
+        sub-envs' values (the others zero, None or False, their masks False).
+
         Seeds and options are checked before anything changes: a rejected reset (TypeError or
         ValueError) leaves every sub-env and generator as it was.
         """
+        mask = None
+        if isinstance(options, Mapping) and "reset_mask" in options:  # other options: checked by the plan
+            options = dict(options)
+            mask = check_reset_mask(options.pop("reset_mask"), self.num_envs)
         seeds: list[int | None] | None = None
         if seed is not None:
             if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
@@ -101,20 +125,31 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
                     f"got {seed!r} ({type(seed).__name__})"
                 )
         plan = self.task.reset_plan(options)
+        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
         if seeds is not None:
-            for i, s in enumerate(seeds):
-                if s is not None:
-                    self.task.rngs[i], _ = seeding.np_random(s)
-            self._np_random_seed = seeds[0]
-        self.task.reset_envs(np.arange(self.num_envs), plan)
-        self._elapsed[:] = 0
-        self._autoreset[:] = False
-        return self.task.obs.astype(np.float32), self._infos()
+            for i in idx:
+                if seeds[i] is not None:
+                    self.task.rngs[i], _ = seeding.np_random(seeds[i])
+            if mask is None:
+                self._np_random_seed = seeds[0]
+        self.task.reset_envs(idx, plan)
+        self._elapsed[idx] = 0
+        self._autoreset[idx] = False
+        infos = self._infos()
+        if mask is not None:
+            infos = _masked(infos, mask)
+        return self.task.obs.astype(np.float32), infos
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         task = self.task
         a = task.check_action(actions)
         done_before = np.flatnonzero(self._autoreset)
+        if done_before.size and self.autoreset_mode == AutoresetMode.DISABLED:
+            shown = ", ".join(map(str, done_before[:8])) + (", ..." if done_before.size > 8 else "")
+            raise ValueError(
+                f"sub-env(s) {shown} ended at an earlier step and autoreset_mode is DISABLED: reset them first, "
+                "reset(options={'reset_mask': mask})"
+            )
         task.step(a, None if done_before.size == 0 else ~self._autoreset)
         self._elapsed += 1
         rewards = task.terms[:, T_TOTAL].copy()
@@ -130,8 +165,22 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             rewards[done_before] = 0.0
             terminations[done_before] = False
             truncations[done_before] = False
-        self._autoreset = terminations | truncations
-        return task.obs.astype(np.float32), rewards, terminations, truncations, self._infos()
+        ended = terminations | truncations
+        if self.autoreset_mode != AutoresetMode.SAME_STEP or not ended.any():
+            self._autoreset = ended
+            return task.obs.astype(np.float32), rewards, terminations, truncations, self._infos()
+        # SAME_STEP: the ended episodes' last observation and info, then their new episodes at once
+        idx = np.flatnonzero(ended)
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        for i, row in zip(idx, task.obs[idx].astype(np.float32), strict=True):
+            final_obs[i] = row
+        final_info = _masked(self._infos(), ended)
+        task.reset_envs(idx, new_info=False)
+        self._elapsed[idx] = 0
+        infos = self._infos()
+        infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
+        infos["final_info"], infos["_final_info"] = final_info, ended.copy()
+        return task.obs.astype(np.float32), rewards, terminations, truncations, infos
 
     def get_state(self) -> dict[str, Any]:
         """A copy of every sub-env's state (``DepthTask.get_state``) with its step count and pending
@@ -176,6 +225,46 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         infos["termination_reason"] = _REASONS[term] if np.count_nonzero(term) else self._no_reasons
         infos.update(self._masks)  # Gymnasium's "_name" masks: every sub-env has every key
         return infos
+
+
+def autoreset_mode_of(value: Any) -> AutoresetMode:
+    """An :class:`AutoresetMode`, from the enum or its value ("next_step", "same_step", "disabled")."""
+    if isinstance(value, AutoresetMode):
+        return value
+    if isinstance(value, str):
+        for mode in AutoresetMode:
+            if value.lower() in (mode.value, mode.name.lower()):
+                return mode
+    raise ValueError(
+        f"autoreset_mode must be a gymnasium.vector.AutoresetMode or one of "
+        f"{', '.join(repr(m.value) for m in AutoresetMode)}, got {value!r}"
+    )
+
+
+def check_reset_mask(mask: Any, n: int) -> np.ndarray:
+    """``options["reset_mask"]`` checked as Gymnasium checks it: a bool array of ``n``, one True or more."""
+    if not isinstance(mask, np.ndarray):
+        raise TypeError(f"options['reset_mask'] must be a numpy array, got {type(mask).__name__}")
+    if mask.shape != (n,):
+        raise ValueError(f"options['reset_mask'] must have shape ({n},), got {mask.shape}")
+    if mask.dtype != np.bool_:
+        raise TypeError(f"options['reset_mask'] must have dtype bool, got {mask.dtype}")
+    if not mask.any():
+        raise ValueError("options['reset_mask'] must hold at least one True (a sub-env to reset)")
+    return mask.copy()
+
+
+def _masked(infos: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
+    """``infos`` of the sub-envs of ``mask`` only, as Gymnasium batches the infos of some sub-envs: the
+    others' values zero (None in object arrays, False in bool arrays) and every ``_name`` mask = ``mask``."""
+    out: dict[str, Any] = {}
+    for key, value in infos.items():
+        if key.startswith("_"):
+            continue
+        arr = np.full(mask.shape, None, dtype=object) if value.dtype == object else np.zeros_like(value)
+        arr[mask] = value[mask]
+        out[key], out[f"_{key}"] = arr, mask.copy()
+    return out
 
     def close_extras(self, **kwargs: Any) -> None:
         pass

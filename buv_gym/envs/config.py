@@ -331,8 +331,11 @@ class TaskConfig:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(kwargs) - known)
         if unknown:
+            # Python's own wording for the first (clients such as TorchRL's GymEnv match it to drop an
+            # argument the env does not take), then the rest and the valid names
+            more = f"; further unknown arguments: {', '.join(map(repr, unknown[1:]))}" if len(unknown) > 1 else ""
             raise TypeError(
-                f"BUVDepth-v0 got unknown argument(s) {', '.join(map(repr, unknown))}; "
+                f"BUVDepth-v0 __init__() got an unexpected keyword argument {unknown[0]!r}{more}; "
                 f"valid arguments: {', '.join(sorted(known | {'preset'}))}"
             )
         vehicle = kwargs.get("vehicle")

@@ -63,6 +63,7 @@ OBS_NAMES = (
 OBS_DIM = len(OBS_NAMES)
 REWARD_TERMS = ("reward_tracking", "reward_effort", "reward_smoothness", "reward_termination")
 T_TOTAL = len(REWARD_TERMS)  # column of ``terms`` holding the reward, the terms' sum
+# info["termination_code"] indexes this tuple (0: not terminated); info["termination_reason"] is its name
 TERMINATION_REASONS = ("", "depth_envelope", "trim_limit", "nonfinite_state")
 # m/s or rad/s: a body velocity beyond this is a diverged integration ("nonfinite_state"); the
 # vehicle's real speeds are below 3 m/s and 3 rad/s (the observation's bounds)
@@ -1066,6 +1067,7 @@ class DepthTask:
         """
         out = dict(zip(INFO_KEYS, self.info, strict=True))
         out["nonfinite"] = self.term == 3
+        out["termination_code"] = self.term.copy()
         return out
 
     def info_dict(self, e: int) -> dict[str, Any]:
@@ -1074,6 +1076,7 @@ class DepthTask:
         code = int(self.term[e])
         out["nonfinite"] = code == 3
         out["termination_reason"] = TERMINATION_REASONS[code]
+        out["termination_code"] = code
         return out
 
     # -- batch state save / restore (buv_gym.envs.snapshot) ------------------------------
