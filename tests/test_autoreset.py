@@ -13,8 +13,10 @@ from buv_gym import ENV_ID
 
 # terminations (a shallow envelope under a deep setpoint: depth_envelope) and truncations (short episodes) both
 CASES = {
-    "truncations, noisy": ({"depth_noise_std": 0.01, "trim_noise_std": 0.003, "current_speed": None,
-                            "scenario": "random_steps"}, 25),  # fmt: skip
+    "truncations, noisy": (
+        {"depth_noise_std": 0.01, "trim_noise_std": 0.003, "current_speed": None, "scenario": "random_steps"},
+        25,
+    ),
     "terminations": ({"scenario": "constant", "target_depth": 1.2, "max_depth": 1.5, "init_noise": 0.05}, 400),
 }
 
