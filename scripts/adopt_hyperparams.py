@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from training.config import ENV_ID, HYPERPARAMS_DIR, ConfigError, load_hyperparams, resolve_config  # noqa: E402
+from training.config import HYPERPARAMS_DIR, ConfigError, load_hyperparams, resolve_config, zoo_document  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
             f"# adopted with: python scripts/adopt_hyperparams.py {args.study_file} --algo {args.algo} "
             f"--timesteps {args.timesteps}\n"
         )
-        tmp.write_text(header + yaml.safe_dump({ENV_ID: hp}, sort_keys=False))
+        tmp.write_text(header + yaml.safe_dump(zoo_document(hp), sort_keys=False))
         resolve_config(args.algo, 0, None, tmp, {})  # checked whole before it replaces the shipped file
         tmp.replace(HYPERPARAMS_DIR / f"{args.algo}.yml")
     except (ConfigError, OSError) as exc:

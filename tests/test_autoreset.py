@@ -17,7 +17,10 @@ CASES = {
         {"depth_noise_std": 0.01, "trim_noise_std": 0.003, "current_speed": None, "scenario": "random_steps"},
         25,
     ),
-    "terminations": ({"scenario": "constant", "target_depth": 1.2, "max_depth": 1.5, "init_noise": 0.05}, 400),
+    "terminations, no strings": (
+        {"scenario": "constant", "target_depth": 1.2, "max_depth": 1.5, "init_noise": 0.05, "info_strings": False},
+        400,
+    ),
 }
 
 
@@ -65,7 +68,7 @@ def test_native_vector_env_equals_sync_vector_env(mode, case):
     ended_total = 0
     for k in range(120 if case.startswith("trunc") else 160):
         action = rng.uniform(-1, 1, size=(n, 1)).astype(np.float32)
-        if case == "terminations":
+        if case.startswith("terminations"):
             action[:] = 1.0  # full fins: dive through the envelope
         res = [env.step(action) for env in (native, sync)]
         assert_same(res[0], res[1], f"step {k}")
@@ -79,8 +82,8 @@ def test_native_vector_env_equals_sync_vector_env(mode, case):
             res = [env.reset(seed=seed, options=dict(opts)) for env in (native, sync)]
             assert_same(res[0], res[1], f"reset_mask at step {k}")
     assert ended_total >= n  # every mode went through episode ends
-    if case == "terminations":
-        assert ended_total > 0
+    if case.startswith("terminations"):
+        assert "termination_reason" not in res[0][4] and res[0][4]["termination_code"].dtype == np.int64
 
 
 def test_disabled_mode_refuses_to_step_an_ended_sub_env_and_reset_mask_is_checked():

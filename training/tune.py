@@ -426,7 +426,7 @@ def write_best_hyperparams(
     file ``buv-gym train/sweep --hyperparams`` takes; its header says where the values come from."""
     import yaml
 
-    from training.config import ENV_ID, check_hyperparams, load_hyperparams
+    from training.config import check_hyperparams, load_hyperparams, zoo_document
 
     hp = load_hyperparams(algo, base)
     merged = {**hp, **{k: v for k, v in params.items() if k != "policy_kwargs"}}
@@ -440,7 +440,7 @@ def write_best_hyperparams(
         f"{result['budget']}),\n# written by: {result['command']}\n"
     )
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(header + yaml.safe_dump({ENV_ID: merged}, sort_keys=False))
+    tmp.write_text(header + yaml.safe_dump(zoo_document(merged), sort_keys=False))
     tmp.replace(path)
     return path
 

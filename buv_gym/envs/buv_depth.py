@@ -175,6 +175,7 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     | episode_duration | 60.0 | (0, 1e6] | s, span the random schedule covers |
     | mission | None | None or a mapping of the fields of ``buv_gym.envs.missions.MissionSpec`` | the "mission" scenario's ranges (None: its defaults): ``kinds`` {steps, ramps, smooth, hold: weight}, ``depth_range`` (m, None: ``depth_range``), ``hold_range`` (s), ``step_range`` (m, log-uniform), ``ramp_rate_range`` (m/s), ``knot_range`` (s), ``submerged_start`` (probability), ``start_offset`` (m), ``start_heave_speed`` (m/s), ``start_trim`` (rad) |
     | independent_fins | False | bool | one action per side fin |
+    | info_strings | True | bool | ``info["termination_reason"]`` is given (False: left out, ``termination_code`` numbers the cause; for clients that batch every info value into a numeric array, such as TorchRL's ``GymWrapper`` of a vector env) |
     | trim_compensation | True | bool | neutral angle follows the trim (False: the paper's "notC") |
     | neutral_angle_step_deg | 2.0 | [0, 45] | deg, quantisation of the neutral angle (0: none) |
     | fin_ripple | True | bool | instantaneous fin thrust (False: cycle-averaged) |

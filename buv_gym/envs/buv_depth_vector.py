@@ -88,7 +88,12 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._mask = np.ones(self.num_envs, dtype=bool)
         self._no_reasons = np.full(self.num_envs, "", dtype=object)
         self._no_reasons.setflags(write=False)  # shared by every step without a termination
-        keys = (*INFO_KEYS, "nonfinite", "termination_code", "termination_reason")
+        keys = (
+            *INFO_KEYS,
+            "nonfinite",
+            "termination_code",
+            *(("termination_reason",) if self.config.info_strings else ()),
+        )
         self._masks = {f"_{k}": self._mask for k in keys}
         self._np_random_seed: int | None = None
         self._np_random: np.random.Generator | None = None
@@ -222,7 +227,8 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     def _infos(self) -> dict[str, Any]:
         infos = self.task.info_arrays()
         term = self.task.term
-        infos["termination_reason"] = _REASONS[term] if np.count_nonzero(term) else self._no_reasons
+        if self.config.info_strings:
+            infos["termination_reason"] = _REASONS[term] if np.count_nonzero(term) else self._no_reasons
         infos.update(self._masks)  # Gymnasium's "_name" masks: every sub-env has every key
         return infos
 

@@ -155,6 +155,7 @@ class TaskConfig:
     episode_duration: float = 60.0
     mission: MissionSpec | None = None
     independent_fins: bool = False
+    info_strings: bool = True
     trim_compensation: bool = True
     neutral_angle_step_deg: float = 2.0
     fin_ripple: bool = True
@@ -222,7 +223,7 @@ class TaskConfig:
                 f"episode_duration / step_interval must be <= {MAX_SETPOINTS} (the random schedule's setpoints), "
                 f"got {self.episode_duration} / {self.step_interval}"
             )
-        for name in ("independent_fins", "trim_compensation", "fin_ripple", *PHYSICS_SWITCHES):
+        for name in ("independent_fins", "info_strings", "trim_compensation", "fin_ripple", *PHYSICS_SWITCHES):
             put(name, flag(name, getattr(self, name)))
         put("neutral_angle_step_deg", number("neutral_angle_step_deg", self.neutral_angle_step_deg, 0.0, 45.0))
         if self.current_speed is not None:

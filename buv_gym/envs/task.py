@@ -1075,8 +1075,9 @@ class DepthTask:
         out: dict[str, Any] = dict(zip(INFO_KEYS, self.info[:, e].tolist(), strict=True))
         code = int(self.term[e])
         out["nonfinite"] = code == 3
-        out["termination_reason"] = TERMINATION_REASONS[code]
         out["termination_code"] = code
+        if self.cfg.info_strings:
+            out["termination_reason"] = TERMINATION_REASONS[code]
         return out
 
     # -- batch state save / restore (buv_gym.envs.snapshot) ------------------------------

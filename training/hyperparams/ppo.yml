@@ -2,11 +2,11 @@
 # (11 complete, 14 pruned trials; 1000000 steps per trial, 5 evaluations, median pruner; selection suite, 4 seed(s) per case),
 # written by: buv-gym tune --controller ppo --trials 24 --timesteps 1000000 --evaluations 5 --n-jobs 2 --out runs/tune/ppo
 # adopted with: python scripts/adopt_hyperparams.py runs/tune/ppo/hyperparams.yml --algo ppo --timesteps 1500000
+# rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
+# reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
 BUVDepth-v0:
   n_timesteps: 1500000
   n_envs: 32
-  vec_env: native
-  torch_threads: 1
   normalize:
     norm_obs: true
     norm_reward: true
@@ -60,12 +60,7 @@ BUVDepth-v0:
     depth_error_scale: 10.0
     w_smooth: 0.1
   policy: MlpPolicy
-  policy_kwargs:
-    net_arch:
-    - 256
-    - 256
-    activation_fn: tanh
-    log_std_init: 0.0
+  policy_kwargs: dict(net_arch=[256, 256], activation_fn=nn.Tanh, log_std_init=0.0)
   n_steps: 256
   batch_size: 512
   n_epochs: 10
@@ -75,3 +70,6 @@ BUVDepth-v0:
   clip_range: 0.15020733443278642
   ent_coef: 4.953871837643281e-06
   max_grad_norm: 0.5
+buv-gym:
+  vec_env: native
+  torch_threads: 1

@@ -2,11 +2,11 @@
 # (4 complete, 0 pruned trials; 100000 steps per trial, 4 evaluations, median pruner; selection suite, 4 seed(s) per case),
 # written by: buv-gym tune --controller sac --trials 4 --timesteps 100000 --evaluations 4 --n-jobs 2 --out runs/tune/sac --no-progress
 # adopted with: python scripts/adopt_hyperparams.py runs/tune/sac/hyperparams.yml --algo sac --timesteps 150000
+# rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
+# reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
 BUVDepth-v0:
   n_timesteps: 150000
   n_envs: 4
-  vec_env: native
-  torch_threads: 1
   normalize:
     norm_obs: true
     norm_reward: false
@@ -59,10 +59,7 @@ BUVDepth-v0:
     depth_error_scale: 10.0
     w_smooth: 0.1
   policy: MlpPolicy
-  policy_kwargs:
-    net_arch:
-    - 128
-    - 128
+  policy_kwargs: dict(net_arch=[128, 128])
   learning_rate: 0.001048514789984087
   buffer_size: 300000
   batch_size: 256
@@ -71,3 +68,6 @@ BUVDepth-v0:
   tau: 0.01207938599448474
   train_freq: 4
   gradient_steps: 2
+buv-gym:
+  vec_env: native
+  torch_threads: 1
