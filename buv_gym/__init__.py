@@ -47,7 +47,7 @@ def _drop_stale_numba_caches(root: Path) -> None:
 
 _drop_stale_numba_caches(Path(__file__).resolve().parent)
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 ENV_ID = "BUVDepth-v0"
 MAX_EPISODE_STEPS = 1080  # 60 s at the paper's 18 Hz control rate

@@ -28,6 +28,7 @@ import numpy as np
 
 import buv_gym  # noqa: F401  (registers BUVDepth-v0)
 from buv_gym import ENV_ID
+from buv_gym.provenance import provenance
 
 VECTOR_SIZES = (1, 64, 1024, 4096)
 _TRAIN_NOTE = 'the PPO figures need the train extra (pip install -e ".[train]")'
@@ -416,6 +417,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(vector_only(sizes, args.repeats))
         return 0
     res = run(quick=args.quick, repeats=args.repeats)
+    res["provenance"] = provenance()
     print(format_report(res))
     if json_path is not None:
         tmp = json_path.with_name(json_path.name + ".tmp")

@@ -19,6 +19,7 @@ import numpy as np
 
 from baselines import PID, SMC
 from buv_gym.evaluation import episode_metrics, run_episode, segment_metrics
+from buv_gym.provenance import provenance
 
 PAPER_SMC_SETTLING = (7.8, 6.0)  # s, for 0 -> 2 m and 2 -> 1 m
 RUNS = {
@@ -318,7 +319,10 @@ def reproduce(out: Path, seed: int = 0, preset: str = "paper") -> tuple[dict[str
     results = run_paper_scenario(seed, preset)
     checks = check_targets(results)
     figures = write_figures(results, out)
+    record = provenance()
     payload = {
+        # the package and the model, not the git revision: the same model gives byte-identical files
+        "provenance": {k: record[k] for k in ("env_id", "buv_gym_version", "model_digest")},
         "scenario": f"paper (2 m at t=0, 1 m at t=30 s), no current, seed {seed}",
         "preset": preset,
         "paper": {"SMC_settling_s": list(PAPER_SMC_SETTLING), "SMC_overshoot": "none"},

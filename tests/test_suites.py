@@ -186,7 +186,7 @@ def test_probability_of_improvement_interval_brackets_its_estimate_and_narrows_w
     assert R.probability_of_improvement_ci(y, y)[0] == pytest.approx(0.5)
 
 
-def test_the_benchmark_runs_every_shipped_algorithm_by_default_and_all_seeds_when_asked(tmp_path, capsys):
+def test_the_benchmark_runs_every_shipped_seed_by_default_and_the_best_seeds_when_asked(tmp_path, capsys):
     import csv
 
     from buv_gym.cli import main
@@ -195,18 +195,22 @@ def test_the_benchmark_runs_every_shipped_algorithm_by_default_and_all_seeds_whe
     index = read_index()["algos"]
     suite = _write(tmp_path, {**ONE, "groups": [{"name": "hold", "setpoints": [[0.0, 2.0]], "duration": 3}]})
     out = tmp_path / "best"
-    assert main(["benchmark", "--suite", str(suite), "--no-baselines", "--no-progress", "--out", str(out)]) == 0
+    assert main(["benchmark", "--suite", str(suite), "--no-baselines", "--no-progress", "--best-seed",
+                 "--out", str(out)]) == 0  # fmt: skip
     with open(out / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert {r["controller"] for r in rows} == {f"{NAMES[a]} (pretrained)" for a in index} | {"Hover (trivial)"}
-    out = tmp_path / "seeds"
-    assert main(["benchmark", "--suite", str(suite), "--no-baselines", "--no-progress", "--pretrained-seeds",
-                 "--out", str(out)]) == 0  # fmt: skip
+    out = tmp_path / "seeds"  # the default: every shipped seed
+    assert main(["benchmark", "--suite", str(suite), "--no-baselines", "--no-progress", "--out", str(out)]) == 0
     with open(out / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
     for algo, rec in index.items():
         name = f"{NAMES[algo]} ({len(rec['seeds'])} seeds)"
-        assert len({r["run"] for r in rows if r["controller"] == name}) == len(rec["seeds"]), name
+        runs = {r["run"] for r in rows if r["controller"] == name}
+        assert len(runs) == len(rec["seeds"]), name
+        assert all(r.endswith("best_model.zip") for r in runs), runs  # each run named by its model file
     capsys.readouterr()
     assert main(["benchmark", "--pretrained-seeds", "--no-pretrained", "--out", str(tmp_path / "x")]) == 2
     assert "--pretrained-seeds selects the shipped policies" in capsys.readouterr().err
+    assert main(["benchmark", "--pretrained-seeds", "--best-seed", "--out", str(tmp_path / "x")]) == 2
+    assert "give one of them" in capsys.readouterr().err

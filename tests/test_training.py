@@ -64,6 +64,12 @@ def test_benchmark_files_and_determinism(tiny_run, tmp_path):
     assert base_a == rows_b
     with open(tmp_path / "b" / "results.csv") as fh:
         assert len(list(csv.DictReader(fh))) == len(rows_b)
+    # every results file names its model
+    from buv_gym.provenance import provenance
+
+    record = json.loads((tmp_path / "a" / "provenance.json").read_text())
+    assert record == provenance() and all(r["model_digest"] == record["model_digest"] for r in rows_a)
+    assert f"model digest {record['model_digest']}" in md
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

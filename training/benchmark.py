@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import json
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
@@ -22,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from buv_gym.evaluation import episode_metrics, run_episodes, segment_metrics
+from buv_gym.provenance import provenance, provenance_line
 from training.suites import (  # noqa: F401  (re-exported: the suites' home is training/suites.py)
     BASE_SEED,
     CURRENTS,
@@ -284,6 +286,11 @@ def write_plots(
     return paths
 
 
+def model_run_name(model: Any) -> str:
+    """A run's name in results.csv: the model file's path (an SB3Policy's, or the path given)."""
+    return str(getattr(model, "path", model))
+
+
 def interface_text(policies: Sequence[Any]) -> str:
     """The policy-interface arguments of one controller's runs, as one phrase."""
     texts = []
@@ -344,7 +351,8 @@ def run_benchmark(
         items = model if isinstance(model, (list, tuple)) else [model]
         # loaded now: a bad file fails before any work
         loaded = [m if hasattr(m, "predict") else SB3Policy(m) for m in items]
-        runs[name] = [(str(m) if len(items) > 1 else "", _constant(p)) for m, p in zip(items, loaded, strict=True)]
+        names = [model_run_name(m) if len(items) > 1 else "" for m in items]
+        runs[name] = [(n, _constant(p)) for n, p in zip(names, loaded, strict=True)]
         interfaces.append(f"{name}: {interface_text(loaded)}")
     if interfaces:
         header = (header + "\n\n" if header else "") + (
@@ -370,7 +378,12 @@ def run_benchmark(
             for k, v in t.items():
                 traces.setdefault(k, v[:KEEP_TRACES])
     controllers = list(runs)
+    record = provenance()
+    for row in rows:
+        row["model_digest"] = record["model_digest"]
     write_csv(rows, out / "results.csv")
+    (out / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
+    header = (header + "\n\n" if header else "") + provenance_line(record)
     ref_rows = [r for r in rows if r["controller"] == ORACLE]
     ref_source = "run with this report"
     stored = REFERENCES.get(the_suite.name)

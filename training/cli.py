@@ -168,18 +168,19 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
             if name in paths:
                 raise UserError(f"--sweep {args.sweep}: {name} is also given with --model")
             paths[name] = ps
+    if args.pretrained_seeds and args.best_seed:
+        raise UserError("--pretrained-seeds (every seed) and --best-seed (one per algorithm): give one of them")
     if not args.model and not args.no_pretrained and args.sweep is None:
         from training.shipped import ShippedError, best_models, seed_models
 
         try:
-            shipped = seed_models() if args.pretrained_seeds else best_models()
+            shipped = best_models() if args.best_seed else seed_models()
         except ShippedError as exc:
             raise UserError(str(exc)) from None
         paths.update(shipped)
-    elif args.pretrained_seeds:
-        raise UserError(
-            "--pretrained-seeds selects the shipped policies: leave out --model, --sweep and --no-pretrained"
-        )
+    elif args.pretrained_seeds or args.best_seed:
+        flag = "--pretrained-seeds" if args.pretrained_seeds else "--best-seed"
+        raise UserError(f"{flag} selects the shipped policies: leave out --model, --sweep and --no-pretrained")
     if args.no_baselines and not paths:
         raise UserError("nothing to evaluate: --no-baselines without any --model (and no pretrained policy)")
     if args.schedules is not None and not args.schedules:
@@ -408,13 +409,20 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
     b.add_argument(
         "--no-pretrained",
         action="store_true",
-        help="leave out the shipped learned policies (default: each algorithm's best seed, training/pretrained)",
+        help="leave out the shipped learned policies (default: every seed of each shipped algorithm, "
+        "training/pretrained)",
     )
     b.add_argument(
         "--pretrained-seeds",
         action="store_true",
-        help="each shipped algorithm with all its training seeds, one run per seed (the statistics over seeds) "
-        "(default: the best seed of each)",
+        help="each shipped algorithm with all its training seeds, one run per seed: the statistics over seeds "
+        "(default: on, unless --best-seed, --model, --sweep or --no-pretrained)",
+    )
+    b.add_argument(
+        "--best-seed",
+        action="store_true",
+        help="each shipped algorithm's best seed only (selected on the selection suite; index.json), a quicker "
+        "run without the spread over seeds (default: every seed)",
     )
     b.add_argument(
         "--sweep", default=None, metavar="DIR",
@@ -423,17 +431,18 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
     )  # fmt: skip
     b.add_argument("--no-baselines", action="store_true", help="leave out PID and SMC (default: included)")
     b.add_argument(
-        "--tuned", action="store_true",
-        help="also PID and SMC at the shipped tuned gains (training/tuned, buv-gym tune) (default: off)",
+        "--tuned", action=argparse.BooleanOptionalAction, default=True,
+        help="also PID and SMC at the shipped tuned gains (training/tuned, buv-gym tune) (default: on; --no-tuned "
+        "leaves them out)",
     )  # fmt: skip
     b.add_argument(
         "--suite",
-        default="train",
+        default="test",
         metavar="SUITE",
         help="train (setpoint steps from the surface and between 1..5 m, currents, randomisation off and on), "
         "selection (the fixed held-out episodes of the training distribution that learned policies are selected "
         "and PID/SMC tuned on), test (the held-out suite, training/suites/test.yml) or the path of a suite file in "
-        "that format (default: train)",
+        "that format (default: test, the verdict; train gives the in-distribution table)",
     )
     b.add_argument(
         "--oracle",

@@ -27,7 +27,6 @@ import math
 import os
 import shlex
 import shutil
-import subprocess
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -36,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from buv_gym import ENV_ID
+from buv_gym.provenance import git_revision, provenance
 from training.config import (
     ConfigError,
     RunConfig,
@@ -100,18 +100,6 @@ def make_vec_env(kind: str, n_envs: int, seed: int, env_kwargs: Mapping[str, Any
         return VecMonitor(NativeVecEnv(n_envs, seed=seed, **dict(env_kwargs)))
     cls = DummyVecEnv if kind == "dummy" else SubprocVecEnv
     return sb3_make(ENV_ID, n_envs=n_envs, seed=seed, vec_env_cls=cls, env_kwargs=dict(env_kwargs))
-
-
-def git_revision() -> str:
-    try:
-        root = Path(__file__).resolve().parent.parent
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
-        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root, capture_output=True, text=True, timeout=10)
-        if rev.returncode != 0:
-            return "unknown (not a git checkout)"
-        return rev.stdout.strip() + (" (uncommitted changes)" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown (git not available)"
 
 
 # -- atomic files -------------------------------------------------------------------------
@@ -554,6 +542,7 @@ def train(
         "this_session_s": round(wall, 1),
         "interrupted": interrupted,
         "fps": round((model.num_timesteps - done) / wall, 1) if wall > 0 else math.nan,
+        "provenance": provenance(),
     }
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     venv.close()

@@ -28,6 +28,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from buv_gym.provenance import provenance
 from training.config import ALGOS  # ppo, sac, td3, ppo_lstm
 
 CONTROLLERS = ("pid", "smc")
@@ -408,6 +409,7 @@ def tune(
         "storage": storage_url or str(journal),
         "command": "buv-gym " + " ".join(argv),
         "wall_time_s": round(time.perf_counter() - t0, 1),
+        "provenance": provenance(),
     }  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     tmp = out / "best.json.tmp"
