@@ -214,3 +214,60 @@ def test_the_benchmark_runs_every_shipped_seed_by_default_and_the_best_seeds_whe
     assert "--pretrained-seeds selects the shipped policies" in capsys.readouterr().err
     assert main(["benchmark", "--pretrained-seeds", "--best-seed", "--out", str(tmp_path / "x")]) == 2
     assert "give one of them" in capsys.readouterr().err
+
+
+CUSTOM = '''
+import numpy as np
+
+
+class Bang:
+    """Full fins below the setpoint, none above."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.where(np.asarray(obs)[..., 1:2] > 0, 1.0, -1.0).astype(np.float32), None
+
+
+def make():
+    return Bang()
+
+
+def broken():
+    raise RuntimeError("no licence")
+
+
+class WrongShape:
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.zeros(3), None
+'''
+
+
+def test_the_benchmark_scores_your_own_controller_and_names_a_bad_one(tmp_path, monkeypatch, capsys):
+    import csv
+
+    from buv_gym.cli import main
+
+    (tmp_path / "my_controllers.py").write_text(CUSTOM)
+    monkeypatch.chdir(tmp_path)
+    suite = _write(tmp_path, {**ONE, "groups": [{"name": "hold", "setpoints": [[0.0, 2.0]], "duration": 4}]})
+    out = tmp_path / "out"
+    assert main(["benchmark", "--suite", str(suite), "--no-pretrained", "--no-progress", "--out", str(out),
+                 "--controller", "Bang-bang=my_controllers:make"]) == 0  # fmt: skip
+    with open(out / "results.csv") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["controller"] == "Bang-bang"]
+    assert len(rows) == 1 and float(rows[0]["FinEffort"]) > 0.5  # full fins all the way down
+    assert "Bang-bang (my_controllers:make)" in (out / "report.md").read_text()
+    capsys.readouterr()
+    for spec, fragment in [
+        ("b=my_controllers:broken", "my_controllers:broken() raised RuntimeError: no licence"),
+        ("w=my_controllers:WrongShape", "predict gave an action of shape (3,) for 2 observations"),
+        ("x=no_such_module:make", "cannot import 'no_such_module'"),
+        ("y=my_controllers:nothere", "has no attribute 'nothere'"),
+        ("PID=my_controllers:make", "that name is already taken"),
+        ("justaname", "--controller takes NAME=module:factory"),
+    ]:
+        bad_out = tmp_path / "bad"
+        assert main(["benchmark", "--suite", str(suite), "--no-pretrained", "--out", str(bad_out),
+                     "--controller", spec]) == 2  # fmt: skip
+        err = capsys.readouterr().err
+        assert fragment in err and len(err.strip().splitlines()) == 1, err
+        assert not bad_out.exists()

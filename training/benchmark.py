@@ -356,8 +356,10 @@ def run_benchmark(
         interfaces.append(f"{name}: {interface_text(loaded)}")
     if interfaces:
         header = (header + "\n\n" if header else "") + (
-            "Each learned policy observes what it was trained on (buv_gym.evaluation): the env's policy-interface "
-            "arguments of its training run's config.yaml are laid over every case's (" + "; ".join(interfaces) + ")."
+            "Each model observes what it was trained on (buv_gym.evaluation): its policy-interface arguments (for a "
+            "saved model, those of its training run's config.yaml) are laid over every case's ("
+            + "; ".join(interfaces)
+            + ")."
         )
     if not runs:
         raise ValueError("nothing to evaluate: no baselines and no models")

@@ -181,7 +181,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
     elif args.pretrained_seeds or args.best_seed:
         flag = "--pretrained-seeds" if args.pretrained_seeds else "--best-seed"
         raise UserError(f"{flag} selects the shipped policies: leave out --model, --sweep and --no-pretrained")
-    if args.no_baselines and not paths:
+    if args.no_baselines and not paths and not args.controller:
         raise UserError("nothing to evaluate: --no-baselines without any --model (and no pretrained policy)")
     if args.schedules is not None and not args.schedules:
         raise UserError(f"--schedules needs at least one name: {', '.join(SCHEDULES)}")
@@ -192,6 +192,16 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         models = {name: [SB3Policy(p) for p in ps] if len(ps) > 1 else SB3Policy(ps[0]) for name, ps in paths.items()}
     except ModelFileError as exc:
         raise UserError(str(exc)) from None
+    from training.custom import ControllerError, load_controller
+
+    for item in args.controller or []:
+        try:
+            name, controller = load_controller(item)
+        except ControllerError as exc:
+            raise UserError(str(exc)) from None
+        if name in models or name in ("PID", "SMC", "PID (tuned)", "SMC (tuned)"):
+            raise UserError(f"--controller {name}: that name is already taken; choose another")
+        models[name] = controller
     if args.schedules is not None and args.suite != "train":
         raise UserError("--schedules selects schedules of the train suite; leave it out with --suite " + args.suite)
     if args.tuned:  # the shipped tuned files, checked before any work
@@ -218,7 +228,16 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
 
     names = (
         (["PID (paper gains)", "SMC (paper gains)"] if not args.no_baselines else [])
+        + (
+            [
+                "PID (tuned)",
+                "SMC (tuned)",
+            ]
+            if args.tuned and not args.no_baselines
+            else []
+        )
         + [f"{name} ({', '.join(shown(p) for p in ps)})" for name, ps in paths.items()]
+        + [f"{item.partition('=')[0].strip()} ({item.partition('=')[2].strip()})" for item in args.controller or []]
         + ["Hover (trivial: fins at the hover frequency)"]
         + (["Oracle (MPPI)"] if args.oracle else [])
     )
@@ -405,6 +424,16 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         help="SB3 model files to evaluate: NAME=PATH, NAME=PATH,PATH,... or NAME=GLOB (the runs of one controller, "
         "one per training seed, aggregated over seeds), or PATH; repeat it or list several (default: the shipped "
         "learned policies)",
+    )
+    b.add_argument(
+        "--controller",
+        nargs="+",
+        action="extend",
+        default=None,
+        metavar="NAME=module:factory",
+        help="your own controller: a Python object with SB3's predict, made by calling module.factory() (the "
+        "current folder is importable); repeat it or list several; evaluated with the same statistics "
+        "(training/custom.py) (default: none)",
     )
     b.add_argument(
         "--no-pretrained",
