@@ -91,6 +91,25 @@ def vector_env_rate(env_id: str, n: int, steps: int, repeats: int) -> float:
     return rate
 
 
+def render_rate(repeats: int) -> float:
+    """``rgb_array`` frames per second over a whole 60 s episode (1080 frames, the history growing; a frame
+    rendered after every step, as RecordVideo asks for them)."""
+    env = gym.make(ENV_ID, render_mode="rgb_array", scenario="paper")
+    action = np.full(1, 0.3, dtype=np.float32)
+
+    def run() -> int:
+        env.reset(seed=0)
+        env.render()
+        for _ in range(1080):
+            env.step(action)
+            env.render()
+        return 1081
+
+    rate = _median_rate(run, repeats)
+    env.close()
+    return rate
+
+
 def suite_time(seeds: int = 5) -> float:
     """Wall time (s) of one PID + SMC run of the benchmark suite (no files kept)."""
     import tempfile
@@ -312,6 +331,7 @@ def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
             "BUVDepth-v0": vector_env_rate(ENV_ID, n, vsteps, repeats),
             "CartPole-v1": vector_env_rate("CartPole-v1", n, vsteps, repeats),
         }
+    res["render_fps"] = render_rate(1 if quick else repeats)
     res["suite_seconds"] = suite_time(seeds=1 if quick else 5)
     res["suite_seeds"] = 1 if quick else 5
     res["peak_rss_mb_n4096"] = peak_rss_mb()
@@ -345,6 +365,8 @@ def format_report(res: dict[str, Any]) -> str:
             f"{v['BUVDepth-v0'] / v['CartPole-v1']:.3f} |"
         )
     lines += [
+        f"| rgb_array render over a 60 s episode (step + frame), frames/s | {res['render_fps']:,.0f} | "
+        f"a video of the episode: {1081 / res['render_fps']:.1f} s | |",
         f"| PID + SMC benchmark suite ({res['suite_seeds']} seeds), s | {res['suite_seconds']:.1f} | | |",
         f"| peak RSS, vector env N=4096 (warm numba cache), MiB | {res['peak_rss_mb_n4096']:.0f} | | |",
         "| first use: import + compile + first step, s (empty numba cache / filled) | "

@@ -10,6 +10,7 @@ def test_report_ratios_and_first_use_rows():
         "repeats": 3,
         "single": {"BUVDepth-v0": 50_000.0, "Pendulum-v1": 40_000.0},
         "vector": {1024: {"BUVDepth-v0": 2_000_000.0, "CartPole-v1": 10_000_000.0}},
+        "render_fps": 540.5,
         "suite_seconds": 12.5,
         "suite_seeds": 5,
         "peak_rss_mb_n4096": 190.0,
@@ -35,4 +36,5 @@ def test_report_ratios_and_first_use_rows():
     assert "single env 7.9 / 0.6" in text and "+ threaded vector env 4.6 / 0.0" in text
     assert "(N=512, empty cache), s | 12.1 |" in text
     assert "| native x32: 20,000 | DummyVecEnv x8: 5,000 | 4.00 |" in text
+    assert "frames/s | 540 | a video of the episode: 2.0 s |" in text
     assert "| vector env step | 490.0 |" in text and "| kernel on 2 threads | 400.0 |" in text

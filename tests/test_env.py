@@ -315,3 +315,21 @@ def test_only_noise_sources_in_use_are_drawn():
     quiet = gym.make("BUVDepth-v0", current_gm_sigma=0.0)
     quiet.reset(seed=0)
     assert np.all(quiet.unwrapped.task.noise[0] == 0.0)
+
+
+def test_a_frame_shows_the_depth_setpoint_and_fin_traces_with_a_legend():
+    """The rgb_array frame (Pillow): the three traces in their colours, the legend, the vehicle."""
+    from buv_gym.envs import render as R
+
+    env = gym.make(ENV_ID, render_mode="rgb_array", scenario="paper")
+    env.reset(seed=0)
+    for _ in range(200):
+        env.step(np.full(1, 0.5, dtype=np.float32))  # 2.25 Hz
+    frame = env.render()
+    assert frame.shape == (R.HEIGHT, R.WIDTH, 3) and frame.dtype == np.uint8
+    for colour in (R.DEPTH, R.SETPOINT, R.FIN, R.HULL, R.SURFACE):
+        assert np.all(frame == np.array(colour), axis=-1).sum() > 50, colour
+    # the fin trace sits at 2.25 Hz of the right axis's 0..3 Hz: three quarters up the lower panel
+    top, bottom = 270, 440
+    rows = np.flatnonzero(np.all(frame[top:bottom, 500:570] == np.array(R.FIN), axis=-1).any(axis=1)) + top
+    assert abs(np.median(rows) - (bottom - 0.75 * (bottom - top))) < 3
