@@ -1,0 +1,44 @@
+# The documentation site: mkdocs build --strict (tests/test_docs_site.py builds it with warnings as errors)
+site_name: buv-gym
+site_description: A Gymnasium benchmark for depth control of a biomimetic underwater vehicle without swim bladder
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: sphinx
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            heading_level: 2
+markdown_extensions:
+  - tables
+  - admonition
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+nav:
+  - Home: guide/index.md
+  - The environment: guide/env.md
+  - Physics and design: design.md
+  - The benchmark: guide/benchmark.md
+  - Tutorials: guide/tutorials.md
+  - API: guide/api.md
+  - Results:
+      - Test suite (held out): benchmark_test/report.md
+      - Train suite: benchmark/report.md
+      - Paper reproduction: paper/metrics.md
+exclude_docs: |
+  benchmark_test_more/
+not_in_nav: |
+  benchmark_test_more/
