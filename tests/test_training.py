@@ -223,3 +223,36 @@ def test_a_policy_may_not_change_the_case_through_its_overrides():
     P.env_overrides = {"integral_band": 0.5}
     assert policy_env_kwargs(P(), {"scenario": "constant", "integral_band": 2.0}) == {
         "scenario": "constant", "integral_band": 0.5}  # fmt: skip
+
+
+def test_hyperparameter_files_in_rl_zoo3s_format_read_as_buv_gyms(tmp_path):
+    """policy_kwargs as rl-zoo3's string, TD3's noise_type/noise_std and the buv-gym section resolve to the same
+    configuration as buv-gym's own spelling; mistakes in them are named."""
+    from training.config import ConfigError, parse_policy_kwargs, policy_kwargs_text, resolve_config
+
+    kw = {"net_arch": {"pi": [64, 64], "qf": [400, 300]}, "activation_fn": "relu", "n_critics": 2}
+    assert parse_policy_kwargs(policy_kwargs_text(kw), "x") == kw
+    assert parse_policy_kwargs("{'net_arch': [8], 'activation_fn': nn.Tanh}", "x") == {
+        "net_arch": [8], "activation_fn": "tanh"}  # fmt: skip
+    zoo = tmp_path / "zoo.yml"
+    zoo.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\n  policy: MlpPolicy\n"
+                   "  policy_kwargs: dict(net_arch=[32, 32], activation_fn=nn.ReLU)\n"
+                   "  noise_type: normal\n  noise_std: 0.2\nbuv-gym:\n  vec_env: dummy\n  torch_threads: 1\n")  # fmt: skip
+    ours = tmp_path / "ours.yml"
+    ours.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\n  vec_env: dummy\n  torch_threads: 1\n"
+                    "  policy: MlpPolicy\n  policy_kwargs: {net_arch: [32, 32], activation_fn: relu}\n"
+                    "  action_noise_std: 0.2\n")  # fmt: skip
+    assert resolve_config("td3", 0, None, zoo, {}) == resolve_config("td3", 0, None, ours, {})
+    for text, fragment in [
+        ("  policy_kwargs: dict(net_arch=[32], activation_fn=os.system)\n", "is not a literal"),
+        ("  policy_kwargs: dict(net_arch=[32]\n", "cannot read"),
+        ("  noise_type: ornstein-uhlenbeck\n  noise_std: 0.1\n", "noise_type must be 'normal'"),
+        ("  noise_type: normal\n  noise_std: 0.1\n  action_noise_std: 0.1\n", "not both"),
+        ("  vec_env: native\nbuv-gym:\n  vec_env: dummy\n", "given both under BUVDepth-v0 and under buv-gym"),
+        ("buv-gym:\n  warp: 1\n", "unknown key(s) 'warp'"),
+    ]:
+        bad = tmp_path / "bad.yml"
+        bad.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n" + text)
+        with pytest.raises(ConfigError, match=None) as info:
+            resolve_config("td3", 0, None, bad, {})
+        assert fragment in str(info.value), (text, str(info.value))

@@ -534,14 +534,8 @@ def load_hyperparams(algo: str, path: str | Path | None = None, env_id: str = EN
     run = data.get(RUN_SECTION)
     if run is None:
         return section
-    if not isinstance(run, dict):
-        raise ConfigError(f"{p}: {RUN_SECTION} must be a mapping of {', '.join(RUN_SECTION_KEYS)}, got {run!r}")
-    bad = sorted((k for k in run if k not in RUN_SECTION_KEYS), key=str)
-    if bad:
-        raise ConfigError(
-            f"unknown key(s) {', '.join(map(repr, bad))} in {p}: {RUN_SECTION}; "
-            f"valid keys: {', '.join(RUN_SECTION_KEYS)}"
-        )
+    # the keys checked here, their values where the run is resolved (resolve_config)
+    run = _mapping(f"{p}: {RUN_SECTION}", run, dict.fromkeys(RUN_SECTION_KEYS, lambda _name, v: v))
     both = sorted(k for k in run if k in section)
     if both:
         raise ConfigError(f"{p}: {', '.join(both)} given both under {env_id} and under {RUN_SECTION}")
