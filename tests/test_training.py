@@ -237,7 +237,8 @@ def test_hyperparameter_files_in_rl_zoo3s_format_read_as_buv_gyms(tmp_path):
     zoo = tmp_path / "zoo.yml"
     zoo.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\n  policy: MlpPolicy\n"
                    "  policy_kwargs: dict(net_arch=[32, 32], activation_fn=nn.ReLU)\n"
-                   "  noise_type: normal\n  noise_std: 0.2\nbuv-gym:\n  vec_env: dummy\n  torch_threads: 1\n")  # fmt: skip
+                   "  noise_type: normal\n  noise_std: 0.2\n"
+                   "buv-gym:\n  vec_env: dummy\n  torch_threads: 1\n")  # fmt: skip
     ours = tmp_path / "ours.yml"
     ours.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\n  vec_env: dummy\n  torch_threads: 1\n"
                     "  policy: MlpPolicy\n  policy_kwargs: {net_arch: [32, 32], activation_fn: relu}\n"
