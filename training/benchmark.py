@@ -287,8 +287,14 @@ def write_plots(
 
 
 def model_run_name(model: Any) -> str:
-    """A run's name in results.csv: the model file's path (an SB3Policy's, or the path given)."""
-    return str(getattr(model, "path", model))
+    """A run's name in results.csv: the model file's path (an SB3Policy's, or the path given), relative to
+    the repository when it lies inside it."""
+    path = Path(str(getattr(model, "path", model)))
+    root = Path(__file__).resolve().parent.parent
+    try:
+        return str(path.resolve().relative_to(root))
+    except ValueError:
+        return str(path)
 
 
 def interface_text(policies: Sequence[Any]) -> str:
