@@ -271,3 +271,16 @@ def test_the_benchmark_scores_your_own_controller_and_names_a_bad_one(tmp_path, 
         err = capsys.readouterr().err
         assert fragment in err and len(err.strip().splitlines()) == 1, err
         assert not bad_out.exists()
+
+
+def test_the_vectorised_probability_of_improvement_is_rliables():
+    pytest.importorskip("rliable")
+    from rliable import metrics
+
+    from training import report as R
+
+    rng = np.random.default_rng(3)
+    for nx, ny in ((5, 1), (3, 4), (1, 1)):
+        x = np.round(rng.normal(size=(nx, 30)), 1)  # rounded: ties between runs
+        y = np.round(rng.normal(size=(ny, 30)), 1)
+        assert R.probability_of_improvement(x, y) == pytest.approx(metrics.probability_of_improvement(x, y))

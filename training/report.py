@@ -83,22 +83,30 @@ def aggregate(scores: Mapping[str, np.ndarray]) -> dict[str, tuple[float, float,
     return out
 
 
+def _poi(x: np.ndarray, y: np.ndarray) -> float:
+    """rliable's probability of improvement, vectorised: per task the Mann-Whitney U of the runs over
+    ``n_x n_y`` (pairs with X > Y, ties counting one half), averaged over the tasks. rliable's own
+    (``metrics.probability_of_improvement``) calls SciPy once per task, 0.15 s for 95 tasks, which its
+    2000 bootstrap draws per pair made hours for a report; this gives the same numbers
+    (tests/test_suites.py) in 0.1 ms."""
+    gt = (x[:, None, :] > y[None, :, :]).mean(axis=(0, 1))
+    eq = (x[:, None, :] == y[None, :, :]).mean(axis=(0, 1))
+    return float(np.mean(gt + 0.5 * eq))
+
+
 def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
     """P(X > Y) over the tasks, rliable's definition (Mann-Whitney per task, averaged)."""
-    from rliable import metrics
-
-    return float(metrics.probability_of_improvement(np.nan_to_num(x), np.nan_to_num(y)))
+    return _poi(np.nan_to_num(x), np.nan_to_num(y))
 
 
 def probability_of_improvement_ci(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
     """P(X > Y) with its 95 % stratified-bootstrap interval (runs resampled within tasks, each side on its
     own; rliable's ``get_interval_estimates``, NumPy's generator seeded)."""
     from rliable import library as rly
-    from rliable import metrics
 
     pair = {"x,y": (np.nan_to_num(x), np.nan_to_num(y))}
     np.random.seed(BOOTSTRAP_SEED)
-    pe, ci = rly.get_interval_estimates(pair, metrics.probability_of_improvement, reps=BOOTSTRAP_REPS)
+    pe, ci = rly.get_interval_estimates(pair, _poi, reps=BOOTSTRAP_REPS)
     return float(np.ravel(pe["x,y"])[0]), float(np.ravel(ci["x,y"])[0]), float(np.ravel(ci["x,y"])[1])
 
 
