@@ -38,7 +38,5 @@ nav:
       - Test suite (held out): benchmark_test/report.md
       - Train suite: benchmark/report.md
       - Paper reproduction: paper/metrics.md
-exclude_docs: |
-  benchmark_test_more/
 not_in_nav: |
-  benchmark_test_more/
+  ablation_budget/
