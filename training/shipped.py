@@ -8,8 +8,8 @@ trained it, to rerun at the commit of ``git_rev.txt``), ``summary.json`` (steps,
 ``index.json`` names, per algorithm, the seeds and the best seed (lowest selection objective:
 selected on the training side, never on the test suite).
 
-``buv-gym benchmark`` runs each algorithm's best seed by default (``--pretrained-seeds``: every seed as
-one controller with a run per seed). ``python scripts/ship_pretrained.py SWEEP_DIR...`` fills the
+``buv-gym benchmark`` runs every seed of each algorithm by default, as one controller with a run per
+seed (``--best-seed``: each algorithm's best seed only). ``python scripts/ship_pretrained.py SWEEP_DIR...`` fills the
 folder from ``buv-gym sweep`` folders.
 """
 
@@ -147,7 +147,7 @@ def readme(index: dict[str, Any], root: Path = PRETRAINED_DIR) -> str:
         "with equal care\"), and the run's record: `config.yaml` (everything it was built from),",
         "`command.txt`, `git_rev.txt`, `summary.json`, `best.json` and `evaluations.npz` (the learning",
         "curve: objective and wall time at each evaluation). `index.json` names each algorithm's best seed,",
-        "the one `buv-gym benchmark` runs by default; `--pretrained-seeds` runs every seed.",
+        "the one `buv-gym benchmark --best-seed` runs; by default the benchmark runs every seed.",
         "",
         "To run one by hand, load it with `training.benchmark.SB3Policy(path)`: it normalises the observation",
         "with the VecNormalize statistics and holds `env_overrides`, the env's policy-interface arguments of",
