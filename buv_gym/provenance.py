@@ -19,7 +19,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 
 # env id -> the digest of the model it stands for (first 16 hex digits of model_digest())
-MODEL_DIGESTS = {"BUVDepth-v0": "22c89bbbdda99bf8"}
+MODEL_DIGESTS = {"BUVDepth-v0": "425cbb6bc524a860"}
 
 
 def _plain(value: Any) -> Any:
@@ -32,6 +32,10 @@ def _plain(value: Any) -> Any:
         return [_plain(v) for v in value]
     if isinstance(value, float):
         return repr(value)
+    if isinstance(value, (str, Path)) and len(str(value)) < 4096 and Path(value).is_file():
+        # a data file (the vehicle's thrust tables): its name and content, not where it is installed
+        path = Path(value)
+        return f"{path.name}:{hashlib.sha256(path.read_bytes()).hexdigest()}"
     if hasattr(value, "tolist"):
         return _plain(value.tolist())
     return value

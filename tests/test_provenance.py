@@ -38,3 +38,16 @@ def test_the_package_version_is_one_number():
     meta = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert meta["project"]["version"] == buv_gym.__version__ == provenance()["buv_gym_version"]
     assert provenance()["env_id"] == ENV_ID and len(provenance()["model_digest"]) == 16
+
+
+def test_the_digest_does_not_depend_on_where_the_package_lies(tmp_path):
+    """The vehicle's data files enter by name and content, not by their install path."""
+    import shutil
+    import subprocess
+    import sys
+
+    shutil.copytree(ROOT / "buv_gym", tmp_path / "buv_gym", ignore=shutil.ignore_patterns("__pycache__"))
+    code = "import buv_gym, buv_gym.provenance as p; assert buv_gym.__file__.startswith(%r); print(p.model_digest())"
+    out = subprocess.run([sys.executable, "-c", code % str(tmp_path)], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=120, check=True)  # fmt: skip
+    assert out.stdout.strip() == model_digest()
