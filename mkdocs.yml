@@ -37,6 +37,7 @@ nav:
   - Results:
       - Test suite (held out): benchmark_test/report.md
       - Train suite: benchmark/report.md
+      - Targets: targets.md
+      - "Ablation: budget": ablation_budget/report.md
+      - "Ablation: smoothness weight": ablation_smooth/report.md
       - Paper reproduction: paper/metrics.md
-not_in_nav: |
-  ablation_budget/
