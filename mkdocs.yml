@@ -40,4 +40,5 @@ nav:
       - Targets: targets.md
       - "Ablation: budget": ablation_budget/report.md
       - "Ablation: smoothness weight": ablation_smooth/report.md
+      - "Ablation: smoothness weight, 3 seeds": ablation_smooth_seeds/report.md
       - Paper reproduction: paper/metrics.md
