@@ -132,7 +132,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
     from buv_gym.errors import UserError
 
     require_extra("benchmark", "train", TRAIN_MODULES)
-    from training.benchmark import SCHEDULES, SB3Policy, run_benchmark
+    from training.benchmark import SCHEDULES, SB3Policy, model_run_name, run_benchmark
     from training.models import ModelFileError
 
     out = check_out_dir(args.out)
@@ -220,23 +220,10 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         except SuiteError as exc:
             raise UserError(str(exc)) from None
     t0 = time.perf_counter()
-    root = Path(__file__).resolve().parent.parent
-
-    def shown(path: str) -> str:
-        p = Path(path).resolve()
-        return str(p.relative_to(root)) if p.is_relative_to(root) else str(path)
-
     names = (
         (["PID (paper gains)", "SMC (paper gains)"] if not args.no_baselines else [])
-        + (
-            [
-                "PID (tuned)",
-                "SMC (tuned)",
-            ]
-            if args.tuned and not args.no_baselines
-            else []
-        )
-        + [f"{name} ({', '.join(shown(p) for p in ps)})" for name, ps in paths.items()]
+        + (["PID (tuned)", "SMC (tuned)"] if args.tuned and not args.no_baselines else [])
+        + [f"{name} ({', '.join(model_run_name(p) for p in ps)})" for name, ps in paths.items()]
         + [f"{item.partition('=')[0].strip()} ({item.partition('=')[2].strip()})" for item in args.controller or []]
         + ["Hover (trivial: fins at the hover frequency)"]
         + (["Oracle (MPPI)"] if args.oracle else [])

@@ -58,13 +58,12 @@ def model_algo(path: Path) -> str:
     """Which of :data:`ALGOS` saved ``path``: from the run's config.yaml if any, else from the file."""
     data = zip_data(path)
     for cfg in run_configs(path):
-        if cfg.is_file():
-            try:
-                algo = (read_yaml(cfg, "run configuration") or {}).get("algo")
-            except (ConfigError, AttributeError):
-                algo = None
-            if isinstance(algo, str) and algo in ALGOS and _looks_like(data, algo):
-                return algo
+        try:
+            algo = (read_yaml(cfg, "run configuration") or {}).get("algo")
+        except (ConfigError, AttributeError):
+            algo = None
+        if isinstance(algo, str) and algo in ALGOS and _looks_like(data, algo):
+            return algo
     for algo in ALGOS:
         if _looks_like(data, algo):
             return algo

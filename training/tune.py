@@ -428,13 +428,13 @@ def write_best_hyperparams(
     file ``buv-gym train/sweep --hyperparams`` takes; its header says where the values come from."""
     import yaml
 
-    from training.config import check_hyperparams, load_hyperparams, zoo_document
+    from training.config import RUN_KEYS, check_hyperparams, load_hyperparams, zoo_document
 
     hp = load_hyperparams(algo, base)
     merged = {**hp, **{k: v for k, v in params.items() if k != "policy_kwargs"}}
     merged["policy_kwargs"] = {**(hp.get("policy_kwargs") or {}), **(params.get("policy_kwargs") or {})}
     # the trials ran with the base file's normalize (its VecNormalize gamma included): kept as it was
-    run_keys = ("n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "env_kwargs")
+    run_keys = set(RUN_KEYS) - {"policy", "policy_kwargs"}  # the rest is the algorithm's, checked here
     check_hyperparams(algo, {k: v for k, v in merged.items() if k not in run_keys}, str(path))
     header = (
         f"# {algo} for BUVDepth-v0: the best trial ({result['trial']}, objective {result['value']:.4g}) of the study "
