@@ -1,7 +1,9 @@
 """buv-gym: a Gymnasium benchmark for depth control of a biomimetic underwater vehicle.
 
-``import buv_gym`` registers ``BUVDepth-v0`` (single env, 60 s episodes) with its
-native vector version::
+``import buv_gym`` registers ``BUVDepth-v0``, the benchmark's training task (random missions,
+currents up to 0.5 m/s, randomised vehicles, sensor noise), and ``BUVDepthPaper-v0``, the paper's test
+(its depth schedule in still water with its physics assumptions), each a single env of 60 s episodes
+with its native vector version::
 
     import gymnasium as gym
     import buv_gym  # noqa: F401
@@ -47,17 +49,21 @@ def _drop_stale_numba_caches(root: Path) -> None:
 
 _drop_stale_numba_caches(Path(__file__).resolve().parent)
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
-ENV_ID = "BUVDepth-v0"
+ENV_ID = "BUVDepth-v0"  # the benchmark's training task (the env's ``task="train"``)
+PAPER_ENV_ID = "BUVDepthPaper-v0"  # the paper's test: its schedule, still water, its physics (``task="paper"``)
 MAX_EPISODE_STEPS = 1080  # 60 s at the paper's 18 Hz control rate
+REGISTERED_TASKS = {ENV_ID: "train", PAPER_ENV_ID: "paper"}
 
-if ENV_ID not in registry:
-    register(
-        id=ENV_ID,
-        entry_point="buv_gym.envs.buv_depth:make_env",
-        vector_entry_point="buv_gym.envs.buv_depth_vector:BUVDepthVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+for _id, _task in REGISTERED_TASKS.items():
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="buv_gym.envs.buv_depth:make_env",
+            vector_entry_point="buv_gym.envs.buv_depth_vector:BUVDepthVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"task": _task},
+        )
 
-__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "__version__"]
+__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "PAPER_ENV_ID", "REGISTERED_TASKS", "__version__"]

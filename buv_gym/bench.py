@@ -94,7 +94,7 @@ def vector_env_rate(env_id: str, n: int, steps: int, repeats: int) -> float:
 def render_rate(repeats: int) -> float:
     """``rgb_array`` frames per second over a whole 60 s episode (1080 frames, the history growing; a frame
     rendered after every step, as RecordVideo asks for them)."""
-    env = gym.make(ENV_ID, render_mode="rgb_array", scenario="paper")
+    env = gym.make(ENV_ID, render_mode="rgb_array", task=None, scenario="paper")
     action = np.full(1, 0.3, dtype=np.float32)
 
     def run() -> int:

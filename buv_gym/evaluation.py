@@ -20,7 +20,7 @@ import numpy as np
 
 from buv_gym import ENV_ID
 from buv_gym import metrics as M
-from buv_gym.envs.config import POLICY_INTERFACE
+from buv_gym.envs.config import POLICY_INTERFACE, class_defaults
 
 MIN_SEGMENT = 10.0  # s: a constant setpoint held at least this long is a step and a hold
 
@@ -88,7 +88,7 @@ def run_episodes(
     module's docstring) are laid over ``env_kwargs``.
     """
     kwargs = policy_env_kwargs(policy, env_kwargs)
-    venv = gym.make_vec(ENV_ID, num_envs=n_episodes, vectorization_mode="vector_entry_point", **kwargs)
+    venv = gym.make_vec(ENV_ID, num_envs=n_episodes, vectorization_mode="vector_entry_point", **class_defaults(kwargs))
     try:
         obs, info = venv.reset(seed=seed, options=dict(options) if options else None)
         if hasattr(policy, "reset"):

@@ -19,7 +19,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 
 # env id -> the digest of the model it stands for (first 16 hex digits of model_digest())
-MODEL_DIGESTS = {"BUVDepth-v0": "425cbb6bc524a860"}
+MODEL_DIGESTS = {"BUVDepth-v0": "5eba3ea8a2fc3421", "BUVDepthPaper-v0": "5eba3ea8a2fc3421"}
 
 
 def _plain(value: Any) -> Any:
@@ -43,11 +43,12 @@ def _plain(value: Any) -> Any:
 
 def model_constants() -> dict[str, Any]:
     """What the model is made of, as plain data: the nominal vehicle, the thrust tables, the radiation fits,
-    the physics switches and presets, the task's defaults (reward, observation, episode) and the control rate."""
-    from buv_gym import ENV_ID, MAX_EPISODE_STEPS
+    the physics switches and presets, the class's defaults (reward, observation, episode), the named tasks and
+    the ids they are registered under, and the control rate."""
+    from buv_gym import ENV_ID, MAX_EPISODE_STEPS, REGISTERED_TASKS
     from buv_gym.dynamics import params
     from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS, PAPER_PHYSICS
-    from buv_gym.envs.config import PRESETS, TaskConfig
+    from buv_gym.envs.config import PRESETS, TASKS, TaskConfig
 
     data = Path(__file__).resolve().parent / "data"
     tables = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(data.glob("*.csv"))}
@@ -59,6 +60,8 @@ def model_constants() -> dict[str, Any]:
         "paper_physics": _plain(PAPER_PHYSICS),
         "presets": _plain(PRESETS),
         "task_defaults": _plain(TaskConfig()),
+        "tasks": _plain(TASKS),
+        "registered_tasks": _plain(REGISTERED_TASKS),
         "control_dt": repr(CONTROL_DT),
         "substeps": DEFAULT_SUBSTEPS,
         "max_episode_steps": MAX_EPISODE_STEPS,

@@ -38,7 +38,7 @@ CASES: dict[str, dict] = {
 def trajectories(episodes: int = 3, steps: int = 600) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for name, kwargs in CASES.items():
-        env = gym.make("BUVDepth-v0", **kwargs)
+        env = gym.make("BUVDepth-v0", task=None, **kwargs)
         act_rng = np.random.default_rng(7)
         obs_rows, rew_rows, info_rows = [], [], []
         for ep in range(episodes):

@@ -11,7 +11,7 @@ from buv_gym import ENV_ID
 
 @pytest.fixture
 def env():
-    e = gym.make(ENV_ID)
+    e = gym.make(ENV_ID, task=None)
     e.reset(seed=0)
     return e
 
@@ -29,7 +29,7 @@ def test_wrong_action_shape_raises(env, bad):
 
 
 def test_vector_env_rejects_wrong_batch():
-    venv = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec(ENV_ID, task=None, num_envs=3, vectorization_mode="vector_entry_point")
     venv.reset(seed=0)
     with pytest.raises(ValueError, match=r"action has shape \(2, 1\), expected \(3, 1\)"):
         venv.step(np.zeros((2, 1)))
@@ -40,7 +40,7 @@ def test_vector_env_rejects_wrong_batch():
 
 
 def test_out_of_range_action_is_clipped():
-    a, b = gym.make(ENV_ID), gym.make(ENV_ID)
+    a, b = gym.make(ENV_ID, task=None), gym.make(ENV_ID, task=None)
     a.reset(seed=0)
     b.reset(seed=0)
     for big, edge in ((5.0, 1.0), (-7.0, -1.0)):
@@ -77,12 +77,12 @@ def test_out_of_range_action_is_clipped():
 )
 def test_invalid_kwargs_fail_at_make(kwargs, error, message):
     with pytest.raises(error, match=message):
-        gym.make(ENV_ID, **kwargs)
+        gym.make(ENV_ID, task=None, **kwargs)
 
 
 def test_invalid_vector_kwargs_fail_at_make_vec():
     with pytest.raises(ValueError, match="current_speed"):
-        gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", current_speed=1.0)
+        gym.make_vec(ENV_ID, task=None, num_envs=2, vectorization_mode="vector_entry_point", current_speed=1.0)
 
 
 def test_invalid_reset_options(env):
@@ -122,8 +122,8 @@ def test_single_env_refuses_each_bad_action(env, action, error):
 def test_huge_finite_actions_are_clipped_without_a_warning():
     import warnings
 
-    single = gym.make(ENV_ID)
-    venv = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point")
+    single = gym.make(ENV_ID, task=None)
+    venv = gym.make_vec(ENV_ID, task=None, num_envs=2, vectorization_mode="vector_entry_point")
     single.reset(seed=0)
     venv.reset(seed=0)
     with warnings.catch_warnings():
@@ -137,7 +137,7 @@ def test_huge_finite_actions_are_clipped_without_a_warning():
 
 
 def test_numpy_scalars_are_accepted_and_numeric_strings_refused():
-    env = gym.make(ENV_ID, target_depth=np.float32(2.0), n_substeps=np.int64(3), fin_ripple=np.bool_(True),
+    env = gym.make(ENV_ID, task=None, target_depth=np.float32(2.0), n_substeps=np.int64(3), fin_ripple=np.bool_(True),
                    vehicle={"mass": np.float32(30.0)})  # fmt: skip
     cfg = env.unwrapped.config
     assert (type(cfg.target_depth), type(cfg.n_substeps), type(cfg.fin_ripple)) == (float, int, bool)
@@ -150,7 +150,7 @@ def test_numpy_scalars_are_accepted_and_numeric_strings_refused():
     )
     for kw, name in cases:
         with pytest.raises(ValueError, match=name):
-            gym.make(ENV_ID, **kw)
+            gym.make(ENV_ID, task=None, **kw)
 
 
 @pytest.mark.parametrize(
@@ -175,12 +175,12 @@ def test_numpy_scalars_are_accepted_and_numeric_strings_refused():
 )
 def test_meaningless_configurations_fail_at_make(kwargs, message):
     with pytest.raises(ValueError, match=message):
-        gym.make(ENV_ID, **kwargs)
+        gym.make(ENV_ID, task=None, **kwargs)
 
 
 def test_num_envs_too_large_for_memory_names_num_envs():
     with pytest.raises(ValueError, match=r"num_envs = 10000000 needs about .* GiB"):
-        gym.make_vec(ENV_ID, num_envs=10**7, vectorization_mode="vector_entry_point")
+        gym.make_vec(ENV_ID, task=None, num_envs=10**7, vectorization_mode="vector_entry_point")
 
 
 def _state(e):
@@ -215,7 +215,7 @@ def _state(e):
     ],
 )
 def test_rejected_reset_changes_nothing(seed, options, error, message):
-    e = gym.make(ENV_ID, max_depth=6.0, depth_range=(1.0, 4.0))
+    e = gym.make(ENV_ID, task=None, max_depth=6.0, depth_range=(1.0, 4.0))
     e.reset(seed=3)
     e.step(np.array([0.4], dtype=np.float32))
     before = _state(e)
@@ -230,7 +230,7 @@ def test_rejected_reset_changes_nothing(seed, options, error, message):
 
 
 def test_reset_options_use_this_envs_own_envelope():
-    e = gym.make(ENV_ID, max_depth=6.0, depth_range=(1.0, 4.0))
+    e = gym.make(ENV_ID, task=None, max_depth=6.0, depth_range=(1.0, 4.0))
     obs, _ = e.reset(seed=0, options={"scenario": "random_steps"})  # the defaults' (1, 5) range is not used
     assert 1.0 <= obs[2] <= 4.0
     e.reset(seed=0, options={"target_depth": 5.4})  # max_depth 6 less its 10 % setpoint margin
@@ -241,7 +241,7 @@ def test_reset_options_use_this_envs_own_envelope():
 
 
 def test_numpy_integer_seeds_work_like_python_ints():
-    a, b = gym.make(ENV_ID, init_noise=0.05), gym.make(ENV_ID, init_noise=0.05)
+    a, b = gym.make(ENV_ID, task=None, init_noise=0.05), gym.make(ENV_ID, task=None, init_noise=0.05)
     np.testing.assert_array_equal(a.reset(seed=np.int64(9))[0], b.reset(seed=9)[0])
-    va = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", init_noise=0.05)
+    va = gym.make_vec(ENV_ID, task=None, num_envs=2, vectorization_mode="vector_entry_point", init_noise=0.05)
     np.testing.assert_array_equal(va.reset(seed=np.int64(9))[0][0], b.reset(seed=9)[0])

@@ -24,7 +24,7 @@ def rollout(env, steps, action=-1.0, seed=0, options=None):
 
 
 def test_current_speed_zero_is_still_water_even_with_fluctuations_on():
-    env = gym.make(ENV_ID, current_speed=0.0, current_gm_sigma=0.05)
+    env = gym.make(ENV_ID, task=None, current_speed=0.0, current_gm_sigma=0.05)
     for info in rollout(env, 1079, action=0.3):
         assert (info["current_north"], info["current_east"], info["current_down"]) == (0.0, 0.0, 0.0)
 
@@ -36,7 +36,7 @@ def test_paper_scenario_is_the_same_for_every_seed():
 
 
 def test_a_mean_current_still_fluctuates():
-    env = gym.make(ENV_ID, current_speed=0.3, current_direction=0.0, current_gm_sigma=0.02)
+    env = gym.make(ENV_ID, task=None, current_speed=0.3, current_direction=0.0, current_gm_sigma=0.02)
     north = [i["current_north"] for i in rollout(env, 300)]
     assert np.std(north) > 1e-3 and min(north) > 0.0 and max(north) <= 0.5
 
@@ -49,15 +49,15 @@ def test_vertical_profile_by_hand(depth, layer, share):
 
 def test_floating_vehicle_is_not_pulled_down_by_a_vertical_current():
     """The water cannot flow through the surface: a 0.5 m/s downwelling barely moves a floating vehicle."""
-    env = gym.make(ENV_ID, current_vertical_fixed=0.5)
+    env = gym.make(ENV_ID, task=None, current_vertical_fixed=0.5)
     infos = rollout(env, 540)  # 30 s, fins off
     assert max(i["depth"] for i in infos) < 0.3
-    uniform = gym.make(ENV_ID, current_vertical_fixed=0.5, current_vertical_layer=0.0)
+    uniform = gym.make(ENV_ID, task=None, current_vertical_fixed=0.5, current_vertical_layer=0.0)
     assert max(i["depth"] for i in rollout(uniform, 540)) > 2.0  # the old, depth-uniform current did
 
 
 def test_vertical_current_follows_the_profile_with_depth():
-    env = gym.make(ENV_ID, scenario="constant", target_depth=3.5, current_vertical_fixed=0.1)
+    env = gym.make(ENV_ID, task=None, scenario="constant", target_depth=3.5, current_vertical_fixed=0.1)
     ctrl = SMC()
     obs, info = env.reset(seed=0)
     prev_depth = info["depth"]
@@ -74,7 +74,7 @@ def test_vertical_current_follows_the_profile_with_depth():
 
 
 def test_reset_option_fixes_the_vertical_current():
-    env = gym.make(ENV_ID, current_vertical=0.3)
+    env = gym.make(ENV_ID, task=None, current_vertical=0.3)
     env.reset(seed=0, options={"current_vertical_fixed": -0.2})
     assert env.unwrapped.task.cur[0, 4] == -0.2
     with pytest.raises(ValueError, match="current_vertical_fixed"):

@@ -44,7 +44,7 @@ def rollout(env, actions, seed):
 
 
 def test_gymnasium_check_env_passes_without_warnings():
-    env = gym.make(ENV_ID, render_mode="rgb_array", **NOISY)
+    env = gym.make(ENV_ID, task=None, render_mode="rgb_array", **NOISY)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
@@ -55,26 +55,26 @@ def test_sb3_check_env_passes_without_warnings():
     sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        sb3_checker.check_env(gym.make(ENV_ID), warn=True)
+        sb3_checker.check_env(gym.make(ENV_ID, task=None), warn=True)
     assert [str(w.message) for w in caught] == []
 
 
 def test_seeded_determinism_with_current_and_noise():
     actions = np.random.default_rng(3).uniform(-1, 1, size=(500, 1)).astype(np.float32)
-    a = gym.make(ENV_ID, **NOISY)
-    b = gym.make(ENV_ID, **NOISY)
+    a = gym.make(ENV_ID, task=None, **NOISY)
+    b = gym.make(ENV_ID, task=None, **NOISY)
     obs_a, r_a = rollout(a, actions, seed=42)
     obs_b, r_b = rollout(b, actions, seed=42)
     np.testing.assert_array_equal(obs_a, obs_b)
     np.testing.assert_array_equal(r_a, r_b)
-    obs_c, _ = rollout(gym.make(ENV_ID, **NOISY), actions, seed=43)
+    obs_c, _ = rollout(gym.make(ENV_ID, task=None, **NOISY), actions, seed=43)
     assert not np.array_equal(obs_a, obs_c)
     # the current really acted: the vehicle drifted horizontally
     assert abs(a.unwrapped.task.sim.state[0, 0]) > 0.05
 
 
 def test_reset_with_same_seed_restarts_the_same_episode():
-    env = gym.make(ENV_ID, **NOISY)
+    env = gym.make(ENV_ID, task=None, **NOISY)
     actions = np.full((50, 1), 0.3, dtype=np.float32)
     first, _ = rollout(env, actions, seed=7)
     second, _ = rollout(env, actions, seed=7)
@@ -82,7 +82,7 @@ def test_reset_with_same_seed_restarts_the_same_episode():
 
 
 def test_pickle_round_trip_continues_identically():
-    env = gym.make(ENV_ID, **NOISY)
+    env = gym.make(ENV_ID, task=None, **NOISY)
     env.reset(seed=5)
     for _ in range(20):
         env.step(np.array([0.8], dtype=np.float32))
@@ -102,9 +102,9 @@ def test_vector_env_equals_single_envs_step_for_step(kwargs):
     """Sub-env i seeded with seed + i equals a single env seeded with seed + i, autoresets included."""
     n, seed, steps, max_steps = 4, 11, 160, 60
     venv = gym.make_vec(
-        ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=max_steps, **kwargs
+        ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=max_steps, task=None, **kwargs
     )
-    singles = [gym.make(ENV_ID, max_episode_steps=max_steps, **kwargs) for _ in range(n)]
+    singles = [gym.make(ENV_ID, task=None, max_episode_steps=max_steps, **kwargs) for _ in range(n)]
     act_dim = venv.single_action_space.shape[0]
     actions = np.random.default_rng(0).uniform(-1, 1.2, size=(steps, n, act_dim)).astype(np.float32)
     v_obs, _ = venv.reset(seed=seed)
@@ -130,7 +130,7 @@ def test_vector_env_equals_single_envs_step_for_step(kwargs):
 
 
 def test_reward_terms_add_up_and_info_carries_physics():
-    env = gym.make(ENV_ID, **NOISY)
+    env = gym.make(ENV_ID, task=None, **NOISY)
     env.reset(seed=0)
     for k in range(200):
         _, r, _term, _trunc, info = env.step(np.array([math.sin(k / 10)], dtype=np.float32))
@@ -145,7 +145,7 @@ def test_reward_terms_add_up_and_info_carries_physics():
 
 
 def test_observations_finite_and_inside_the_space():
-    env = gym.make(ENV_ID, **NOISY)
+    env = gym.make(ENV_ID, task=None, **NOISY)
     env.reset(seed=1)
     for a in np.random.default_rng(1).uniform(-1, 1, size=(1500, 1)).astype(np.float32):
         obs, _, term, trunc, _ = env.step(a)
@@ -156,7 +156,7 @@ def test_observations_finite_and_inside_the_space():
 
 
 def test_observation_matches_documented_layout():
-    env = gym.make(ENV_ID)
+    env = gym.make(ENV_ID, task=None)
     env.reset(seed=0)
     integral = 0.0
     for _ in range(40):
@@ -173,7 +173,7 @@ def test_observation_matches_documented_layout():
 
 
 def test_paper_scenario_schedule_and_truncation():
-    env = gym.make(ENV_ID)
+    env = gym.make(ENV_ID, task=None)
     obs, _ = env.reset(seed=0)
     assert obs[2] == 2.0
     setpoints, trunc, k = [], False, 0
@@ -188,14 +188,14 @@ def test_paper_scenario_schedule_and_truncation():
 
 
 def test_random_steps_and_constant_scenarios_and_reset_options():
-    env = gym.make(ENV_ID, scenario="random_steps", depth_range=(1.5, 4.5), step_interval=20.0)
+    env = gym.make(ENV_ID, task=None, scenario="random_steps", depth_range=(1.5, 4.5), step_interval=20.0)
     sps = set()
     for seed in range(5):
         obs, _ = env.reset(seed=seed)
         sps.add(float(obs[2]))
         assert 1.5 <= obs[2] <= 4.5
     assert len(sps) == 5
-    env = gym.make(ENV_ID, scenario="constant", target_depth=3.5)
+    env = gym.make(ENV_ID, task=None, scenario="constant", target_depth=3.5)
     assert env.reset(seed=0)[0][2] == 3.5
     obs, _ = env.reset(options={"setpoints": [(0.0, 1.0), (1.0, 4.0)]})
     assert obs[2] == 1.0
@@ -209,7 +209,7 @@ def test_random_steps_and_constant_scenarios_and_reset_options():
 
 
 def test_leaving_the_depth_envelope_terminates_with_penalty():
-    env = gym.make(ENV_ID, max_depth=1.0, scenario="constant", target_depth=0.9)
+    env = gym.make(ENV_ID, task=None, max_depth=1.0, scenario="constant", target_depth=0.9)
     env.reset(seed=0)
     for _ in range(MAX_EPISODE_STEPS):
         obs, _r, term, trunc, info = env.step(np.array([1.0], dtype=np.float32))
@@ -222,7 +222,7 @@ def test_leaving_the_depth_envelope_terminates_with_penalty():
 
 
 def test_trim_limit_terminates():
-    env = gym.make(ENV_ID, max_trim_deg=3.0)
+    env = gym.make(ENV_ID, task=None, max_trim_deg=3.0)
     env.reset(seed=0)
     for _ in range(200):
         *_, term, _, info = env.step(np.array([1.0], dtype=np.float32))
@@ -232,7 +232,7 @@ def test_trim_limit_terminates():
 
 
 def test_nonfinite_state_terminates_and_never_leaks_nan():
-    env = gym.make(ENV_ID)
+    env = gym.make(ENV_ID, task=None)
     obs0, _ = env.reset(seed=0)
     env.unwrapped.task.sim.state[0, 8] = np.nan
     obs, r, term, _trunc, info = env.step(np.array([0.0], dtype=np.float32))
@@ -242,8 +242,8 @@ def test_nonfinite_state_terminates_and_never_leaks_nan():
 
 
 def test_trim_compensation_off_keeps_neutral_angle_at_90_deg():
-    on = gym.make(ENV_ID)
-    off = gym.make(ENV_ID, trim_compensation=False)
+    on = gym.make(ENV_ID, task=None)
+    off = gym.make(ENV_ID, task=None, trim_compensation=False)
     on.reset(seed=0)
     off.reset(seed=0)
     angles_on, angles_off = [], []
@@ -257,7 +257,7 @@ def test_trim_compensation_off_keeps_neutral_angle_at_90_deg():
 
 
 def test_independent_fins_action_space():
-    env = gym.make(ENV_ID, independent_fins=True)
+    env = gym.make(ENV_ID, task=None, independent_fins=True)
     assert env.action_space.shape == (2,)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([1.0, -1.0], dtype=np.float32))
@@ -267,7 +267,7 @@ def test_independent_fins_action_space():
 
 
 def test_render_rgb_array_and_nothing_opened_in_init():
-    env = gym.make(ENV_ID, render_mode="rgb_array")
+    env = gym.make(ENV_ID, task=None, render_mode="rgb_array")
     assert env.unwrapped._renderer is None
     env.reset(seed=0)
     for _ in range(30):
@@ -279,7 +279,7 @@ def test_render_rgb_array_and_nothing_opened_in_init():
 
 
 def test_human_render_mode_runs_headless():
-    env = gym.make(ENV_ID, render_mode="human")
+    env = gym.make(ENV_ID, task=None, render_mode="human")
     env.reset(seed=0)
     for _ in range(3):
         env.step(np.array([0.5], dtype=np.float32))
@@ -306,13 +306,13 @@ def test_docstring_kwargs_table_matches_the_signature():
 
 def test_only_noise_sources_in_use_are_drawn():
     """A zero std draws nothing for that source; the sources in use get standard normals."""
-    env = gym.make("BUVDepth-v0", depth_noise_std=0.0, trim_noise_std=0.01)
+    env = gym.make("BUVDepth-v0", task=None, depth_noise_std=0.0, trim_noise_std=0.01)
     env.reset(seed=0)
     noise = env.unwrapped.task.noise[0]
     assert np.all(noise[:, 1] == 0.0)  # depth sensor: off
     for col in (0, 2):  # current speed (Gauss-Markov) and trim sensor
         assert abs(noise[:, col].mean()) < 0.3 and 0.7 < noise[:, col].std() < 1.3
-    quiet = gym.make("BUVDepth-v0", current_gm_sigma=0.0)
+    quiet = gym.make("BUVDepth-v0", task=None, current_gm_sigma=0.0)
     quiet.reset(seed=0)
     assert np.all(quiet.unwrapped.task.noise[0] == 0.0)
 
@@ -321,7 +321,7 @@ def test_a_frame_shows_the_depth_setpoint_and_fin_traces_with_a_legend():
     """The rgb_array frame (Pillow): the three traces in their colours, the legend, the vehicle."""
     from buv_gym.envs import render as R
 
-    env = gym.make(ENV_ID, render_mode="rgb_array", scenario="paper")
+    env = gym.make(ENV_ID, task=None, render_mode="rgb_array", scenario="paper")
     env.reset(seed=0)
     for _ in range(200):
         env.step(np.full(1, 0.5, dtype=np.float32))  # 2.25 Hz

@@ -117,7 +117,7 @@ def test_a_command_flipping_every_step_modulates_little_thrust():
 
 
 def test_the_observation_carries_the_actual_fin_frequency_and_reset_stops_the_fins():
-    env = gym.make("BUVDepth-v0")
+    env = gym.make("BUVDepth-v0", task=None)
     obs, info = env.reset(seed=0)
     assert obs[7] == 0.0 and info["fin_frequency_left"] == 0.0
     for _ in range(3):
@@ -128,7 +128,7 @@ def test_the_observation_carries_the_actual_fin_frequency_and_reset_stops_the_fi
     task = env.unwrapped.task
     assert obs[7] == 0.0 and np.all(task.sim.lag == 0.0) and np.all(task.sim.tbar == 0.0)
     assert task.sim.lag.shape == (1, 2)  # one induced inflow per fin
-    env_paper = gym.make("BUVDepth-v0", preset="paper")
+    env_paper = gym.make("BUVDepth-v0", task=None, preset="paper")
     env_paper.reset(seed=0)
     obs, *_ = env_paper.step(np.array([1.0], dtype=np.float32))
     assert obs[7] == 3.0  # the paper's assumption: the command at once
@@ -420,7 +420,7 @@ def test_kernel_argument_table_is_task_steps_signature():
     params = list(inspect.signature(T.task_step.py_func).parameters)
     names = [name for name, *_ in T.KERNEL_ARGS]
     assert params == ["lo", "hi", *names, "block"]
-    env = gym.make("BUVDepth-v0")
+    env = gym.make("BUVDepth-v0", task=None)
     env.reset(seed=0)
     task = env.unwrapped.task
     args = task.kernel_args(task._all_active, task.info)
@@ -455,7 +455,9 @@ def test_the_paper_preset_is_bit_identical_to_its_stored_trajectories():
 def test_each_vehicle_starts_at_rest_at_its_own_floating_depth(margin):
     """A randomised buoyancy margin: with the fins off the vehicle stays where it starts (at rest), its
     radiation constants are its own vehicle's, and the shallowest setpoint is below its floating depth."""
-    env = gym.make("BUVDepth-v0", buoyancy_margin_range=(margin, margin), scenario="constant", target_depth=2.0)
+    env = gym.make(
+        "BUVDepth-v0", task=None, buoyancy_margin_range=(margin, margin), scenario="constant", target_depth=2.0
+    )
     _, info = env.reset(seed=0)
     task = env.unwrapped.task
     start = info["depth"]
@@ -479,7 +481,7 @@ def test_a_vector_env_of_mixed_vehicles_takes_the_least_buoyant_ones_setpoint_ra
     cfg = TaskConfig(buoyancy_margin_range=(6.0, 18.0))
     assert cfg.setpoint_bounds()[0] == pytest.approx(round(floating_depth(cfg.vehicle, True, 6.0) + 0.05, 3))
     assert cfg.setpoint_bounds()[0] > TaskConfig().setpoint_bounds()[0]
-    env = gym.make_vec("BUVDepth-v0", num_envs=16, vectorization_mode="vector_entry_point",
+    env = gym.make_vec("BUVDepth-v0", task=None, num_envs=16, vectorization_mode="vector_entry_point",
                        buoyancy_margin_range=(6.0, 18.0), scenario="constant", target_depth=2.0)  # fmt: skip
     _, info = env.reset(seed=3)
     start = info["depth"].copy()
@@ -507,7 +509,7 @@ def test_the_water_accelerates_through_a_vertical_currents_profile_by_hand():
     # the env supplies w dw/dz inside the layer only
     assert T.vertical_profile_slope(1.0, 2.0) == 0.5 and T.vertical_profile_slope(3.0, 2.0) == 0.0
     assert T.vertical_profile_slope(1.0, 0.0) == 0.0
-    env = gym.make("BUVDepth-v0", current_vertical_fixed=0.2, scenario="constant", target_depth=1.0)
+    env = gym.make("BUVDepth-v0", task=None, current_vertical_fixed=0.2, scenario="constant", target_depth=1.0)
     env.reset(seed=0, options={"initial_state": {"depth": 1.0}})
     assert env.unwrapped.task.vc[0, 3] == pytest.approx(0.2 * 0.5 * 0.2 * 0.5)
     paper = Simulator(**PAPER_PHYSICS)

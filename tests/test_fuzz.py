@@ -141,10 +141,10 @@ def env_pair(n: int | None):
     """Two envs of the same kind (cached across examples); reset with the same seed before use."""
     if n not in _ENVS:
         if n is None:
-            _ENVS[n] = (gym.make(ENV_ID, current_speed=None), gym.make(ENV_ID, current_speed=None))
+            _ENVS[n] = tuple(gym.make(ENV_ID, task=None, current_speed=None) for _ in range(2))
         else:
-            make = lambda: gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", current_speed=None)  # noqa: E731
-            _ENVS[n] = (make(), make())
+            kw = dict(vectorization_mode="vector_entry_point", task=None, current_speed=None)
+            _ENVS[n] = tuple(gym.make_vec(ENV_ID, n, **kw) for _ in range(2))
     return _ENVS[n]
 
 
@@ -353,11 +353,11 @@ def kwargs_case(draw):
 def check_kwargs_contract(kw: dict, bad: str | None, seed: int) -> None:
     if bad is not None:
         with pytest.raises((TypeError, ValueError)) as info:
-            gym.make(ENV_ID, **kw)
+            gym.make(ENV_ID, task=None, **kw)
         name = "vehicle" if bad == "vehicle" else bad
         assert name in str(info.value), (bad, str(info.value))
         return
-    envs = [gym.make(ENV_ID, **kw), gym.make(ENV_ID, **kw)]
+    envs = [gym.make(ENV_ID, task=None, **kw), gym.make(ENV_ID, task=None, **kw)]
     trajs = []
     for env in envs:
         obs, info = env.reset(seed=seed)
@@ -389,12 +389,12 @@ def test_env_kwargs_many(case, seed):
 def test_random_schedule_envelope():
     """depth_range must lie inside max_depth where the random schedule draws from it, at make and at reset."""
     with pytest.raises(ValueError, match="depth_range"):
-        gym.make(ENV_ID, scenario="random_steps", depth_range=(1.0, 12.0))
-    env = gym.make(ENV_ID, scenario="paper", max_depth=3.0)  # the default (1, 5) m range is not used
+        gym.make(ENV_ID, task=None, scenario="random_steps", depth_range=(1.0, 12.0))
+    env = gym.make(ENV_ID, task=None, scenario="paper", max_depth=3.0)  # the default (1, 5) m range is not used
     with pytest.raises(ValueError, match="depth_range"):
         env.reset(options={"scenario": "random_steps"})
     with pytest.raises(ValueError, match="depth_range must be a \\(low, high\\) pair"):
-        gym.make(ENV_ID, scenario="random_steps", depth_range=None)
+        gym.make(ENV_ID, task=None, scenario="random_steps", depth_range=None)
 
 
 # -- reset seeds and options -------------------------------------------------------------------------
@@ -469,10 +469,10 @@ def reset_env(vector: bool):
     if vector not in _RESET_ENVS:
         kw = dict(max_depth=MAX_DEPTH, depth_range=DEPTH_RANGE, current_speed=None, scenario="random_steps")
         if vector:
-            _RESET_ENVS[vector] = [gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", **kw)
+            _RESET_ENVS[vector] = [gym.make_vec(ENV_ID, 3, vectorization_mode="vector_entry_point", task=None, **kw)
                                    for _ in range(2)]  # fmt: skip
         else:
-            _RESET_ENVS[vector] = [gym.make(ENV_ID, **kw) for _ in range(2)]
+            _RESET_ENVS[vector] = [gym.make(ENV_ID, task=None, **kw) for _ in range(2)]
     return _RESET_ENVS[vector]
 
 
@@ -754,7 +754,7 @@ def _values():
 
 @pytest.fixture(scope="module")
 def snapshot_env():
-    env = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", current_speed=0.2,
+    env = gym.make_vec(ENV_ID, task=None, num_envs=3, vectorization_mode="vector_entry_point", current_speed=0.2,
                        depth_noise_std=0.01, scenario="random_steps")  # fmt: skip
     env.reset(seed=0)
     for _ in range(3):

@@ -17,7 +17,7 @@ I_INT = OBS_NAMES.index("depth_error_integral")
 
 
 def make(**kw):
-    return gym.make("BUVDepth-v0", scenario="mission", depth_range=(0.3, 8.5), **kw).unwrapped
+    return gym.make("BUVDepth-v0", task=None, scenario="mission", depth_range=(0.3, 8.5), **kw).unwrapped
 
 
 def trajectory(env, e=0):
@@ -102,10 +102,10 @@ def test_an_initial_state_option_overrides_the_missions_start():
 
 def test_the_vector_env_draws_the_single_envs_missions():
     kw = dict(scenario="mission", depth_range=(0.3, 8.5), current_speed=None, buoyancy_margin_range=(9.0, 15.0))
-    venv = gym.make_vec("BUVDepth-v0", num_envs=3, vectorization_mode="vector_entry_point", **kw)
+    venv = gym.make_vec("BUVDepth-v0", task=None, num_envs=3, vectorization_mode="vector_entry_point", **kw)
     obs_v, _ = venv.reset(seed=40)
     for i in range(3):
-        env = gym.make("BUVDepth-v0", **kw)
+        env = gym.make("BUVDepth-v0", task=None, **kw)
         obs, _ = env.reset(seed=40 + i)
         assert np.array_equal(obs, obs_v[i])
         a = trajectory(env.unwrapped)
@@ -130,12 +130,12 @@ def test_the_vector_env_draws_the_single_envs_missions():
 )
 def test_bad_mission_settings_name_the_field(mission, fragment):
     with pytest.raises(ValueError) as exc:
-        gym.make("BUVDepth-v0", scenario="mission", mission=mission)
+        gym.make("BUVDepth-v0", task=None, scenario="mission", mission=mission)
     assert fragment in str(exc.value)
 
 
 def test_a_mission_scenario_as_a_reset_option():
-    env = gym.make("BUVDepth-v0", scenario="constant", target_depth=2.0).unwrapped
+    env = gym.make("BUVDepth-v0", task=None, scenario="constant", target_depth=2.0).unwrapped
     env.reset(seed=5, options={"scenario": "mission"})
     assert env.task.sp_count[0] >= 1 and env.task.sp_depths[0, 0] != 2.0
     env.reset(seed=5)
@@ -144,7 +144,7 @@ def test_a_mission_scenario_as_a_reset_option():
 
 def test_the_integral_does_not_wind_up_far_from_the_setpoint_with_a_band():
     def run(band):
-        env = gym.make("BUVDepth-v0", scenario="constant", target_depth=6.0, integral_band=band).unwrapped
+        env = gym.make("BUVDepth-v0", task=None, scenario="constant", target_depth=6.0, integral_band=band).unwrapped
         obs, _ = env.reset(seed=0)
         integ, errs = [], []
         for _ in range(360):  # 20 s with the fins off: the vehicle floats 6 m above its setpoint
@@ -160,7 +160,7 @@ def test_the_integral_does_not_wind_up_far_from_the_setpoint_with_a_band():
 
 
 def test_the_band_integrates_near_the_setpoint_exactly():
-    env = gym.make("BUVDepth-v0", scenario="constant", target_depth=0.2, integral_band=0.3).unwrapped
+    env = gym.make("BUVDepth-v0", task=None, scenario="constant", target_depth=0.2, integral_band=0.3).unwrapped
     env.reset(seed=0)
     total = 0.0
     for _ in range(20):
@@ -173,8 +173,8 @@ def test_the_band_integrates_near_the_setpoint_exactly():
 
 def test_the_hold_reward_is_a_sharp_peak_at_zero_error():
     kw = dict(scenario="constant", target_depth=1.0, w_effort=0.0, w_smooth=0.0)
-    base = gym.make("BUVDepth-v0", **kw).unwrapped
-    sharp = gym.make("BUVDepth-v0", w_hold=2.0, hold_error_scale=0.05, **kw).unwrapped
+    base = gym.make("BUVDepth-v0", task=None, **kw).unwrapped
+    sharp = gym.make("BUVDepth-v0", task=None, w_hold=2.0, hold_error_scale=0.05, **kw).unwrapped
     for env in (base, sharp):
         env.reset(seed=1)
     for _ in range(5):
@@ -199,7 +199,8 @@ def test_the_selection_suite_is_fixed_held_out_and_covers_every_kind():
     assert not test_seeds & sel_seeds and min(sel_seeds) >= SELECTION_SEED
     # every case draws only its own kind
     for sc in a.scenarios[::3]:
-        env = gym.make("BUVDepth-v0", **{k: v for k, v in sc.env_kwargs().items() if k != "max_episode_steps"})
+        kwargs = {k: v for k, v in sc.env_kwargs().items() if k != "max_episode_steps"}
+        env = gym.make("BUVDepth-v0", task=None, **kwargs)
         env.reset(seed=sc.seed)
         count, mode = env.unwrapped.task.sp_count[0], env.unwrapped.task.sp_mode[0]
         assert (count == 1) == (sc.name == "hold") and (mode == 1) == (sc.name in ("ramps", "smooth"))

@@ -14,8 +14,10 @@ from buv_gym.provenance import MODEL_DIGESTS, model_constants, model_digest, pro
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_the_model_digest_is_the_one_recorded_for_the_env_id():
-    assert model_digest()[:16] == MODEL_DIGESTS[ENV_ID], (
+@pytest.mark.parametrize("env_id", sorted(buv_gym.REGISTERED_TASKS))
+def test_the_model_digest_is_the_one_recorded_for_the_env_id(env_id):
+    assert set(MODEL_DIGESTS) == set(buv_gym.REGISTERED_TASKS)
+    assert model_digest()[:16] == MODEL_DIGESTS[env_id], (
         "the model's constants changed (buv_gym.provenance.model_constants): if the change moves the benchmark's "
         "numbers, bump the env id's version (README, 'Versions'); either way record the new digest in MODEL_DIGESTS"
     )

@@ -31,7 +31,7 @@ def test_a_long_trajectory_is_followed_point_by_point(mode):
     rng = np.random.default_rng(0)
     t = np.arange(5000) * 0.02
     d = np.clip(2.0 + np.cumsum(rng.normal(0, 0.01, 5000)), 0.5, 5.0)
-    env = gym.make(ENV_ID)
+    env = gym.make(ENV_ID, task=None)
     obs, _ = env.reset(seed=0, options={"setpoints": np.column_stack((t, d)), "setpoint_interpolation": mode})
     assert env.unwrapped.task.sp_times.shape[1] >= 5000 > SETPOINT_CAPACITY
     seen = [obs[2]] + [o[2] for o, _, _ in _run(env, 900)]
@@ -64,7 +64,7 @@ def test_generators_by_hand():
 
 
 def test_generator_reset_option_and_valid_range():
-    env = gym.make(ENV_ID)
+    env = gym.make(ENV_ID, task=None)
     obs, _ = env.reset(seed=0, options={"setpoint_generator": {"name": "ramp", "start": 1.0, "end": 3.0}})
     assert obs[2] == pytest.approx(1.0)
     with pytest.raises(ValueError, match=r"trajectory\[\d+\] depth must be in \[0.158, 9.0\]"):
@@ -89,7 +89,7 @@ def test_valid_setpoints_follow_the_floating_depth_and_the_envelope():
 
 def test_initial_state_in_single_and_vector_env():
     start = {"depth": 3.0, "trim": 0.05, "nu": [0.1, 0.0, -0.2, 0.0, 0.01, 0.0], "fin_frequency": 1.9}
-    env = gym.make(ENV_ID)
+    env = gym.make(ENV_ID, task=None)
     obs, info = env.reset(seed=0, options={"initial_state": start})
     task = env.unwrapped.task
     assert info["depth"] == 3.0 and info["trim"] == 0.05 and obs[6] == pytest.approx(0.1)
@@ -99,7 +99,7 @@ def test_initial_state_in_single_and_vector_env():
     np.testing.assert_allclose(task.sim.lag[0], task.sim.steady_inflow(task.sim.tbar[0], speed))
     assert np.all(task.sim.lag[0] > 0.1)
     np.testing.assert_allclose(task.sim.tbar[0], task.sim.model.side_thrust(1.9))
-    venv = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec(ENV_ID, task=None, num_envs=3, vectorization_mode="vector_entry_point")
     vobs, vinfo = venv.reset(seed=0, options={"initial_state": start})
     np.testing.assert_array_equal(vobs[0], obs)
     assert np.all(vinfo["depth"] == 3.0)
@@ -118,7 +118,7 @@ def _noisy_kwargs():
 
 
 def test_save_restore_replays_exactly_single_env():
-    env = gym.make(ENV_ID, **_noisy_kwargs())
+    env = gym.make(ENV_ID, task=None, **_noisy_kwargs())
     env.reset(seed=3)
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, size=(400, 1)).astype(np.float32)
@@ -135,7 +135,7 @@ def test_save_restore_replays_exactly_single_env():
 
 def test_save_restore_replays_exactly_vector_env_with_autoresets_and_copies():
     n = 8
-    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=60,
+    venv = gym.make_vec(ENV_ID, task=None, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=60,
                         **_noisy_kwargs())  # fmt: skip
     venv.reset(seed=5)
     rng = np.random.default_rng(1)
@@ -163,11 +163,11 @@ def test_save_restore_replays_exactly_vector_env_with_autoresets_and_copies():
 
 
 def test_a_snapshot_moves_between_tasks_of_different_size():
-    env = gym.make(ENV_ID, current_speed=0.3, current_direction=1.0)
+    env = gym.make(ENV_ID, task=None, current_speed=0.3, current_direction=1.0)
     env.reset(seed=0, options={"setpoint_generator": {"name": "sinusoid", "mean": 3, "amplitude": 1, "period": 30}})
     _run(env, 40, 0.4)
     snap = env.unwrapped.get_state()
-    many = gym.make_vec(ENV_ID, num_envs=5, vectorization_mode="vector_entry_point", current_speed=0.3,
+    many = gym.make_vec(ENV_ID, task=None, num_envs=5, vectorization_mode="vector_entry_point", current_speed=0.3,
                         current_direction=1.0)  # fmt: skip
     many.reset(seed=9)
     many.unwrapped.set_state({**snap, "elapsed": np.zeros(1, int), "autoreset": np.zeros(1, bool)})

@@ -87,13 +87,14 @@ def check_controller(where: str, controller: Any, n: int = 2) -> None:
     import gymnasium as gym
 
     from buv_gym import ENV_ID
+    from buv_gym.envs.config import class_defaults
     from buv_gym.evaluation import policy_env_kwargs
 
     try:
         kwargs = policy_env_kwargs(controller, {"scenario": "constant", "target_depth": 2.0})
     except ValueError as exc:
         raise ControllerError(f"{where}: {exc}") from None
-    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **class_defaults(kwargs))
     try:
         obs, _ = venv.reset(seed=0)
         try:

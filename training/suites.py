@@ -251,9 +251,11 @@ def _check_case(where: str, sc: Scenario) -> None:
     import gymnasium as gym
 
     from buv_gym import ENV_ID
+    from buv_gym.envs.config import class_defaults
 
     try:
-        venv = gym.make_vec(ENV_ID, num_envs=1, vectorization_mode="vector_entry_point", **sc.env_kwargs())
+        kwargs = class_defaults(sc.env_kwargs())
+        venv = gym.make_vec(ENV_ID, num_envs=1, vectorization_mode="vector_entry_point", **kwargs)
         try:
             venv.unwrapped.task.reset_plan(sc.reset_options())  # type: ignore[attr-defined]
         finally:

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from buv_gym import ENV_ID
+from buv_gym.envs.config import class_defaults
 from buv_gym.provenance import git_revision, provenance
 from training.config import (
     ConfigError,
@@ -99,7 +100,7 @@ def make_vec_env(kind: str, n_envs: int, seed: int, env_kwargs: Mapping[str, Any
     if kind == "native":
         return VecMonitor(NativeVecEnv(n_envs, seed=seed, **dict(env_kwargs)))
     cls = DummyVecEnv if kind == "dummy" else SubprocVecEnv
-    return sb3_make(ENV_ID, n_envs=n_envs, seed=seed, vec_env_cls=cls, env_kwargs=dict(env_kwargs))
+    return sb3_make(ENV_ID, n_envs=n_envs, seed=seed, vec_env_cls=cls, env_kwargs=class_defaults(env_kwargs))
 
 
 # -- atomic files -------------------------------------------------------------------------

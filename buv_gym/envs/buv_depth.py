@@ -155,8 +155,18 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ```python
     import gymnasium as gym, buv_gym
-    env = gym.make("BUVDepth-v0", scenario="random_steps", current_speed=None)
+    env = gym.make("BUVDepth-v0")  # the training task (task="train")
+    env = gym.make("BUVDepthPaper-v0")  # the paper's test (task="paper")
+    env = gym.make("BUVDepth-v0", task=None, scenario="random_steps", current_speed=None)
     ```
+
+    ``task`` names a set of defaults for the arguments not given (``buv_gym.envs.config.TASKS``):
+    ``"train"``, the registered default of ``BUVDepth-v0``, is the benchmark's training task (missions
+    of steps, ramps, smooth trajectories and holds, from the surface or submerged, currents up to
+    0.5 m/s with a vertical part, the vehicle randomised, sensor noise, the hold and smoothness
+    reward terms, ``integral_band=0.3``); ``"paper"``, that of ``BUVDepthPaper-v0``, is the paper's
+    test (``scenario="paper"``, ``preset="paper"``); ``None`` (the class's own default) leaves the
+    defaults of the table below. Arguments given explicitly override the task one by one.
 
     Every argument is a keyword with a default; NumPy scalars are accepted wherever a
     Python number or bool is, numeric strings (``"2.0"``) are not. A value outside its
@@ -253,6 +263,8 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
       floating depth, the thrust's build-up through the fin's induced inflow (not Wagner's
       function across stroke reversals), the inflow law on the trailing edge's amplitude, the
       water's acceleration through a vertical current's profile; ``preset="paper"`` unchanged.
+      Package 0.3.0: ``gym.make("BUVDepth-v0")`` is the training task (``task="train"``), the paper's
+      test has its own id, ``BUVDepthPaper-v0``; the model and the class's defaults are unchanged.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}

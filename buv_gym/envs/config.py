@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from collections.abc import Mapping
@@ -34,6 +35,55 @@ PRESETS: dict[str, dict[str, bool]] = {
     "full": dict.fromkeys(PHYSICS_SWITCHES, True),
     "paper": dict(PAPER_PHYSICS),
 }
+
+# Named sets of defaults, the env's ``task`` argument: each fills the arguments a caller does not give.
+# "train" is the benchmark's training task, the registered default of BUVDepth-v0 and the env kwargs of
+# the shipped hyperparameter files (tests/test_env.py checks that they agree): missions of steps, ramps,
+# smooth trajectories and holds from the surface or submerged, Gauss-Markov currents up to 0.5 m/s with a
+# vertical part, the vehicle's buoyancy, thrust and added mass randomised, sensor noise, the hold and
+# smoothness reward terms and a banded error integral. "paper" is the paper's test (BUVDepthPaper-v0):
+# its schedule (0 -> 2 m, then 1 m at 30 s) in still water with its physics assumptions. None is the
+# class's own defaults: the paper's schedule in still water on the full model.
+TASKS: dict[str, dict[str, Any]] = {
+    "train": {
+        "scenario": "mission",
+        "depth_range": (0.3, 8.5),
+        "mission": {
+            "kinds": {"steps": 0.4, "ramps": 0.25, "smooth": 0.2, "hold": 0.15},
+            "hold_range": (5.0, 30.0),
+            "step_range": (0.05, 4.0),
+            "ramp_rate_range": (0.05, 0.4),
+            "knot_range": (6.0, 20.0),
+            "submerged_start": 0.5,
+            "start_offset": 1.0,
+            "start_heave_speed": 0.2,
+            "start_trim": 0.1,
+        },
+        "current_speed": None,
+        "current_direction": None,
+        "current_vertical": 0.1,
+        "buoyancy_margin_range": (9.0, 15.0),
+        "thrust_scale_range": (0.85, 1.15),
+        "added_mass_scale_range": (0.9, 1.1),
+        "depth_noise_std": 0.005,
+        "trim_noise_std": 0.002,
+        "init_noise": 0.02,
+        "integral_band": 0.3,
+        "w_hold": 1.0,
+        "hold_error_scale": 0.05,
+        "depth_error_scale": 10.0,
+        "w_smooth": 0.1,
+    },
+    "paper": {"scenario": "paper", "preset": "paper"},
+}
+
+
+def class_defaults(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``kwargs`` read against the env class's own defaults rather than a registered id's task: ``task``
+    None unless they name one. The library's own evaluation, suites and training build their envs from
+    such complete descriptions, so that what they run does not depend on the id's registered task."""
+    return {"task": None, **kwargs}
+
 
 # The controller's side of the env: the arguments that define what a policy observes and how its
 # action is applied (the error integral's anti-windup and limit, one or two fin actions, the control
@@ -319,10 +369,18 @@ class TaskConfig:
     def from_kwargs(cls, **kwargs: Any) -> TaskConfig:
         """Build from env kwargs; unknown names raise, ``vehicle`` may be a dict of overrides.
 
-        ``preset`` (a name of PRESETS, or None for none) sets the physics switches that are not given
-        explicitly.
+        ``task`` (a name of TASKS, or None for the class's defaults) fills the arguments that are not
+        given, then ``preset`` (a name of PRESETS, or None for none) sets the physics switches that are
+        still not given.
         """
         kwargs = dict(kwargs)
+        task = kwargs.pop("task", None)
+        if task is not None:
+            if not isinstance(task, str) or task not in TASKS:
+                raise ValueError(f"unknown task {task!r}; choose one of {', '.join(TASKS)} (or None)")
+            for name, value in TASKS[task].items():
+                if name not in kwargs:
+                    kwargs[name] = copy.deepcopy(value)
         preset = kwargs.pop("preset", None)
         if preset is not None:
             if not isinstance(preset, str) or preset not in PRESETS:
@@ -337,7 +395,7 @@ class TaskConfig:
             more = f"; further unknown arguments: {', '.join(map(repr, unknown[1:]))}" if len(unknown) > 1 else ""
             raise TypeError(
                 f"BUVDepth-v0 __init__() got an unexpected keyword argument {unknown[0]!r}{more}; "
-                f"valid arguments: {', '.join(sorted(known | {'preset'}))}"
+                f"valid arguments: {', '.join(sorted(known | {'preset', 'task'}))}"
             )
         vehicle = kwargs.get("vehicle")
         if isinstance(vehicle, Mapping):
