@@ -291,3 +291,24 @@ def test_a_sweep_worker_leaves_a_running_point_to_its_worker_and_restarts_a_stal
         assert trained == [] and second[0].state == TrialState.PRUNED
         assert second[0].user_attrs["duplicate_of"] == first.number
         assert marker.read_bytes() == b"the first worker's model"
+
+
+def test_the_rl_pruner_waits_for_half_the_budget():
+    """An early median prunes nothing: a trial far behind the others at a quarter of its budget runs on,
+    and is pruned only from half the budget on (off-policy learners' first evaluations say little)."""
+    import optuna
+
+    from training.tune import _create, pruner_warmup
+
+    assert pruner_warmup(100_000) == 50_000
+    study = _create("warmup", optuna.storages.InMemoryStorage(), 0, "sac", timesteps=100_000)
+    for _ in range(5):
+        t = study.ask()
+        for step in (25_000, 50_000, 75_000, 100_000):
+            t.report(100.0, step)
+        study.tell(t, 100.0)
+    slow = study.ask()
+    slow.report(1000.0, 25_000)
+    assert not slow.should_prune()
+    slow.report(1000.0, 50_000)
+    assert slow.should_prune()

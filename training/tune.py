@@ -294,7 +294,7 @@ def run_worker(
 
         torch.set_num_threads(1)  # workers x threads <= cores
     storage = storage_for(storage_url, Path(journal), heartbeat, grace, timeout)
-    study = _create(study_name, storage, seed, target)
+    study = _create(study_name, storage, seed, target, rl["timesteps"] if rl is not None else 0)
     study.sampler = _sampler(resumed_seed(seed, study))
 
     def objective(trial: Any) -> float:
@@ -322,11 +322,21 @@ def run_worker(
     study.optimize(objective, callbacks=[MaxTrialsCallback(n_trials, states=counted), report], gc_after_trial=False)
 
 
-def _create(study_name: str, storage: Any, seed: int, target: str) -> Any:
+def pruner_warmup(timesteps: int) -> int:
+    """Training steps before a trial may be pruned: half its budget. An off-policy learner's first
+    evaluations say little of its last (SAC trials at 25k of 100k steps sat at 500-600 whether they
+    ended at 94 or at 580), so an early median prunes the trials that would have won."""
+    return int(timesteps) // 2
+
+
+def _create(study_name: str, storage: Any, seed: int, target: str, timesteps: int = 0) -> Any:
     import optuna
 
     rl = target in ALGOS
-    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=0, n_min_trials=3) if rl else None
+    pruner = (
+        optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=pruner_warmup(timesteps), n_min_trials=3)
+        if rl else None
+    )  # fmt: skip
     return optuna.create_study(
         study_name=study_name, storage=storage, direction="minimize", load_if_exists=True,
         sampler=_sampler(seed), pruner=pruner,
@@ -364,7 +374,7 @@ def tune(
     study_name = study_name or f"{controller}"
     journal = out / f"{study_name}.journal"
     storage = storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
-    study = _create(study_name, storage, seed, controller)
+    study = _create(study_name, storage, seed, controller, timesteps if rl else 0)
     if not rl and not study.get_trials(deepcopy=False):
         study.enqueue_trial(PAPER[controller], user_attrs={"paper_gains": True}, skip_if_exists=True)
         _one_paper_trial(study)
@@ -402,7 +412,8 @@ def tune(
         "trials_pruned": sum(t.state == TrialState.PRUNED for t in trials),
         "trials_failed": sum(t.state == TrialState.FAIL for t in trials),
         "objective": OBJECTIVE_TEXT + (" (the best of the run's evaluations)" if rl else ""),
-        "budget": (f"{timesteps} steps per trial, {evaluations} evaluations, median pruner; " if rl else "")
+        "budget": (f"{timesteps} steps per trial, {evaluations} evaluations, median pruner from step "
+                   f"{pruner_warmup(timesteps)} on; " if rl else "")
         + (f"{suite_name} suite, {seeds} seed(s) per case" + (f", schedules {', '.join(schedules)}"
                                                              if schedules and suite_name == "train" else "")),
         "study": study_name,
