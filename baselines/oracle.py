@@ -17,8 +17,10 @@ noise: it is an upper reference, not a deployable controller.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -58,16 +60,52 @@ class Hover:
         return f"Hover(frequency={self.frequency:.3f} Hz)"
 
 
-class Oracle:
-    """MPPI depth controller planning with the true simulator (see the module docstring).
+def hold_windows(task: DepthTask, dt: float, steps: int, hold_fraction: float = 0.5) -> np.ndarray:
+    """(vehicle, trace index 0..steps): True where the benchmark scores a hold, the last ``hold_fraction``
+    of each constant setpoint held :data:`buv_gym.evaluation.MIN_SEGMENT` s or more, from each vehicle's
+    setpoint trajectory as the task holds it after a reset (``buv_gym.evaluation.segment_metrics``'s
+    windows on the setpoint the episode will show)."""
+    from buv_gym.evaluation import MIN_SEGMENT, setpoint_segments
 
-    ``horizon`` control steps (default 54, 3 s), ``samples`` rollouts per vehicle and step (64),
-    ``noise`` the standard deviation of the action perturbations (in action units, [-1, 1] = 0..3 Hz),
-    ``temperature`` MPPI's lambda on the cost (m^2 s), ``seed`` of its own perturbations. Three of the
-    samples are fixed: the nominal sequence, full thrust and fins off throughout. The cost of
-    a rollout is the sum over the horizon of the squared true depth error (m^2) times dt, plus
-    ``w_change`` times the squared change of the command (action units) and ``w_terminal`` for each
-    step a planning vehicle has left the envelope or passed the trim limit.
+    n = task.n
+    t = np.arange(steps + 1) * dt
+    out = np.zeros((n, steps + 1), dtype=bool)
+    for e in range(n):
+        c = int(task.sp_count[e])
+        times, depths = task.sp_times[e, :c], task.sp_depths[e, :c]
+        if task.sp_mode[e] == 1:
+            sp = np.interp(t, times, depths)
+        else:
+            sp = depths[np.searchsorted(times, t + 1e-9, side="right") - 1]
+        for a, b in setpoint_segments({"setpoint": sp}):
+            if (b - a) * dt >= MIN_SEGMENT:
+                out[e, a + int((1.0 - hold_fraction) * (b - a)) : b] = True
+    return out
+
+
+class Oracle:
+    """MPPI depth controller planning with the true simulator, guided by the tuned controllers (see the
+    module docstring).
+
+    Each control step it rolls out ``samples`` candidate fin sequences of ``horizon`` control steps
+    (default 54, 3 s) per vehicle and moves its plan towards the low-cost ones. The candidates: the
+    previous plan shifted by a step (the warm start), full thrust and fins off throughout, one sequence
+    per ``guides`` controller (default: the tuned PID and the tuned SMC, each run in closed loop over
+    the horizon from its own state on the true vehicle), and perturbations of standard deviation
+    ``noise`` (action units, [-1, 1] = 0..3 Hz), half around the plan and half around the first guide's
+    sequence, in three scales (``noise``, a quarter and a sixteenth of it). The plan it then follows is
+    the better, by the same cost, of MPPI's weighted mean and each guide's own sequence: each plan is at
+    least as good as the guides' closed-loop futures, so the oracle is an upper reference to them by
+    construction (up to the receding horizon), and where a guide is best (a hold the tuned PID keeps to
+    a millimetre) it does what that guide does.
+
+    The cost of a rollout sums over the horizon the true depth error's absolute value (m, the IAE the
+    benchmark scores) plus ``w_square`` times its square (m^2) plus, inside the hold windows the
+    benchmark scores (the last half of each constant setpoint held 10 s or more, known from the
+    episode's setpoint trajectory), ``w_hold`` times its square again, each times dt; ``w_change`` times the
+    squared change of the command (action units); and ``w_terminal`` for each step a planning vehicle
+    has left the envelope or passed the trim limit. ``temperature`` is MPPI's lambda on that cost (m s),
+    ``seed`` that of its own perturbations.
 
     ``stats()`` gives the compute: wall time per control step and the planning env-steps it took.
     """
@@ -76,29 +114,49 @@ class Oracle:
         self,
         horizon: int = 54,
         samples: int = 64,
-        noise: float = 0.5,
-        temperature: float = 0.01,
-        w_change: float = 0.002,
+        noise: float = 0.3,
+        temperature: float = 0.0005,
+        w_square: float = 1.0,
+        w_hold: float = 3000.0,
+        w_change: float = 0.02,
         w_terminal: float = 10.0,
+        guides: Sequence[Any] | None = None,
         seed: int = 0,
     ) -> None:
-        for name, v, lo in (("horizon", horizon, 1), ("samples", samples, 4)):
+        for name, v, lo in (("horizon", horizon, 1), ("samples", samples, 8)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise ValueError(f"{name} must be a whole number >= {lo}, got {v!r}")
-        for fname, fv in (("noise", noise), ("temperature", temperature), ("w_change", w_change),
-                          ("w_terminal", w_terminal)):  # fmt: skip
+        for fname, fv in (("noise", noise), ("temperature", temperature), ("w_square", w_square),
+                          ("w_hold", w_hold), ("w_change", w_change), ("w_terminal", w_terminal)):  # fmt: skip
             if isinstance(fv, bool) or not isinstance(fv, (int, float)) or not math.isfinite(fv) or fv < 0:
                 raise ValueError(f"{fname} must be a finite number >= 0, got {fv!r}")
         if temperature <= 0:
             raise ValueError(f"temperature must be > 0, got {temperature!r}")
+        if guides is None:
+            from baselines.pid import PID
+            from baselines.sliding_mode import SMC
+
+            guides = (PID.tuned(), SMC.tuned())
+        guides = tuple(guides)
+        for g in guides:
+            if not callable(getattr(g, "predict", None)):
+                raise ValueError(f"a guide must have SB3's predict(observation, state, episode_start), got {g!r}")
+        if 3 + len(guides) + 2 > samples:
+            raise ValueError(f"samples must leave room for perturbations: >= {len(guides) + 5}, got {samples}")
         self.horizon, self.samples = int(horizon), int(samples)
         self.noise, self.temperature = float(noise), float(temperature)
+        self.w_square, self.w_hold = float(w_square), float(w_hold)
         self.w_change, self.w_terminal = float(w_change), float(w_terminal)
+        self.guides = guides
         self.seed = seed
         self._env: Any = None
         self._plan_task: DepthTask | None = None
+        self._guide_task: DepthTask | None = None
         self._plan_key: Any = None
+        self._live: list[Any] = []  # the guides following the evaluated vehicles
         self._u: np.ndarray | None = None
+        self._hold = np.zeros((0, 0), dtype=bool)  # (vehicle, trace index): inside a scored hold window
+        self._k = 0  # the trace index of the observation being answered
         self._rng = np.random.default_rng(seed)
         self._steps = 0
         self._seconds = 0.0
@@ -112,9 +170,17 @@ class Oracle:
         key = (cfg, n)
         if self._plan_key != key:
             self._plan_task = DepthTask(cfg, n * self.samples)
+            self._guide_task = DepthTask(cfg, n)
             self._plan_key = key
         self._u = np.zeros((n, self.horizon))
+        steps = env.max_episode_steps if env.max_episode_steps is not None else round(cfg.episode_duration / cfg.dt)
+        self._hold = hold_windows(env.task, cfg.dt, int(steps))
+        self._k = 0
         self._rng = np.random.default_rng(self.seed)
+        self._live = [copy.deepcopy(g) for g in self.guides]
+        for g in self._live:
+            if hasattr(g, "reset"):
+                g.reset()
 
     def reset(self) -> None:
         self._u = None
@@ -125,10 +191,50 @@ class Oracle:
         return {
             "control_steps": float(self._steps),
             "ms_per_control_step": 1000.0 * per,
-            "planning_env_steps_per_control_step": float(self.horizon * self.samples),
+            "planning_env_steps_per_control_step": float(self.horizon * (self.samples + len(self.guides))),
         }
 
     # -- planning -----------------------------------------------------------------------
+    def _guide_sequences(self, snap: dict[str, Any], observation: np.ndarray, episode_start: Any) -> np.ndarray:
+        """(guides, n, horizon): each guide's closed-loop actions over the horizon from the true state, a copy
+        of its live self planning while the live one then takes this step's real observation."""
+        task = self._guide_task
+        assert task is not None
+        n, h = self._env.num_envs, self.horizon
+        out = np.zeros((len(self._live), n, h))
+        obs = np.asarray(observation, dtype=np.float32).reshape(n, -1)
+        for gi, live in enumerate(self._live):
+            planner = copy.deepcopy(live)
+            task.set_state(snap)
+            o, start = obs, episode_start
+            for j in range(h):
+                a, _ = planner.predict(o, state=None, episode_start=start, deterministic=True)
+                a = np.clip(np.asarray(a, dtype=np.float64).reshape(n, -1)[:, :1], -1.0, 1.0)
+                out[gi, :, j] = a[:, 0]
+                task.step(a)
+                o, start = task.obs.astype(np.float32), np.zeros(n, dtype=bool)
+            live.predict(obs, state=None, episode_start=episode_start, deterministic=True)
+        return out
+
+    def _costs(self, task: Any, snap: dict[str, Any], seqs: np.ndarray, copies: int) -> np.ndarray:
+        """The cost (see the class docstring) of each row of ``seqs`` (rows, horizon), rolled out on
+        ``task`` from ``snap``, each vehicle of which is copied into ``copies`` consecutive rows."""
+        rows, h = seqs.shape
+        n = rows // copies
+        task.set_state(snap, src=np.repeat(np.arange(n), copies))
+        cost = np.zeros(rows)
+        prev = np.repeat(snap["f_cmd"][:, 0], copies) * (2.0 / MAX_FIN_FREQUENCY) - 1.0
+        dt, hold = task.cfg.dt, self._hold
+        for j in range(h):
+            task.step(seqs[:, j : j + 1])
+            err = task.obs[:, 2] - task.sim.state[:, 2]  # true error: setpoint - true depth
+            idx = self._k + j + 1
+            sq = self.w_square + (self.w_hold * np.repeat(hold[:, idx], copies) if idx < hold.shape[1] else 0.0)
+            cost += dt * (np.abs(err) + sq * err * err) + self.w_change * (seqs[:, j] - prev) ** 2
+            cost += self.w_terminal * (task.term != 0)
+            prev = seqs[:, j]
+        return cost
+
     def predict(
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
     ) -> tuple[np.ndarray, None]:
@@ -138,31 +244,39 @@ class Oracle:
         env, plan = self._env, self._plan_task
         n, k, h = env.num_envs, self.samples, self.horizon
         snap = env.task.get_state()
-        src = np.repeat(np.arange(n), k)
+        start = np.ones(n, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(n)
+        guided = self._guide_sequences(snap, observation, start)
         u = self._u
-        eps = self._rng.normal(0.0, self.noise, size=(n, k, h))
-        eps[:, 0, :] = 0.0  # one rollout of the nominal sequence itself
-        cand = np.clip(u[:, None, :] + eps, -1.0, 1.0)
-        # and the two saturated sequences, full thrust and fins off: a weighted mean of clipped samples
-        # cannot reach the bound that a long transient wants
-        cand[:, 1, :] = 1.0
-        cand[:, 2, :] = -1.0
-        plan.set_state(snap, src=src)
-        cost = np.zeros(n * k)
-        prev = np.repeat(snap["f_cmd"][:, 0], k) * (2.0 / MAX_FIN_FREQUENCY) - 1.0
-        a = cand.reshape(n * k, h)
-        dt = plan.cfg.dt
-        for j in range(h):
-            plan.step(a[:, j : j + 1])
-            err = plan.obs[:, 2] - plan.sim.state[:, 2]  # true error: setpoint - true depth
-            cost += dt * err * err + self.w_change * (a[:, j] - prev) ** 2 + self.w_terminal * (plan.term != 0)
-            prev = a[:, j]
-        c = cost.reshape(n, k)
+        g = len(self._live)
+        fixed = 3 + g
+        cand = np.empty((n, k, h))
+        cand[:, 0, :] = u  # the warm start
+        cand[:, 1, :] = 1.0  # full thrust and fins off: a weighted mean of clipped samples cannot reach
+        cand[:, 2, :] = -1.0  # the bound that a long transient wants
+        for gi in range(g):
+            cand[:, 3 + gi, :] = guided[gi]
+        rest = k - fixed
+        centre = np.empty((n, rest, h))
+        half = rest // 2
+        centre[:, :half, :] = u[:, None, :]
+        centre[:, half:, :] = (guided[0] if g else u)[:, None, :]
+        # three scales of perturbation, the full one for transients and two finer ones for holds (a fine
+        # adjustment is otherwise drowned in the coarse samples' noise)
+        scale = self.noise / np.array([1.0, 4.0, 16.0])[np.arange(rest) % 3]
+        eps = self._rng.normal(0.0, 1.0, size=(n, rest, h)) * scale[None, :, None]
+        cand[:, fixed:, :] = np.clip(centre + eps, -1.0, 1.0)
+        c = self._costs(plan, snap, cand.reshape(n * k, h), k).reshape(n, k)
         w = np.exp(-(c - c.min(axis=1, keepdims=True)) / self.temperature)
         w /= w.sum(axis=1, keepdims=True)
-        new_u = np.einsum("nk,nkh->nh", w, cand)
-        action = new_u[:, 0].copy()
-        self._u = np.concatenate([new_u[:, 1:], new_u[:, -1:]], axis=1)  # shift, repeat the last
+        mean = np.einsum("nk,nkh->nh", w, cand)
+        # the plan is the better of MPPI's weighted mean and the guides' own sequences, by the same cost:
+        # where a guide is best (a hold that the tuned PID keeps to a millimetre), the oracle does as it does
+        options = np.concatenate([mean[:, None, :], cand[:, 3 : 3 + g, :]], axis=1)
+        c_opt = np.concatenate([self._costs(self._guide_task, snap, mean, 1)[:, None], c[:, 3 : 3 + g]], axis=1)
+        best = options[np.arange(n), np.argmin(c_opt, axis=1)]
+        action = best[:, 0].copy()
+        self._u = np.concatenate([best[:, 1:], best[:, -1:]], axis=1)  # shift, repeat the last
+        self._k += 1
         self._steps += 1
         self._seconds += time.perf_counter() - t0
         out = action.astype(np.float32)[:, None]
@@ -170,7 +284,8 @@ class Oracle:
         return (out[0] if obs.ndim == 1 else out), None
 
     def __repr__(self) -> str:
+        names = ", ".join(type(g).__name__ for g in self.guides) or "none"
         return (
             f"Oracle(horizon={self.horizon}, samples={self.samples}, noise={self.noise}, "
-            f"temperature={self.temperature})"
+            f"temperature={self.temperature}, guides=[{names}])"
         )

@@ -29,8 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from training import report as R  # noqa: E402
-from training.benchmark import ORACLE, TRIVIAL, mean_ci, read_csv  # noqa: E402
-from training.suites import SUITES_DIR  # noqa: E402
+from training.benchmark import ORACLE, REFERENCES, ZERO, mean_ci, read_csv, read_references  # noqa: E402
 
 CLASSICAL = ("PID (tuned)", "SMC (tuned)")
 
@@ -41,13 +40,13 @@ def _mean(rows: list[dict], metric: str) -> tuple[float, float]:
 
 
 def suite_table(rows: list[dict], refs: list[dict] | None, curves: dict | None, name: str) -> list[str]:
-    controllers = list(dict.fromkeys(r["controller"] for r in rows if r["controller"] not in (TRIVIAL, ORACLE)))
+    controllers = list(dict.fromkeys(r["controller"] for r in rows if r["controller"] != ORACLE))
     learned = [c for c in controllers if c not in ("PID", "SMC", *CLASSICAL)]
     mats: dict[str, np.ndarray] = {}
     agg: dict[str, tuple[float, float, float, int]] = {}
     if refs:
-        all_rows = [r for r in rows if r["controller"] != ORACLE] + refs
-        mats = {c: R.score_matrix(R.normalised_scores(all_rows, c, TRIVIAL, ORACLE)) for c in controllers}
+        all_rows = [r for r in rows if r["controller"] not in (ORACLE, ZERO)] + refs
+        mats = {c: R.score_matrix(R.normalised_scores(all_rows, c, ZERO, ORACLE)) for c in controllers}
         agg = R.aggregate(mats)
     by = {c: [r for r in rows if r["controller"] == c] for c in controllers}
     ended_cases = {c: {r["scenario"] for r in by[c] if float(r["Terminated"])} for c in controllers}
@@ -135,14 +134,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("targets.md"))
     args = ap.parse_args(argv)
     curves = json.loads(args.curves.read_text()) if args.curves.is_file() else None
-    refs = [dict(r, controller=ORACLE) for r in read_csv(SUITES_DIR / "test_references.csv")]
+    refs = {s: read_references(p) if p.is_file() else None for s, p in REFERENCES.items()}
     tests = ", ".join(f"`{t.name}`" for t in args.test)
     trains = ", ".join(f"`{t.name}`" for t in args.train)
     lines = ["# The learned controllers' targets", "", f"`python scripts/targets.py` on {tests} and "
              f"{trains} (and `{args.curves.name}`). Means +- 95 % t-intervals over the "
              "episodes.", ""]  # fmt: skip
-    lines += suite_table(merged_rows(args.test), refs, curves, "test")
-    lines += suite_table(merged_rows(args.train), None, curves, "train")
+    lines += suite_table(merged_rows(args.test), refs["test"], curves, "test")
+    lines += suite_table(merged_rows(args.train), refs["train"], curves, "train")
     text = "\n".join(lines) + "\n"
     args.out.write_text(text)
     print(text)

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 import yaml
 
-from baselines import SMC, Hover, Oracle
+from baselines import PID, SMC, Hover, Oracle
 from baselines.oracle import hover_frequency
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
 from buv_gym.evaluation import episode_metrics, run_episodes
 from training import report as R
 from training.shipped import best_models
-from training.suites import SUITES_DIR, SuiteError, load_suite, suite_by_name, train_suite, training_env_kwargs
+from training.suites import SuiteError, load_suite, suite_by_name, train_suite, training_env_kwargs
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED_PPO = Path(best_models()["PPO (pretrained)"][0]).parent
@@ -119,14 +119,37 @@ def test_the_oracle_plans_with_the_true_simulator_and_beats_smc():
     with pytest.raises(RuntimeError, match="attach"):
         oracle.predict(np.zeros((2, 10)))
     iae = {}
-    for name, pol in (("SMC", SMC()), ("Oracle", oracle)):
+    for name, pol in (("SMC", SMC()), ("PID (tuned)", PID.tuned()), ("Oracle", oracle)):
         iae[name] = np.mean([episode_metrics(t)["IAE"] for t in run_episodes(pol, 2, kw, seed=3, options=opts)])
-    assert iae["Oracle"] < iae["SMC"]
+    assert iae["Oracle"] < iae["SMC"] and iae["Oracle"] < iae["PID (tuned)"]
     st = oracle.stats()
-    assert st["control_steps"] == 540 and st["planning_env_steps_per_control_step"] == 24 * 32
+    # 32 samples and the two guides' closed-loop rollouts (the tuned PID and SMC) per step
+    assert st["control_steps"] == 540 and st["planning_env_steps_per_control_step"] == 24 * (32 + 2)
     assert st["ms_per_control_step"] > 0
     with pytest.raises(ValueError, match="samples"):
         Oracle(samples=3)
+    with pytest.raises(ValueError, match="guide"):
+        Oracle(guides=[object()])
+
+
+def test_the_oracles_hold_windows_are_the_benchmarks():
+    """The hold term of the oracle's cost covers what segment_metrics scores: the last half of each constant
+    setpoint held 10 s or more, in step and in linear interpolation."""
+    from baselines.oracle import hold_windows
+    from buv_gym.envs.buv_depth_vector import BUVDepthVectorEnv
+
+    venv = BUVDepthVectorEnv(2, max_episode_steps=720, scenario="constant", current_speed=0.0)
+    venv.reset(seed=0, options={"setpoints": [(0.0, 2.0), (20.0, 3.0), (25.0, 2.5)]})
+    mask = hold_windows(venv.task, venv.task.cfg.dt, 720)
+    t = np.arange(721) / 18.0
+    expected = ((t >= 10.0) & (t < 20.0)) | (t >= 25.0 + 7.5)  # the 5 s step is not a hold
+    assert mask.shape == (2, 721)
+    assert np.mean(mask[0] == expected) > 0.99 and np.array_equal(mask[0], mask[1])
+    venv.reset(
+        seed=0, options={"setpoints": [(0.0, 2.0), (20.0, 2.0), (40.0, 3.0)], "setpoint_interpolation": "linear"}
+    )
+    mask = hold_windows(venv.task, venv.task.cfg.dt, 720)
+    assert mask[0, (15 * 18)] and not mask[0, (5 * 18)] and not mask[0, (30 * 18)]
 
 
 def test_benchmark_on_a_user_suite_with_the_oracle_and_seed_groups(tmp_path, capsys):
@@ -155,12 +178,22 @@ def test_benchmark_on_a_user_suite_with_the_oracle_and_seed_groups(tmp_path, cap
     assert code == 2 and "not found" in capsys.readouterr().err and not (tmp_path / "x").exists()
 
 
-def test_the_stored_test_references_cover_the_test_suite():
-    path = SUITES_DIR / "test_references.csv"
-    rows = [line.split(",") for line in path.read_text().splitlines()[1:]]
-    suite = suite_by_name("test")
-    cases = {(sc.name, sc.current, sc.seed + i) for sc in suite.scenarios for i in range(suite.seeds)}
-    assert {(r[0], float(r[1]), int(float(r[2]))) for r in rows} == cases
+@pytest.mark.parametrize("name", ["test", "train"])
+def test_the_stored_references_cover_their_suite_with_both_references(name):
+    """Every episode of the suite has the oracle's and the 0-reference's (the paper SMC's) IAE and hold RMSE,
+    and the oracle's IAE is the lower of the two on nearly every episode."""
+    from training.benchmark import ORACLE, REFERENCES, ZERO, read_references
+
+    if not REFERENCES[name].is_file():
+        pytest.skip(f"no stored references for the {name} suite yet")
+    rows = read_references(REFERENCES[name])
+    suite = suite_by_name(name)
+    cases = {(sc.name, float(sc.current), sc.seed + i) for sc in suite.scenarios for i in range(suite.seeds)}
+    by = {c: {(r["scenario"], float(r["current"]), int(float(r["seed"]))): r for r in rows if r["controller"] == c}
+          for c in (ORACLE, ZERO)}  # fmt: skip
+    assert set(by[ORACLE]) == set(by[ZERO]) == cases
+    better = [float(by[ORACLE][k]["IAE"]) < float(by[ZERO][k]["IAE"]) for k in cases]
+    assert np.mean(better) > 0.9
 
 
 def test_a_hold_that_starts_at_its_setpoint_has_no_overshoot_percentage():

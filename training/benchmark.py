@@ -316,7 +316,29 @@ def _constant(policy: Any) -> Callable[[], Any]:
 
 TRIVIAL = "Hover (trivial)"
 ORACLE = "Oracle (MPPI)"
-REFERENCES = {"test": SUITES_DIR / "test_references.csv"}
+ZERO = "SMC"  # the score's 0: the paper's SMC at the paper's gains (the better of its two controllers)
+# the stored references of the suites: per episode the oracle's and the 0-reference's IAE and hold RMSE
+REFERENCES = {"test": SUITES_DIR / "test_references.csv", "train": SUITES_DIR / "train_references.csv"}
+REFERENCE_NAMES = {"oracle": ORACLE, "zero": ZERO}
+REFERENCE_KEYS = ("reference", "scenario", "current", "seed", "IAE", "HoldRMSE")
+
+
+def reference_rows(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The stored form of a run's references: the oracle's and the 0-reference's episodes."""
+    names = {v: k for k, v in REFERENCE_NAMES.items()}
+    return [{"reference": names[r["controller"]], **{k: r[k] for k in REFERENCE_KEYS[1:]}}
+            for r in rows if r["controller"] in names]  # fmt: skip
+
+
+def read_references(path: Path) -> list[dict[str, Any]]:
+    """Stored references as benchmark rows (``controller`` the oracle's or the 0-reference's name)."""
+    rows = read_csv(path)
+    bad = [r.get("reference") for r in rows if r.get("reference") not in REFERENCE_NAMES]
+    if bad:
+        raise ValueError(f"{path}: reference must be one of {', '.join(REFERENCE_NAMES)}, got {bad[0]!r}")
+    return [dict(r, controller=REFERENCE_NAMES[r["reference"]]) for r in rows]
+
+
 KEEP_TRACES = 2  # episodes kept per case for the plots
 
 
@@ -392,15 +414,21 @@ def run_benchmark(
     write_csv(rows, out / "results.csv")
     (out / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
     header = (header + "\n\n" if header else "") + provenance_line(record)
-    ref_rows = [r for r in rows if r["controller"] == ORACLE]
-    ref_source = "run with this report"
+    # the references: this run's oracle and paper SMC where it ran them, else the suite's stored ones
+    ref_rows = [r for r in rows if r["controller"] in (ORACLE, ZERO)]
+    sources = [f"`{c}` run with this report" for c in (ZERO, ORACLE) if any(r["controller"] == c for r in rows)]
     stored = REFERENCES.get(the_suite.name)
-    if not ref_rows and stored is not None and stored.is_file() and preset == "full" and n_seeds == N_SEEDS:
-        ref_rows = [dict(r, controller=ORACLE) for r in read_csv(stored)]
-        ref_source = f"the oracle's IAE stored in {stored.relative_to(SUITES_DIR.parent.parent)}"
-    if oracle_policy is not None:
-        refs = [{k: r[k] for k in ("scenario", "current", "seed", "IAE")} for r in ref_rows]
-        write_csv(refs, out / "oracle_references.csv")
+    if stored is not None and stored.is_file() and preset == "full" and n_seeds == N_SEEDS:
+        have = {r["controller"] for r in ref_rows}
+        extra = [r for r in read_references(stored) if r["controller"] not in have]
+        if extra:
+            ref_rows += extra
+            sources.append(f"the stored references of {stored.relative_to(SUITES_DIR.parent.parent)}")
+    ref_source = "; ".join(sources)
+    if {r["controller"] for r in ref_rows} != {ORACLE, ZERO}:
+        ref_rows = []  # a score needs both references
+    if oracle_policy is not None and ref_rows:
+        write_csv(reference_rows(ref_rows), out / "oracle_references.csv")
     md = suite_report(rows, ref_rows, ref_source, controllers, header, the_suite, oracle_policy, traces, out)
     (out / "report.md").write_text(md)
     if the_suite.name == "train":
@@ -482,10 +510,10 @@ def suite_report(
             "",
         ]
     mats = None
-    scored = [c for c in controllers if c not in (R_TRIVIAL := TRIVIAL, ORACLE)]
+    scored = [c for c in controllers if c != ORACLE]
     if ref_rows:
-        all_rows = [r for r in rows if r["controller"] != ORACLE] + list(ref_rows)
-        sec, mats = R.score_section(all_rows, [*scored, R_TRIVIAL], R_TRIVIAL, ORACLE, ref_source)
+        all_rows = [r for r in rows if r["controller"] not in (ORACLE, ZERO)] + list(ref_rows)
+        sec, mats = R.score_section(all_rows, scored, ZERO, ORACLE, ref_source)
         lines += sec
     else:
         lines += ["No oracle references for this suite: run with `--oracle` for normalised scores.", ""]
@@ -522,7 +550,7 @@ def suite_report(
     lines += ["", "## Plots", ""] + [f"![{p.stem}]({p.name})" for p in plots]
     lines += ["", "## Metrics", ""] + [f"- **{m}** [{u}]: {d}" for m, (u, d) in METRICS.items()]
     lines += [
-        "- **score**: (IAE of the hover controller - IAE) / (IAE of the hover controller - IAE of the oracle), "
-        "per episode (same case and seed)",
+        f"- **score**: (IAE of `{ZERO}` at the paper's gains - IAE) / (IAE of `{ZERO}` - IAE of the oracle), "
+        "per episode (same case and seed): 0 is the paper's controller, 1 the oracle",
     ]
     return "\n".join(lines) + "\n"

@@ -1,9 +1,9 @@
 """The benchmark report of a suite: normalised scores over training seeds (rliable), a table per metric
 family, where each controller fails, and the plots.
 
-Normalised score of an episode: ``(IAE_hover - IAE) / (IAE_hover - IAE_oracle)``, with the trivial
-controller's (fins at the nominal hover frequency, ``baselines.Hover``) and the oracle's
-(``baselines.Oracle``) IAE on the same case and seed: 0 is doing nothing useful, 1 is the oracle.
+Normalised score of an episode: ``(IAE_zero - IAE) / (IAE_zero - IAE_oracle)``, with the 0-reference's
+(the paper's SMC at the paper's gains) and the oracle's (``baselines.Oracle``) IAE on the same case and
+seed: 0 is the paper's controller, 1 the oracle, below 0 worse than the paper.
 Scores are aggregated the way Agarwal et al. (2021) ask, with the ``rliable`` library: a run is one
 training seed of a controller (PID and SMC, deterministic, are one run each), a task one episode of
 the suite; the interquartile mean (IQM) over runs x tasks with a 95 % stratified-bootstrap confidence
@@ -32,19 +32,19 @@ BOOTSTRAP_SEED = 0  # rliable draws from NumPy's global generator: seeded here f
 
 
 def normalised_scores(
-    rows: Sequence[Mapping[str, Any]], controller: str, trivial: str, oracle: str
+    rows: Sequence[Mapping[str, Any]], controller: str, zero: str, oracle: str
 ) -> dict[str, np.ndarray]:
     """Per run of ``controller``: the normalised score of each episode, keyed by run, in case order."""
     ref: dict[tuple[str, float, int], dict[str, float]] = {}
     for r in rows:
-        if r["controller"] in (trivial, oracle):
+        if r["controller"] in (zero, oracle):
             ref.setdefault(_case(r), {})[r["controller"]] = float(r["IAE"])
     out: dict[str, list[float]] = {}
     for r in rows:
         if r["controller"] != controller:
             continue
         ref_case = ref.get(_case(r), {})
-        lo, hi = ref_case.get(trivial, math.nan), ref_case.get(oracle, math.nan)
+        lo, hi = ref_case.get(zero, math.nan), ref_case.get(oracle, math.nan)
         den = lo - hi
         score = (lo - float(r["IAE"])) / den if math.isfinite(den) and abs(den) > 1e-9 else math.nan
         out.setdefault(str(r.get("run", "")), []).append(score)
@@ -169,15 +169,15 @@ def group_table(rows: Sequence[Mapping[str, Any]], controllers: Sequence[str], m
 
 
 def score_section(
-    rows: Sequence[Mapping[str, Any]], controllers: Sequence[str], trivial: str, oracle: str, source: str
+    rows: Sequence[Mapping[str, Any]], controllers: Sequence[str], zero: str, oracle: str, source: str
 ) -> tuple[list[str], dict[str, np.ndarray]]:
     """The scores' markdown and each controller's (runs x tasks) matrix."""
-    mats = {c: score_matrix(normalised_scores(rows, c, trivial, oracle)) for c in controllers}
+    mats = {c: score_matrix(normalised_scores(rows, c, zero, oracle)) for c in controllers}
     agg = aggregate(mats)
     lines = [
-        "## Normalised score (0: fins held at the hover frequency, 1: the oracle)",
+        f"## Normalised score (0: `{zero}`, 1: the oracle)",
         "",
-        f"References: `{trivial}` and `{oracle}` ({source}). A run is one training seed (PID and SMC: one "
+        f"References: `{zero}` and `{oracle}` ({source}). A run is one training seed (PID and SMC: one "
         "deterministic run), a task one episode; IQM over runs x tasks, 95 % stratified-bootstrap interval "
         f"over runs ({BOOTSTRAP_REPS} resamples) where there are two runs or more (rliable).",
         "",
