@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from buv_gym.bench import format_report
+from buv_gym.cli.bench import format_report
 
 
 def test_report_ratios_and_first_use_rows():

@@ -667,10 +667,10 @@ def _cli_contract(argv: list[str]) -> None:
     stubs = [
         mock.patch("training.train.train", lambda *a, **k: reached.append("train") or summary),
         mock.patch("training.benchmark.run_benchmark", lambda *a, **k: reached.append("benchmark") or ([], "")),
-        mock.patch("buv_gym.reproduce.reproduce", lambda *a, **k: reached.append("reproduce") or ({}, [], [])),
-        mock.patch("buv_gym.bench.run", lambda *a, **k: reached.append("bench") or {}),
-        mock.patch("buv_gym.bench.format_report", lambda res: ""),
-        mock.patch("buv_gym.bench.vector_only", lambda *a, **k: reached.append("vector") or ""),
+        mock.patch("baselines.reproduce.reproduce", lambda *a, **k: reached.append("reproduce") or ({}, [], [])),
+        mock.patch("buv_gym.cli.bench.run", lambda *a, **k: reached.append("bench") or {}),
+        mock.patch("buv_gym.cli.bench.format_report", lambda res: ""),
+        mock.patch("buv_gym.cli.bench.vector_only", lambda *a, **k: reached.append("vector") or ""),
     ]
     err, out = io.StringIO(), io.StringIO()
     with contextlib.ExitStack() as stack:

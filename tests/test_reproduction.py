@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from baselines import PID, SMC
+from baselines.reproduce import check_targets, reproduce, run_paper_scenario
 from buv_gym.evaluation import run_episode
-from buv_gym.reproduce import check_targets, reproduce, run_paper_scenario
 
 # The one reproduction target (docs/design.md) our calibrated model does not meet (docs/paper/metrics.md;
 # closing note of issue 3): under the paper's high-gain PID the vehicle holds depth in a

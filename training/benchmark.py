@@ -24,6 +24,7 @@ import numpy as np
 
 from buv_gym.evaluation import episode_metrics, run_episodes, segment_metrics
 from buv_gym.provenance import provenance, provenance_line
+from training.report import mean_ci
 from training.suites import (  # noqa: F401  (re-exported: the suites' home is training/suites.py)
     BASE_SEED,
     CURRENTS,
@@ -193,19 +194,6 @@ def _progress_bar(total: int, show: bool) -> Any:
     from tqdm.auto import tqdm
 
     return tqdm(total=total, desc="benchmark", unit="group")
-
-
-def mean_ci(values: Sequence[float]) -> tuple[float, float, int]:
-    """Mean and half-width of the 95 % t confidence interval of the finite values, and their count."""
-    from scipy import stats
-
-    v = np.array([x for x in values if math.isfinite(x)], dtype=np.float64)
-    if v.size == 0:
-        return math.nan, math.nan, 0
-    if v.size == 1:
-        return float(v[0]), math.nan, 1
-    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
-    return float(v.mean()), half, int(v.size)
 
 
 def write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> None:

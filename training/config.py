@@ -35,7 +35,7 @@ MAX_N_ENVS = 65_536
 MAX_SEED = 2**32 - 1 - MAX_N_ENVS  # NumPy's legacy seeding takes < 2**32; sub-env i gets seed + i
 MAX_TORCH_THREADS = 256
 EVALUATIONS = 20  # evaluations over a run unless --eval-freq says otherwise
-# the packages of the train extra that the commands import (checked by buv_gym.cli.missing_modules)
+# the packages of the train extra that the commands import (checked by buv_gym.args.missing_modules)
 TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich")
 
 

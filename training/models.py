@@ -23,6 +23,19 @@ class ModelFileError(ConfigError):
     """A model, checkpoint or VecNormalize file that cannot be used; the message names it."""
 
 
+def algo_class(name: str) -> Any:
+    """The SB3 class of one of ALGOS; ``ppo_lstm`` is sb3-contrib's RecurrentPPO (an LSTM policy)."""
+    if name == "ppo_lstm":
+        try:
+            from sb3_contrib import RecurrentPPO
+        except ImportError:
+            raise ConfigError("ppo_lstm needs sb3-contrib (RecurrentPPO): pip install -e '.[train]'") from None
+        return RecurrentPPO
+    import stable_baselines3 as sb3
+
+    return getattr(sb3, name.upper())
+
+
 def run_configs(path: Path) -> list[Path]:
     """The run configurations that may describe the model at ``path``, nearest first: ``config.yaml``
     beside it (a shipped policy) or one folder up (a run's ``best/best_model.zip``)."""
@@ -115,8 +128,6 @@ def load_model(path: str | Path, algo: str | None = None, env: Any = None, **kwa
     name = algo or model_algo(path)
     if algo is not None:
         zip_data(path)
-    from training.train import algo_class
-
     cls = algo_class(name)
     try:
         model = cls.load(path, env=env, device="cpu", **kwargs)

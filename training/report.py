@@ -31,6 +31,19 @@ BOOTSTRAP_REPS = 2000
 BOOTSTRAP_SEED = 0  # rliable draws from NumPy's global generator: seeded here for a reproducible report
 
 
+def mean_ci(values: Sequence[float]) -> tuple[float, float, int]:
+    """Mean and half-width of the 95 % t confidence interval of the finite values, and their count."""
+    from scipy import stats
+
+    v = np.array([x for x in values if math.isfinite(x)], dtype=np.float64)
+    if v.size == 0:
+        return math.nan, math.nan, 0
+    if v.size == 1:
+        return float(v[0]), math.nan, 1
+    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    return float(v.mean()), half, int(v.size)
+
+
 def normalised_scores(
     rows: Sequence[Mapping[str, Any]], controller: str, zero: str, oracle: str
 ) -> dict[str, np.ndarray]:
@@ -122,8 +135,6 @@ def family_tables(
     """One markdown table per metric family: mean +- 95 % t-interval over the episodes of each
     controller (all its runs pooled); the best is bold only where its interval and the runner-up's
     do not overlap."""
-    from training.benchmark import mean_ci
-
     lines: list[str] = []
     for fam, names in FAMILIES.items():
         lines += [f"### {fam}", "", "| metric | unit | " + " | ".join(controllers) + " |",

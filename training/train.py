@@ -43,7 +43,7 @@ from training.config import (
     rollout_size,
     steps_to_train,
 )
-from training.models import ModelFileError, load_model, load_vecnormalize, zip_data
+from training.models import ModelFileError, algo_class, load_model, load_vecnormalize, zip_data
 from training.suites import selection_suite
 
 # files and folders a run writes; a restart from step 0 clears them (config.yaml is rewritten)
@@ -52,19 +52,6 @@ GENERATED = ("tb", "eval", "best", "checkpoints", "final_model.zip", "final_mode
 
 class TrainingError(ConfigError):
     """A training request that cannot be carried out as asked (the message says why)."""
-
-
-def algo_class(name: str) -> Any:
-    """The SB3 class of one of ALGOS; ``ppo_lstm`` is sb3-contrib's RecurrentPPO (an LSTM policy)."""
-    if name == "ppo_lstm":
-        try:
-            from sb3_contrib import RecurrentPPO
-        except ImportError:
-            raise TrainingError("ppo_lstm needs sb3-contrib (RecurrentPPO): pip install -e '.[train]'") from None
-        return RecurrentPPO
-    import stable_baselines3 as sb3
-
-    return getattr(sb3, name.upper())
 
 
 def _policy_kwargs(raw: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -252,7 +239,7 @@ class LivePolicy:
 def evaluate_live(model: Any, vecnorm: Any, suite: Any) -> tuple[float, list[float], list[int]]:
     """The model on ``suite``: the tuning objective (lower is better), each episode's return and length."""
     from training.benchmark import evaluate
-    from training.tune import score
+    from training.objective import score
 
     policy = LivePolicy(model, vecnorm)
     rows, traces = evaluate({"policy": lambda: policy}, suite.scenarios, suite.seeds, progress=False,
@@ -284,7 +271,7 @@ def _callbacks(
         """At each multiple of ``eval_freq`` steps: the deterministic policy on the run's selection suite
         (:func:`training.suites.selection_suite`: the same held-out episodes of the training distribution
         at every evaluation, ``eval_episodes`` seeds per case), scored with the tuning objective
-        (:data:`training.tune.OBJECTIVE`, lower is better) and appended to the history; a new best
+        (:data:`training.objective.OBJECTIVE`, lower is better) and appended to the history; a new best
         (lower objective) is saved atomically."""
 
         def __init__(self) -> None:

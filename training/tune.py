@@ -30,16 +30,10 @@ from typing import Any
 
 from buv_gym.provenance import provenance
 from training.config import ALGOS  # ppo, sac, td3, ppo_lstm
+from training.objective import OBJECTIVE, OBJECTIVE_TEXT, score  # noqa: F401  (re-exported)
 
 CONTROLLERS = ("pid", "smc")
 NET_ARCH = {"small": [64, 64], "medium": [128, 128], "large": [256, 256]}
-# the objective: weights on the suite means (lower is better); a termination costs as much as 50 m s of IAE
-OBJECTIVE = {"IAE": 1.0, "HoldRMSE": 100.0, "Overshoot": 0.1, "FinTotalVariation": 0.01, "Terminated": 50.0}
-OBJECTIVE_TEXT = (
-    "mean IAE [m s] + 100 mean hold RMSE [m] + 0.1 mean overshoot [%] + 0.01 mean command total variation [Hz] "
-    "+ 50 x the fraction of episodes that ended early (each mean over the episodes the metric applies to; a NaN "
-    "metric of an episode that ended early counts as the worst)"
-)
 PAPER = {
     "pid": {"kp": 286.0, "ki": 0.11, "kd": 24.0, "anti_windup": "none", "derivative_filter": 0.0},
     "smc": {"lam": 0.021, "phi": 0.001, "k_s": 3.0},
@@ -145,21 +139,6 @@ def make_controller(controller: str, params: dict[str, Any]) -> Any:
     from baselines import PID, SMC
 
     return PID(**params) if controller == "pid" else SMC(**params)
-
-
-def score(rows: Sequence[dict[str, Any]]) -> float:
-    """OBJECTIVE of a list of benchmark rows."""
-    total = 0.0
-    for metric, weight in OBJECTIVE.items():
-        vals = [float(r[metric]) for r in rows]
-        finite = [v for v in vals if math.isfinite(v)]
-        worst = max(finite) if finite else 0.0
-        # a NaN metric of an episode that ended early counts as the worst; one that does not apply to its
-        # episode (no step of 5 cm or more for the overshoot, no hold window for the hold RMSE) is left out
-        used = [v if math.isfinite(v) else worst for v, r in zip(vals, rows, strict=True)
-                if math.isfinite(v) or float(r.get("Terminated", 0.0))]  # fmt: skip
-        total += weight * (float(sum(used) / len(used)) if used else 0.0)
-    return total
 
 
 def evaluate_params(

@@ -121,7 +121,8 @@ def check(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Validate ``snapshot`` for writing its vehicles ``src`` into ``task``'s vehicles ``dst``; returns
     the checked (dst, src) indices. Writes nothing. ``extra`` names further keys the caller requires."""
-    from buv_gym.envs.task import MAX_SETPOINTS, N_INFO, NOISE_BLOCK, TERMINATION_REASONS
+    from buv_gym.envs.config import MAX_SETPOINTS
+    from buv_gym.envs.layout import N_INFO, NOISE_BLOCK, TERMINATION_REASONS
 
     if not isinstance(snapshot, Mapping):
         raise TypeError(f"set_state: the snapshot must be a dict from get_state(), got {type(snapshot).__name__}")

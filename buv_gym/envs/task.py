@@ -40,31 +40,22 @@ from buv_gym.envs.config import (
     check_depth_bounds,
     validate_setpoints,
 )
+from buv_gym.envs.layout import (  # noqa: F401  (the layout's names, re-exported: the task's public constants)
+    I_TERMS,
+    INFO_KEYS,
+    N_INFO,
+    N_NOISE,
+    NOISE_BLOCK,
+    OBS_DIM,
+    OBS_NAMES,
+    REWARD_TERMS,
+    T_TOTAL,
+    TERMINATION_REASONS,
+)
 from buv_gym.envs.missions import MissionSpec
 from buv_gym.envs.setpoints import generate as setpoint_generator
 from buv_gym.validation import number
 
-NOISE_BLOCK = 256
-N_NOISE = 3  # per step: current speed, depth sensor, trim sensor (a source with zero std is not drawn)
-
-# observation layout
-OBS_NAMES = (
-    "depth",
-    "depth_error",
-    "setpoint",
-    "depth_rate",
-    "trim",
-    "pitch_rate",
-    "surge_speed",
-    "fin_frequency_left",
-    "fin_frequency_right",
-    "depth_error_integral",
-)
-OBS_DIM = len(OBS_NAMES)
-REWARD_TERMS = ("reward_tracking", "reward_effort", "reward_smoothness", "reward_termination")
-T_TOTAL = len(REWARD_TERMS)  # column of ``terms`` holding the reward, the terms' sum
-# info["termination_code"] indexes this tuple (0: not terminated); info["termination_reason"] is its name
-TERMINATION_REASONS = ("", "depth_envelope", "trim_limit", "nonfinite_state")
 # m/s or rad/s: a body velocity beyond this is a diverged integration ("nonfinite_state"); the
 # vehicle's real speeds are below 3 m/s and 3 rad/s (the observation's bounds)
 DIVERGED_SPEED = 100.0
@@ -210,28 +201,6 @@ def observe_batch(
         _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
 
 
-INFO_KEYS = (
-    "time",
-    "depth",
-    "setpoint",
-    "depth_error",
-    "trim",
-    "fin_frequency_left",
-    "fin_frequency_right",
-    "fin_command_left",
-    "fin_command_right",
-    "neutral_angle",
-    "fin_force_z",
-    "fin_thrust_mean",
-    "current_north",
-    "current_east",
-    "current_down",
-    "x",
-    "y",
-    *REWARD_TERMS,
-)
-N_INFO = len(INFO_KEYS)
-I_TERMS = INFO_KEYS.index(REWARD_TERMS[0])  # the reward terms' first row
 PARALLEL_MIN_ENVS = 512  # below this, one thread steps all vehicles (threads cost ~50-100 us a step)
 
 

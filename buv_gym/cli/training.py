@@ -38,7 +38,7 @@ DEFAULT_CHECKPOINT_FREQ = 50_000
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from buv_gym.cli import check_out_dir, require_extra
+    from buv_gym.args import check_out_dir, require_extra
     from buv_gym.errors import UserError
 
     require_extra("train", "train", TRAIN_MODULES)
@@ -128,7 +128,7 @@ def _restartable(run_dir: Path, cfg: Any) -> bool:
 def _cmd_benchmark(args: argparse.Namespace) -> int:
     import time
 
-    from buv_gym.cli import check_out_dir, output_dir, require_extra
+    from buv_gym.args import check_out_dir, output_dir, require_extra
     from buv_gym.errors import UserError
 
     require_extra("benchmark", "train", TRAIN_MODULES)
@@ -266,7 +266,7 @@ def _check_storage_and_hyperparams(args: argparse.Namespace, algos: Sequence[str
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
-    from buv_gym.cli import check_out_dir, require_extra
+    from buv_gym.args import check_out_dir, require_extra
     from buv_gym.errors import UserError
 
     require_extra("tune", "tune", TUNE_MODULES)
@@ -310,7 +310,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from buv_gym.cli import check_out_dir, require_extra
+    from buv_gym.args import check_out_dir, require_extra
     from buv_gym.errors import UserError
 
     require_extra("sweep", "tune", TUNE_MODULES)
@@ -332,7 +332,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def register_cli(sub: Any, helps: dict[str, str]) -> None:
-    from buv_gym.cli import whole_number
+    from buv_gym.args import whole_number
 
     p = sub.add_parser("train", help=helps["train"], description=helps["train"])
     p.add_argument("--algo", choices=ALGOS, default=None, help=f"algorithm: {', '.join(ALGOS)} (default: ppo)")

@@ -36,7 +36,7 @@ _TRAIN_NOTE = 'the PPO figures need the train extra (pip install -e ".[train]")'
 
 def has_train_extra() -> bool:
     """Whether the train extra's packages import (the PPO figures need them)."""
-    from buv_gym.cli import missing_modules
+    from buv_gym.args import missing_modules
     from training.config import TRAIN_MODULES
 
     return not missing_modules(TRAIN_MODULES)
@@ -419,7 +419,7 @@ def vector_only(sizes: tuple[int, ...], repeats: int) -> str:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from buv_gym.cli import check_out_file
+    from buv_gym.args import check_out_file
     from buv_gym.envs.task import check_memory
     from buv_gym.errors import UserError
 
@@ -449,7 +449,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def register_cli(sub: Any, help_text: str) -> None:
-    from buv_gym.cli import whole_number
+    from buv_gym.args import whole_number
 
     p = sub.add_parser("bench", help=help_text, description=help_text + " " + _TRAIN_NOTE)
     p.add_argument("--quick", action="store_true", help="fewer steps, about a minute (default: off)")
