@@ -38,6 +38,7 @@ nav:
       - Test suite (held out): benchmark_test/report.md
       - Train suite: benchmark/report.md
       - Targets: targets.md
+      - "The oracle as upper reference": oracle.md
       - "Ablation: budget": ablation_budget/report.md
       - "Ablation: smoothness weight": ablation_smooth/report.md
       - "Ablation: smoothness weight, 3 seeds": ablation_smooth_seeds/report.md
