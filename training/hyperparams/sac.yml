@@ -1,11 +1,9 @@
-# sac for BUVDepth-v0: the best trial (2, objective 188.4) of the study 'sac'
-# (4 complete, 0 pruned trials; 100000 steps per trial, 4 evaluations, median pruner; selection suite, 4 seed(s) per case),
-# written by: buv-gym tune --controller sac --trials 4 --timesteps 100000 --evaluations 4 --n-jobs 2 --out runs/tune/sac --no-progress
-# adopted with: python scripts/adopt_hyperparams.py runs/tune/sac/hyperparams.yml --algo sac --timesteps 150000
-# rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
-# reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
+# sac for BUVDepth-v0: the best trial (14, objective 93.53) of the study 'sac'
+# (16 complete, 44 pruned trials; 100000 steps per trial, 4 evaluations, median pruner from step 50000 on; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller sac --trials 16 --timesteps 100000 --evaluations 4 --n-jobs 1 --out runs/tune/sac --no-progress
+# adopted with: python scripts/adopt_hyperparams.py training/tuned/sac_study/hyperparams.yml --algo sac --timesteps 300000
 BUVDepth-v0:
-  n_timesteps: 150000
+  n_timesteps: 300000
   n_envs: 4
   normalize:
     norm_obs: true
@@ -59,13 +57,13 @@ BUVDepth-v0:
     depth_error_scale: 10.0
     w_smooth: 0.1
   policy: MlpPolicy
-  policy_kwargs: dict(net_arch=[128, 128])
-  learning_rate: 0.001048514789984087
+  policy_kwargs: dict(net_arch=[64, 64])
+  learning_rate: 0.0014643165114229123
   buffer_size: 300000
-  batch_size: 256
+  batch_size: 512
   learning_starts: 5000
-  gamma: 0.991769362607563
-  tau: 0.01207938599448474
+  gamma: 0.9904010331119927
+  tau: 0.028673120281996402
   train_freq: 4
   gradient_steps: 2
 buv-gym:
