@@ -21,7 +21,7 @@ from pathlib import Path
 from gymnasium.envs.registration import register, registry
 
 # numba's on-disk cache (``cache=True``) is keyed on each compiled function's own source file, not on
-# the files of the functions it calls: ``envs/task.py``'s compiled step would keep a stale copy of
+# the files of the functions it calls: ``envs/step.py``'s compiled step would keep a stale copy of
 # ``dynamics/kernel.py``'s physics after the kernel changed. So before any compiled module is imported,
 # the caches of the package's compiled sources are dropped whenever any of those sources changed.
 _COMPILED = ("dynamics", "envs")

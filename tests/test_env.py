@@ -333,3 +333,33 @@ def test_a_frame_shows_the_depth_setpoint_and_fin_traces_with_a_legend():
     top, bottom = 270, 440
     rows = np.flatnonzero(np.all(frame[top:bottom, 500:570] == np.array(R.FIN), axis=-1).any(axis=1)) + top
     assert abs(np.median(rows) - (bottom - 0.75 * (bottom - top))) < 3
+
+
+@pytest.mark.parametrize("info_strings", [True, False])
+def test_the_single_envs_short_path_gives_what_the_general_path_gives(info_strings):
+    # step_single's path for a float array, against the same env stepped with lists (check_action's path)
+    fast = gym.make(ENV_ID, task=None, info_strings=info_strings, **NOISY)
+    slow = gym.make(ENV_ID, task=None, info_strings=info_strings, **NOISY)
+    fast.reset(seed=4)
+    slow.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for k in range(300):  # past a refill of the noise block
+        a = rng.uniform(-1.1, 1.1, size=1)
+        o1, r1, t1, _, i1 = fast.step(a.astype(np.float64 if k % 2 else np.float32))
+        o2, r2, t2, _, i2 = slow.step([float(np.float32(a[0])) if k % 2 == 0 else float(a[0])])
+        np.testing.assert_array_equal(o1, o2)
+        assert (r1, t1) == (r2, t2) and type(r1) is float and type(t1) is bool
+        assert list(i1) == list(i2) and i1 == i2
+        assert i1 == fast.unwrapped.task.info_dict(0)
+    assert ("termination_reason" in i1) is info_strings
+
+
+def test_the_single_envs_short_path_refuses_what_check_action_refuses():
+    env = gym.make(ENV_ID, task=None)
+    env.reset(seed=0)
+    before = env.unwrapped.get_state()
+    for bad in (np.array([np.nan], np.float32), np.array([np.inf]), np.array([1.0, 2.0], np.float32)):
+        with pytest.raises(ValueError, match="action"):
+            env.step(bad)
+    after = env.unwrapped.get_state()
+    np.testing.assert_array_equal(before["state"], after["state"])

@@ -416,17 +416,31 @@ def test_packed_layouts_tile_their_tables():
         K.layout((("a", 1, "m"), ("a", 2, "m")))
 
 
-def test_kernel_argument_table_is_task_steps_signature():
-    params = list(inspect.signature(T.task_step.py_func).parameters)
-    names = [name for name, *_ in T.KERNEL_ARGS]
-    assert params == ["lo", "hi", *names, "block"]
+def test_kernel_tables_are_task_steps_signature_and_its_records():
+    from numba import njit
+
+    from buv_gym.envs import step as S
+
+    params = list(inspect.signature(S.task_step.py_func).parameters)
+    assert params == [name for name, *_ in S.KERNEL_CALL]
+    assert list(S.KERNEL_RECORDS) == ["state", "schedule", "vehicle", "shared", "outputs"]
     env = gym.make("BUVDepth-v0", task=None)
     env.reset(seed=0)
     task = env.unwrapped.task
     args = task.kernel_args(task._all_active, task.info)
-    assert len(args) == len(names)
-    assert args[names.index("state")] is task.sim.state and args[names.index("freq")] is task.sim.freq
-    assert args[names.index("cfg")] is task.packed and args[-1] is task.info
+    assert len(args) == len(params) - 3  # all but (lo, hi) and the scratch block
+    assert args[1] is task.kernel and args[2] is task.info
+
+    # the record holds the task's own arrays (the same memory), field by field of the tables
+    @njit
+    def addresses(k):
+        return (k.state.state.ctypes.data, k.state.freq.ctypes.data, k.shared.cfg.ctypes.data,
+                k.schedule.sp_times.ctypes.data, k.vehicle.envp.ctypes.data, k.outputs.obs.ctypes.data)  # fmt: skip
+
+    arrays = (task.sim.state, task.sim.freq, task.packed, task.sp_times, task.sim.envp, task.obs)
+    assert addresses(task.kernel) == tuple(a.ctypes.data for a in arrays)
+    with pytest.raises(ValueError, match="missing fields"):
+        S.bind({"state": task.sim.state})
 
 
 def test_branch_free_exponential_matches_libm():

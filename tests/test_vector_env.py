@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 import buv_gym  # noqa: F401  (registers BUVDepth-v0)
+from buv_gym.envs import step as step_module
 from buv_gym.envs import task as task_module
+from buv_gym.envs import threads as threads_module
 
 
 def test_threaded_step_equals_one_thread(monkeypatch):
@@ -37,10 +39,10 @@ def test_an_error_on_a_worker_thread_reaches_the_caller(monkeypatch):
         if lo > 0:
             raise RuntimeError("worker failed")
 
-    monkeypatch.setattr(task_module, "task_step", failing_step)
+    monkeypatch.setattr(step_module, "task_step", failing_step)
     blocks = [np.empty(1) for _ in range(2)]
     with pytest.raises(RuntimeError, match="worker failed"):
-        task_module._THREADS.run(64, (), blocks)
+        threads_module.pool().run(64, (), blocks)
     assert sorted(calls) == [0, 32]
 
 

@@ -235,12 +235,12 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
         "DepthTask.step": per_step(lambda: task.step(a2)),
         "info dict": per_step(lambda: task.info_dict(0)),
     }
-    from buv_gym.envs.task import _step_chunk
+    from buv_gym.envs.threads import step_chunk
 
     sim = task.sim
     none_active = task.kernel_args(np.zeros(1, dtype=np.bool_), task.info)
     # a compiled step of no vehicle: numba's dispatch of the arguments alone
-    out["compiled step call, no vehicle (dispatch)"] = per_step(lambda: _step_chunk(0, 0, none_active, sim.block))
+    out["compiled step call, no vehicle (dispatch)"] = per_step(lambda: step_chunk(0, 0, none_active, sim.block))
     block = np.zeros(K.BLOCK_SIZE)
     vehicles = np.zeros((K.LANES, 12))
     vehicles[:, 2] = 3.0  # submerged
@@ -280,7 +280,7 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
     the full step is Python: action check, bookkeeping, observation cast, infos, noise refills.
     """
     from buv_gym.dynamics import kernel as K
-    from buv_gym.envs import task as T
+    from buv_gym.envs import threads
 
     venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
     venv.reset(seed=0)
@@ -288,8 +288,8 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
     actions = [venv.action_space.sample() for _ in range(64)]
     task = venv.unwrapped.task  # type: ignore[attr-defined]
     args = task.kernel_args(np.ones(n, dtype=np.bool_), task.info)
-    threads = max(2, T.step_threads())
-    blocks = [np.zeros(K.BLOCK_SIZE) for _ in range(threads)]
+    n_threads_max = max(2, threads.step_threads())
+    blocks = [np.zeros(K.BLOCK_SIZE) for _ in range(n_threads_max)]
 
     def per_step(f: Callable[[int], Any]) -> float:
         for k in range(5):
@@ -305,12 +305,12 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
     def kernel(k: int, n_threads: int) -> None:
         task.noise_idx[:] = 0  # the kernel alone does not refill the noise blocks
         if n_threads > 1:
-            T._THREADS.run(n, args, blocks[:n_threads])
+            threads.pool().run(n, args, blocks[:n_threads])
         else:
-            T._step_chunk(0, n, args, blocks[0])
+            threads.step_chunk(0, n, args, blocks[0])
 
     out = {"vector env step": per_step(lambda k: venv.step(actions[k % len(actions)]))}
-    out[f"kernel on {threads} threads"] = per_step(lambda k: kernel(k, threads))
+    out[f"kernel on {n_threads_max} threads"] = per_step(lambda k: kernel(k, n_threads_max))
     out["kernel on one thread"] = per_step(lambda k: kernel(k, 1))
     out["kernel on one thread, per vehicle (ns)"] = out["kernel on one thread"] * 1e3 / n
     venv.close()

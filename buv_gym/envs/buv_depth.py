@@ -309,19 +309,17 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
         self.task.set_state(snapshot, None, None if src is None else [src])
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = self.task.check_action(action)
-        self.task.step(a)
         task = self.task
-        reward = float(task.terms[0, T_TOTAL])
-        terminated = bool(task.term[0] != 0)
+        task.step_single(action)
         if self.render_mode is not None:
             self._record()
             if self.render_mode == "human":
                 self.render()
-        return task.obs[0].astype(np.float32), reward, terminated, False, self._info()
+        obs = task.obs[0].astype(np.float32)
+        return obs, task.terms.item(0, T_TOTAL), task.term.item(0) != 0, False, task.info_single()
 
     def _info(self) -> dict[str, Any]:
-        return self.task.info_dict(0)
+        return self.task.info_single()
 
     def _record(self) -> None:
         s = self.task.sim.state[0]

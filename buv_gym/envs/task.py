@@ -17,20 +17,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import queue
-import threading
-import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-import numba
 import numpy as np
-from numba import njit
 
 from buv_gym.dynamics import kernel as K
-from buv_gym.dynamics.fossen import sincos
 from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
-from buv_gym.envs import missions, snapshot
+from buv_gym.envs import missions, snapshot, threads
+from buv_gym.envs import step as step_module
 from buv_gym.envs.config import (
     CURRENT_SPEED_BOUND,
     INTERPOLATIONS,
@@ -54,48 +49,42 @@ from buv_gym.envs.layout import (  # noqa: F401  (the layout's names, re-exporte
 )
 from buv_gym.envs.missions import MissionSpec
 from buv_gym.envs.setpoints import generate as setpoint_generator
-from buv_gym.validation import number
-
-# m/s or rad/s: a body velocity beyond this is a diverged integration ("nonfinite_state"); the
-# vehicle's real speeds are below 3 m/s and 3 rad/s (the observation's bounds)
-DIVERGED_SPEED = 100.0
-
-# The task's packed constant vector ``cfg`` (written once by DepthTask), one (name, width, unit) table.
-TASK_CONSTANTS: tuple[tuple[str, int, str], ...] = (
-    ("trim_compensation", 1, "-, 1: neutral angle follows the trim"),
-    ("neutral_angle_step", 1, "rad, the quantiser's step (0: continuous)"),
-    ("current_gm_mu", 1, "1/s"),
-    ("current_gm_sigma", 1, "m/s^1.5"),
-    ("current_speed_bound", 1, "m/s"),
-    ("depth_noise_std", 1, "m"),
-    ("trim_noise_std", 1, "rad"),
-    ("w_track", 1, "-"),
-    ("w_effort", 1, "-"),
-    ("w_smooth", 1, "-"),
-    ("depth_error_scale", 1, "m"),
-    ("termination_penalty", 1, "-"),
-    ("max_depth", 1, "m"),
-    ("max_trim", 1, "rad"),
-    ("integral_limit", 1, "m s"),
-    ("max_fin_frequency", 1, "Hz"),
-    ("independent_fins", 1, "-, 1: two actions"),
-    ("current_vertical_layer", 1, "m"),
-    ("integral_band", 1, "m, the error integral accumulates while |error| <= this (inf: always)"),
-    ("w_hold", 1, "-"),
-    ("hold_error_scale", 1, "m"),
+from buv_gym.envs.step import (  # noqa: F401  (re-exported: the kernel's constants and tables)
+    _C,
+    C_COMP,
+    C_DNOISE,
+    C_ESCALE,
+    C_FMAX,
+    C_HSCALE,
+    C_IBAND,
+    C_ILIM,
+    C_INDEP,
+    C_MAXDEPTH,
+    C_MAXTRIM,
+    C_MU,
+    C_QSTEP,
+    C_SIGMA,
+    C_TNOISE,
+    C_TPEN,
+    C_VLAYER,
+    C_VMAX,
+    C_WEFF,
+    C_WHOLD,
+    C_WSMOOTH,
+    C_WTRACK,
+    DIVERGED_SPEED,
+    KERNEL_CALL,
+    KERNEL_RECORDS,
+    N_CFG,
+    TASK_CONSTANTS,
+    observe_batch,
+    task_step,
+    vertical_profile,
+    vertical_profile_slope,
 )
-_C, N_CFG = K.layout(TASK_CONSTANTS)
-C_COMP, C_QSTEP = _C["trim_compensation"], _C["neutral_angle_step"]
-C_MU, C_SIGMA = _C["current_gm_mu"], _C["current_gm_sigma"]
-C_VMAX, C_DNOISE, C_TNOISE = _C["current_speed_bound"], _C["depth_noise_std"], _C["trim_noise_std"]
-C_WTRACK, C_WEFF, C_WSMOOTH = _C["w_track"], _C["w_effort"], _C["w_smooth"]
-C_ESCALE, C_TPEN, C_MAXDEPTH, C_MAXTRIM = (
-    _C["depth_error_scale"], _C["termination_penalty"], _C["max_depth"], _C["max_trim"]
-)  # fmt: skip
-C_ILIM, C_FMAX, C_INDEP, C_VLAYER = (
-    _C["integral_limit"], _C["max_fin_frequency"], _C["independent_fins"], _C["current_vertical_layer"]
-)  # fmt: skip
-C_IBAND, C_WHOLD, C_HSCALE = _C["integral_band"], _C["w_hold"], _C["hold_error_scale"]
+from buv_gym.envs.step import bind as bind_kernel
+from buv_gym.envs.threads import PARALLEL_MIN_ENVS, step_threads
+from buv_gym.validation import number
 
 
 def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -105,318 +94,6 @@ def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
     high = [d + 1.0, d + 1.0, d, 3.0, math.pi / 2, 3.0, 3.0, MAX_FIN_FREQUENCY, MAX_FIN_FREQUENCY,
             cfg.integral_limit]  # fmt: skip
     return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
-
-
-@njit(cache=True, inline="always")
-def _setpoint(
-    e: int, t: float, times: np.ndarray, depths: np.ndarray, count: np.ndarray, cursor: np.ndarray, mode: np.ndarray
-) -> float:
-    """Vehicle ``e``'s setpoint at time ``t``: its trajectory's point at or before ``t`` ("step", mode 0)
-    or the line to the next point ("linear", mode 1; held after the last point).
-
-    ``cursor[e]`` is the index of the last point reached; time only grows within an episode, so it
-    moves forward a point at a time: O(1) per step whatever the trajectory's length.
-    """
-    i = cursor[e]
-    n = count[e]
-    while i + 1 < n and t + 1e-9 >= times[e, i + 1]:
-        i += 1
-    cursor[e] = i
-    if mode[e] == 1 and i + 1 < n:
-        t0 = times[e, i]
-        frac = min(max((t - t0) / (times[e, i + 1] - t0), 0.0), 1.0)
-        return depths[e, i] + frac * (depths[e, i + 1] - depths[e, i])
-    return depths[e, i]
-
-
-@njit(cache=True, inline="always")
-def _observe(
-    e: int,
-    state: np.ndarray,
-    sp: float,
-    integral: np.ndarray,
-    freq: np.ndarray,
-    meas: np.ndarray,
-    obs: np.ndarray,
-    low: np.ndarray,
-    high: np.ndarray,
-) -> None:
-    x = state[e]
-    # depth rate in NED: third row of R times the body velocity
-    sphi, cphi = sincos(x[3])
-    sth, cth = sincos(x[4])
-    zdot = -sth * x[6] + cth * sphi * x[7] + cth * cphi * x[8]
-    vals = (
-        meas[e, 0],
-        sp - meas[e, 0],
-        sp,
-        zdot,
-        meas[e, 1],
-        x[10],
-        x[6],
-        freq[e, 0],
-        freq[e, 1],
-        integral[e],
-    )
-    for i in range(10):
-        v = vals[i]
-        obs[e, i] = min(max(v, low[i]), high[i])
-
-
-@njit(cache=True)
-def observe_batch(
-    idx: np.ndarray,
-    state: np.ndarray,
-    t: np.ndarray,
-    sp_times: np.ndarray,
-    sp_depths: np.ndarray,
-    sp_count: np.ndarray,
-    sp_idx: np.ndarray,
-    sp_mode: np.ndarray,
-    integral: np.ndarray,
-    freq: np.ndarray,
-    f_cmd: np.ndarray,
-    tbar: np.ndarray,
-    meas: np.ndarray,
-    noise: np.ndarray,
-    noise_idx: np.ndarray,
-    cfg: np.ndarray,
-    obs: np.ndarray,
-    low: np.ndarray,
-    high: np.ndarray,
-    delta: np.ndarray,
-    fin_z: np.ndarray,
-    vc: np.ndarray,
-    terms: np.ndarray,
-    info: np.ndarray,
-) -> None:
-    """Observation and info of the (just reset) vehicles ``idx``; draws one row of sensor noise."""
-    for e in idx:
-        row = noise[e, noise_idx[e]]
-        noise_idx[e] += 1
-        meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
-        meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
-        sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
-        _observe(e, state, sp, integral, freq, meas, obs, low, high)
-        _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
-
-
-PARALLEL_MIN_ENVS = 512  # below this, one thread steps all vehicles (threads cost ~50-100 us a step)
-
-
-@njit(cache=True, inline="always")
-def _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms):
-    """Row ``e`` of the info array, in the order of INFO_KEYS."""
-    x = state[e]
-    info[0, e] = t[e]
-    info[1, e] = x[2]
-    info[2, e] = obs[e, 2]
-    info[3, e] = obs[e, 2] - x[2]
-    info[4, e] = x[4]
-    info[5, e] = freq[e, 0]
-    info[6, e] = freq[e, 1]
-    info[7, e] = f_cmd[e, 0]
-    info[8, e] = f_cmd[e, 1]
-    info[9, e] = delta[e, 0]
-    info[10, e] = fin_z[e]
-    info[11, e] = tbar[e, 0] + tbar[e, 1]
-    info[12, e] = vc[e, 0]
-    info[13, e] = vc[e, 1]
-    info[14, e] = vc[e, 2]
-    info[15, e] = x[0]
-    info[16, e] = x[1]
-    for k in range(4):
-        info[I_TERMS + k, e] = terms[e, k]
-
-
-@njit(cache=True, inline="always")
-def vertical_profile(depth: float, layer: float) -> float:
-    """Share (0..1) of the deep vertical current at ``depth`` (m): 0 at the surface, rising linearly
-    to 1 at ``layer`` m and 1 below (the water cannot flow through the free surface)."""
-    if layer <= 0.0:
-        return 1.0
-    return min(max(depth / layer, 0.0), 1.0)
-
-
-@njit(cache=True, inline="always")
-def vertical_profile_slope(depth: float, layer: float) -> float:
-    """d(share)/d(depth) (1/m) of :func:`vertical_profile`: 1 / layer inside the surface layer, else 0."""
-    if layer <= 0.0 or depth <= 0.0 or depth >= layer:
-        return 0.0
-    return 1.0 / layer
-
-
-@njit(cache=True, inline="always")
-def _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms):
-    """Vehicle ``e``'s commands for this step: fin frequencies, neutral angle, current; smoothness term."""
-    fmax = cfg[C_FMAX]
-    # action clipped to [-1, 1] -> 0..fmax Hz; the neutral angle follows the trim
-    f0 = 0.5 * (min(max(action[e, 0], -1.0), 1.0) + 1.0) * fmax
-    f1 = 0.5 * (min(max(action[e, 1], -1.0), 1.0) + 1.0) * fmax if cfg[C_INDEP] != 0.0 else f0
-    df0 = abs(f0 - f_cmd[e, 0])
-    df1 = abs(f1 - f_cmd[e, 1])
-    f_cmd[e, 0] = f0
-    f_cmd[e, 1] = f1
-    d = K.trim_compensated_angle(state[e, 4], cfg[C_COMP] != 0.0, cfg[C_QSTEP])
-    delta[e, 0] = d
-    delta[e, 1] = d
-    V = cur[e, 0]
-    vc[e, 0] = V * cur[e, 2]
-    vc[e, 1] = V * cur[e, 3]
-    w_deep = cur[e, 4]
-    z = state[e, 2]
-    w_c = w_deep * vertical_profile(z, cfg[C_VLAYER])
-    vc[e, 2] = w_c
-    # the water's own acceleration down as it rises or sinks through the profile, w dw/dz (m/s^2)
-    vc[e, 3] = w_c * w_deep * vertical_profile_slope(z, cfg[C_VLAYER])
-    terms[e, 2] = -cfg[C_WSMOOTH] * 0.5 * (df0 + df1) / fmax
-
-
-@njit(cache=True, error_model="numpy")
-def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
-                 sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev,
-                 dt):  # fmt: skip
-    """After the physics: current update, sensors, observation, reward and episode end of the
-    active vehicles lo..hi-1.
-
-    ``cur`` holds per vehicle [speed, episode mean, cos dir, sin dir, vertical] (m/s).
-    ``info`` is a new array every step; a vehicle that does not step (inactive) or ends on a
-    non-finite state keeps its values from ``info_prev``.
-    """
-    fmax = cfg[C_FMAX]
-    for e in range(lo, hi):
-        if not active[e]:
-            for k in range(N_INFO):
-                info[k, e] = info_prev[k, e]
-            continue
-        t[e] += dt
-        row = noise[e, noise_idx[e]]
-        noise_idx[e] += 1
-        # first-order Gauss-Markov current speed around its episode mean, bounded; a mean of 0 is
-        # still water (no fluctuation either: the walk clipped at 0 would drift to a few cm/s)
-        if cur[e, 1] > 0.0:
-            V = cur[e, 0]
-            V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
-            cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
-        # effort: the fins' actual frequencies over the period
-        terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((freq[e, 0] / fmax) ** 2 + (freq[e, 1] / fmax) ** 2)
-        m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
-        m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
-        finite = math.isfinite(m0) and math.isfinite(m1)
-        for i in range(12):
-            if not math.isfinite(state[e, i]):
-                finite = False
-        # a diverging integration ends the episode before its numbers overflow
-        for i in range(6, 12):
-            if abs(state[e, i]) > DIVERGED_SPEED:
-                finite = False
-        if finite:
-            meas[e, 0] = m0
-            meas[e, 1] = m1
-            sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
-            err_meas = sp - meas[e, 0]
-            lim = cfg[C_ILIM]
-            if abs(err_meas) <= cfg[C_IBAND]:  # conditional integration: not while far from the setpoint
-                integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
-            _observe(e, state, sp, integral, freq, meas, obs, low, high)
-            err = abs(sp - state[e, 2])
-            scale = cfg[C_ESCALE]
-            terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
-            if cfg[C_WHOLD] > 0.0:  # a sharp peak at zero error: values centimetres near the setpoint
-                terms[e, 0] += cfg[C_WHOLD] * math.exp(-err / cfg[C_HSCALE])
-            if state[e, 2] > cfg[C_MAXDEPTH]:
-                term[e] = 1
-            elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
-                term[e] = 2
-            else:
-                term[e] = 0
-            terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
-        else:
-            # keep the last finite observation and info; the episode ends here
-            term[e] = 3
-            terms[e, 0] = 0.0
-            terms[e, 3] = -cfg[C_TPEN]
-        terms[e, T_TOTAL] = ((terms[e, 0] + terms[e, 1]) + terms[e, 2]) + terms[e, 3]
-        if finite:
-            _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
-        else:
-            for k in range(N_INFO):
-                info[k, e] = info_prev[k, e]
-            info[0, e] = t[e]
-            for k in range(4):
-                info[I_TERMS + k, e] = terms[e, k]
-
-
-# task_step's arguments after (lo, hi), in groups: (name, shape, unit, writer). The order of this
-# table is the order of the arguments (DepthTask.kernel_args builds them from it; tested).
-KERNEL_ARGS: tuple[tuple[str, str, str, str], ...] = (
-    # the step's input
-    ("active", "(N,)", "bool: the vehicles that step", "caller"),
-    ("action", "(N, act_dim)", "-1..1", "caller"),
-    # vehicle state: changed by every step
-    ("state", "(N, 12)", "eta, nu: m, rad, m/s, rad/s", "physics"),
-    ("phase", "(N, 2)", "rad, fin phases", "physics"),
-    ("freq", "(N, 2)", "Hz, the fins' actual frequencies (observed)", "fin drive"),
-    ("lag", "(N, 2)", "m/s, each fin's induced inflow (its thrust's build-up)", "fin drive"),
-    ("tbar", "(N, 2)", "N, mean thrust at rest in the water over the period", "fin drive"),
-    ("f_cmd", "(N, 2)", "Hz, commanded frequencies", "actuation"),
-    ("delta", "(N, 2)", "rad, neutral angles", "actuation"),
-    ("cur", "(N, 5)", "m/s: speed, episode mean, cos dir, sin dir, vertical", "sensing (Gauss-Markov)"),
-    ("vc", "(N, 4)", "m/s, current in NED over the period; m/s^2, the water's acceleration down", "actuation"),
-    ("t", "(N,)", "s, episode time", "sensing"),
-    ("integral", "(N,)", "m s, depth-error integral", "sensing"),
-    ("meas", "(N, 2)", "m, rad: measured depth and trim", "sensing"),
-    ("noise_idx", "(N,)", "next row of the noise block", "sensing"),
-    ("sp_idx", "(N,)", "the setpoint trajectory's last point reached", "sensing"),
-    # the setpoint trajectory, per episode (capacity: the longest in use, grown on demand)
-    ("sp_times", "(N, capacity)", "s", "reset"),
-    ("sp_depths", "(N, capacity)", "m", "reset"),
-    ("sp_count", "(N,)", "points in use", "reset"),
-    ("sp_mode", "(N,)", "0: step, 1: linear interpolation", "reset"),
-    # per-vehicle constants drawn at reset
-    ("noise", "(N, NOISE_BLOCK, N_NOISE)", "standard normals", "reset, refills"),
-    ("envp", "(N, N_ENVP)", "kernel.VEHICLE_CONSTANTS", "reset"),
-    ("M_lanes", "(ceil(N / LANES), 36 LANES)", "M^-1 in block layout", "reset"),
-    # shared constants
-    ("cfg", "(N_CFG,)", "TASK_CONSTANTS", "init"),
-    ("low", "(OBS_DIM,)", "observation bounds", "init"),
-    ("high", "(OBS_DIM,)", "observation bounds", "init"),
-    ("tail", "(3,)", "N, -, -: tail thrust, cos beta, sin beta", "init"),
-    ("M_RB", "(6, 6)", "rigid-body mass matrix", "init"),
-    ("M_A0", "(6, 6)", "nominal added-mass matrix", "init"),
-    ("p", "(N_CONST,)", "kernel.CONSTANTS", "init"),
-    ("f_grid", "(n,)", "Hz, side-fin thrust table", "init"),
-    ("t_grid", "(n,)", "N, side-fin thrust table", "init"),
-    ("dt", "scalar", "s, control period", "init"),
-    ("n_sub", "scalar", "RK4 substeps per period", "init"),
-    # outputs
-    ("obs", "(N, OBS_DIM)", "OBS_NAMES", "sensing"),
-    ("fin_z", "(N,)", "N, side fins' thrust Z force", "physics"),
-    ("terms", "(N, 5)", "REWARD_TERMS and their sum", "actuation, sensing"),
-    ("term", "(N,)", "TERMINATION_REASONS index", "sensing"),
-    ("info", "(N_INFO, N)", "INFO_KEYS, this step's new array", "sensing"),
-    ("info_prev", "(N_INFO, N)", "the last step's info (read)", "caller"),
-)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def task_step(lo, hi, active, action, state, phase, freq, lag, tbar, f_cmd, delta, cur, vc, t, integral, meas,
-              noise_idx, sp_idx, sp_times, sp_depths, sp_count, sp_mode, noise, envp, M_lanes, cfg, low, high, tail,
-              M_RB, M_A0, p, f_grid, t_grid, dt, n_sub, obs, fin_z, terms, term, info, info_prev, block):  # fmt: skip
-    """One control step of the active vehicles lo..hi-1: commands, fin drive, physics in blocks, sensing.
-
-    Arguments: the vehicle range, then KERNEL_ARGS in order, then ``block``, a zero-initialised
-    scratch buffer of ``kernel.BLOCK_SIZE`` (one per thread).
-    """
-    for e in range(lo, hi):
-        if active[e]:
-            _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms)
-    K.fin_drive_batch(lo, hi, active, f_cmd, state, vc, freq, lag, tbar, envp, p, f_grid, t_grid, dt)
-    K.step_batch(lo, hi, active, state, phase, freq, tbar, delta, vc, envp, M_lanes, tail, M_RB, M_A0, p, dt, n_sub,
-                 fin_z, block)  # fmt: skip
-    _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
-                 sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info,
-                 info_prev, dt)  # fmt: skip
 
 
 def _as_action_array(action: Any) -> np.ndarray:
@@ -448,102 +125,6 @@ def _to_float(a: np.ndarray) -> np.ndarray:
     if a.dtype.kind == "u":
         return np.minimum(a, 1).astype(np.float64)
     return np.clip(a, -1, 1).astype(np.float64)
-
-
-def _step_chunk(lo: int, hi: int, args: tuple[Any, ...], block: np.ndarray) -> None:
-    """``task_step`` on vehicles lo..hi-1 (looked up at call time, so tests can replace it)."""
-    step: Callable[..., None] = task_step
-    step(lo, hi, *args, block)
-
-
-class _StepThreads:
-    """Worker threads that run chunks of a control step next to the calling thread.
-
-    ``task_step`` releases the GIL (``nogil``), so chunks of vehicles run truly in
-    parallel on Python threads. This costs no compilation beyond the serial kernel's
-    (numba's parallel loop compiled the whole kernel a second time, 5-9 s), and an idle
-    worker blocks on its queue instead of spinning. One pool serves every task in the
-    process; each call waits for its own chunks only.
-    """
-
-    def __init__(self) -> None:
-        self._inboxes: list[queue.SimpleQueue] = []
-        self._lock = threading.Lock()
-        # the calling thread's share of the blocks relative to one worker's, per (n, threads):
-        # a worker starts some 20-50 us late (wake-up, GIL, argument unboxing), so the caller
-        # takes a little more, adapted so that all chunks finish together
-        self._caller_weight: dict[tuple[int, int], float] = {}
-
-    def _ensure(self, n_workers: int) -> None:
-        with self._lock:
-            while len(self._inboxes) < n_workers:
-                inbox: queue.SimpleQueue = queue.SimpleQueue()
-                threading.Thread(target=self._work, args=(inbox,), name="buv-gym-step", daemon=True).start()
-                self._inboxes.append(inbox)
-
-    @staticmethod
-    def _work(inbox: queue.SimpleQueue) -> None:
-        while True:
-            lo, hi, args, block, done = inbox.get()
-            try:
-                _step_chunk(lo, hi, args, block)
-                done.put(time.perf_counter())
-            except BaseException as exc:  # handed to the caller, which raises it
-                done.put(exc)
-
-    def run(self, n: int, args: tuple[Any, ...], blocks: list[np.ndarray]) -> None:
-        """Step vehicles 0..n-1 in ``len(blocks)`` chunks of whole blocks, one per thread.
-
-        Any partition gives the same numbers (each vehicle's arithmetic is independent of
-        its chunk), so adapting the chunk sizes does not change results.
-        """
-        n_chunks = len(blocks)
-        self._ensure(n_chunks - 1)
-        n_blocks = (n + K.LANES - 1) // K.LANES
-        key = (n, n_chunks)
-        w = self._caller_weight.get(key, 1.0)
-        first = min(n_blocks, round(n_blocks * w / (w + n_chunks - 1)))
-        rest = n_blocks - first
-        bounds = [0] + [min(n, (first + c * rest // (n_chunks - 1)) * K.LANES) for c in range(n_chunks)]
-        done: queue.SimpleQueue = queue.SimpleQueue()
-        t0 = time.perf_counter()
-        for c in range(1, n_chunks):
-            self._inboxes[c - 1].put((bounds[c], bounds[c + 1], args, blocks[c], done))
-        error: BaseException | None = None
-        try:
-            _step_chunk(bounds[0], bounds[1], args, blocks[0])
-        except BaseException as exc:
-            error = exc
-        t_caller = time.perf_counter() - t0
-        t_workers = 0.0
-        for _ in range(1, n_chunks):
-            result = done.get()
-            if isinstance(result, BaseException):
-                error = error or result
-            else:
-                t_workers = max(t_workers, result - t0)
-        if error is not None:
-            raise error
-        if first > 0 and rest > 0 and t_caller > 0.0:
-            # damped multiplicative step towards equal finishing times
-            self._caller_weight[key] = min(2.0, max(0.5, w * math.sqrt(t_workers / t_caller)))
-
-
-_THREADS = _StepThreads()
-
-
-def _forget_threads_after_fork() -> None:
-    # a forked child has none of the parent's worker threads: start its own when needed
-    global _THREADS
-    _THREADS = _StepThreads()
-
-
-os.register_at_fork(after_in_child=_forget_threads_after_fork)
-
-
-def step_threads() -> int:
-    """Threads a large batch is stepped on: ``NUMBA_NUM_THREADS`` (default: the CPUs numba sees)."""
-    return max(1, int(getattr(numba.config, "NUMBA_NUM_THREADS", 1)))
 
 
 RESET_OPTIONS = (
@@ -681,6 +262,16 @@ class DepthTask:
         # quantity-major: each quantity's N values contiguous. Rows are padded so that their stride
         # is not a multiple of 4 KiB (18 rows at such a stride share cache sets: 6x slower writes)
         self._info_row = -(-n // 64) * 64 + 8
+        if self._single:
+            # the single env hands its info out as Python scalars, so two arrays alternate (the step
+            # reads the last one while it writes the other); the vector env's are new every step
+            # (views of padded rows, as the vector env's: one compiled step serves both)
+            pair = (np.zeros((N_INFO, self._info_row))[:, :1], np.zeros((N_INFO, self._info_row))[:, :1])
+            self._info_pair = pair
+            self._info_col = (pair[0][:, 0], pair[1][:, 0])
+            self._info_k = 1
+            keys = (*INFO_KEYS, "nonfinite", "termination_code")
+            self._info_keys = (*keys, "termination_reason") if cfg.info_strings else keys
         self.info = self._new_info()
         self.info[...] = 0.0
         self.vc = np.zeros((n, 4))
@@ -693,6 +284,7 @@ class DepthTask:
         self.terms = np.zeros((n, len(REWARD_TERMS) + 1))  # the terms, then their sum
         self.term = np.zeros(n, dtype=np.int64)
         self._action = np.zeros((n, self.act_dim))  # float64 copy of the actions; the kernel clips
+        self._action_flat = self._action.reshape(-1)
         self._all_active = np.ones(n, dtype=np.bool_)
         self._blocks: list[np.ndarray] = [self.sim.block]  # zeroed scratch buffers, one per stepping thread
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
@@ -702,22 +294,35 @@ class DepthTask:
         )  # fmt: skip
         self._bind_kernel_args()
 
+    def __getstate__(self) -> dict[str, Any]:
+        # the compiled record and the views are rebuilt on unpickling (a pickled view is a copy)
+        state = self.__dict__.copy()
+        for name in ("kernel", "_info_col", "_action_flat"):
+            state.pop(name, None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._action_flat = self._action.reshape(-1)
+        if self._single:
+            self._info_col = (self._info_pair[0][:, 0], self._info_pair[1][:, 0])
+        self._bind_kernel_args()
+
     def _bind_kernel_args(self) -> None:
-        """task_step's arguments that are the same arrays every step, in KERNEL_ARGS order (rebuilt when
-        an array is replaced: a longer setpoint trajectory)."""
+        """Bind the kernel's record (``step.KERNEL_RECORDS``) to this task's arrays: once, and again when an
+        array is replaced (a longer setpoint trajectory)."""
         sim = self.sim
-        sources = {
+        self.kernel = bind_kernel({
             "action": self._action, "state": sim.state, "phase": sim.phase, "freq": sim.freq, "lag": sim.lag,
             "tbar": sim.tbar, "f_cmd": self.f_cmd, "delta": self.delta, "cur": self.cur, "vc": self.vc, "t": self.t,
             "integral": self.integral, "meas": self.meas, "noise_idx": self.noise_idx, "sp_idx": self.sp_idx,
             "sp_times": self.sp_times, "sp_depths": self.sp_depths, "sp_count": self.sp_count, "sp_mode": self.sp_mode,
-            "noise": self.noise, "envp": sim.envp,
-            "M_lanes": sim.M_lanes, "cfg": self.packed, "low": self._low64, "high": self._high64, "tail": sim.tail,
+            "noise": self.noise, "envp": sim.envp, "M_lanes": sim.M_lanes,
+            "cfg": self.packed, "low": self._low64, "high": self._high64, "tail": sim.tail,
             "M_RB": sim.M_RB, "M_A0": sim.M_A0, "p": sim.p, "f_grid": sim.f_grid, "t_grid": sim.t_grid,
-            "dt": sim.dt, "n_sub": sim.n_substeps, "obs": self.obs, "fin_z": self.fin_z, "terms": self.terms,
-            "term": self.term,
-        }  # fmt: skip
-        self._kernel_fixed = tuple(sources[name] for name, *_ in KERNEL_ARGS[1:-2])
+            "dt": float(sim.dt), "n_sub": int(sim.n_substeps),
+            "obs": self.obs, "fin_z": self.fin_z, "terms": self.terms, "term": self.term,
+        })  # fmt: skip
 
     def _check_stability(self) -> None:
         """Refuse an RK4 substep too coarse for this vehicle's fastest mode (it would blow up)."""
@@ -993,13 +598,13 @@ class DepthTask:
         # a new info array every step: the arrays handed out for the last step stay as they were
         prev, self.info = self.info, self._new_info()
         args = self.kernel_args(self._all_active if active is None else active, prev)
-        threads = step_threads() if self.n >= PARALLEL_MIN_ENVS else 1
-        if threads > 1:
-            while len(self._blocks) < threads:
+        n_threads = step_threads() if self.n >= PARALLEL_MIN_ENVS else 1
+        if n_threads > 1:
+            while len(self._blocks) < n_threads:
                 self._blocks.append(np.zeros(K.BLOCK_SIZE))
-            _THREADS.run(self.n, args, self._blocks[:threads])
+            threads.pool().run(self.n, args, self._blocks[:n_threads])
         else:
-            _step_chunk(0, self.n, args, self._blocks[0])
+            threads.step_chunk(0, self.n, args, self._blocks[0])
         if self.n == 1:
             used_up = [0] if self.noise_idx[0] >= NOISE_BLOCK else []
         else:
@@ -1007,9 +612,44 @@ class DepthTask:
         for e in used_up:
             self._draw_noise(e)
 
+    def step_single(self, action: Any) -> None:
+        """The single env's step: :meth:`check_action` and :meth:`step` of its one vehicle, the common
+        action (a float32 or float64 array of shape (act_dim,)) on a short path that allocates nothing:
+        its values written into the bound action buffer, the two info arrays swapped, the compiled step
+        called once. Any other action takes :meth:`check_action`'s path (the same checks and messages)."""
+        if (
+            type(action) is np.ndarray
+            and action.dtype.kind == "f"
+            and action.shape == (self.act_dim,)
+            and action.dtype.itemsize in (4, 8)
+            and self._single
+        ):
+            vals = action.tolist()
+            flat = self._action_flat
+            for j, v in enumerate(vals):
+                if not math.isfinite(v):
+                    raise ValueError(f"action must be finite, got {vals}")
+                flat[j] = v
+            prev = self.info
+            self._info_k = k = 1 - self._info_k
+            self.info = info = self._info_pair[k]
+            step_module.task_step(0, 1, self._all_active, self.kernel, info, prev, self._blocks[0])
+            if self.noise_idx.item(0) >= NOISE_BLOCK:
+                self._draw_noise(0)
+            return
+        self.step(self.check_action(action))
+
+    def info_single(self) -> dict[str, Any]:
+        """The single env's ``info``: :meth:`info_dict` of vehicle 0, built from the cached column of this
+        step's info array."""
+        vals = self._info_col[self._info_k].tolist()
+        code = self.term.item(0)
+        vals += (code == 3, code, TERMINATION_REASONS[code]) if self.cfg.info_strings else (code == 3, code)
+        return dict(zip(self._info_keys, vals, strict=True))
+
     def kernel_args(self, active: np.ndarray, info_prev: np.ndarray) -> tuple[Any, ...]:
-        """The arguments of :func:`task_step` after (lo, hi) and before the scratch block (KERNEL_ARGS)."""
-        return (active, *self._kernel_fixed, self.info, info_prev)
+        """The arguments of :func:`task_step` after (lo, hi) and before the scratch block (KERNEL_CALL)."""
+        return (active, self.kernel, self.info, info_prev)
 
     def _draw_noise(self, e: int) -> None:
         """A new block of standard normals for vehicle ``e``, for the noise sources in use."""
@@ -1027,6 +667,9 @@ class DepthTask:
     def _new_info(self) -> np.ndarray:
         """An (N_INFO, N) array, quantity-major. Rows are padded so that their stride is not a
         multiple of 4 KiB (18 rows at such a stride share cache sets: 6x slower writes)."""
+        if self._single:  # the other of the two
+            self._info_k = 1 - self._info_k
+            return self._info_pair[self._info_k]
         return np.empty((N_INFO, self._info_row))[:, : self.n]
 
     def info_arrays(self) -> dict[str, np.ndarray]:
