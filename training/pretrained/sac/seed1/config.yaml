@@ -1,18 +1,18 @@
 algo: sac
 seed: 1
-total_timesteps: 150000
+total_timesteps: 300000
 hyperparams:
   policy: MlpPolicy
   policy_kwargs:
     net_arch:
-    - 128
-    - 128
-  learning_rate: 0.001048514789984087
+    - 64
+    - 64
+  learning_rate: 0.0014643165114229123
   buffer_size: 300000
-  batch_size: 256
+  batch_size: 512
   learning_starts: 5000
-  gamma: 0.991769362607563
-  tau: 0.01207938599448474
+  gamma: 0.9904010331119927
+  tau: 0.028673120281996402
   train_freq: 4
   gradient_steps: 2
 env_kwargs:
@@ -68,7 +68,7 @@ normalize:
   norm_obs: true
   norm_reward: false
   clip_obs: 10.0
-eval_freq: 7500
+eval_freq: 15000
 eval_episodes: 4
 checkpoint_freq: 50000
 torch_threads: 1
