@@ -14,9 +14,7 @@ current, domain randomisation, sensor and current noise) from its own generator
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -26,14 +24,12 @@ from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
 from buv_gym.envs import missions, snapshot, threads
 from buv_gym.envs import step as step_module
+from buv_gym.envs.actions import check_action
 from buv_gym.envs.config import (
     CURRENT_SPEED_BOUND,
-    INTERPOLATIONS,
     MAX_SETPOINTS,
     PHYSICS_SWITCHES,
     TaskConfig,
-    check_depth_bounds,
-    validate_setpoints,
 )
 from buv_gym.envs.layout import (  # noqa: F401  (the layout's names, re-exported: the task's public constants)
     I_TERMS,
@@ -47,8 +43,9 @@ from buv_gym.envs.layout import (  # noqa: F401  (the layout's names, re-exporte
     T_TOTAL,
     TERMINATION_REASONS,
 )
+from buv_gym.envs.memory import SETPOINT_CAPACITY, check_memory
 from buv_gym.envs.missions import MissionSpec
-from buv_gym.envs.setpoints import generate as setpoint_generator
+from buv_gym.envs.reset_options import InitialState, ResetPlan, reset_plan
 from buv_gym.envs.step import (  # noqa: F401  (re-exported: the kernel's constants and tables)
     _C,
     C_COMP,
@@ -84,7 +81,6 @@ from buv_gym.envs.step import (  # noqa: F401  (re-exported: the kernel's consta
 )
 from buv_gym.envs.step import bind as bind_kernel
 from buv_gym.envs.threads import PARALLEL_MIN_ENVS, step_threads
-from buv_gym.validation import number
 
 
 def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -94,114 +90,6 @@ def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
     high = [d + 1.0, d + 1.0, d, 3.0, math.pi / 2, 3.0, 3.0, MAX_FIN_FREQUENCY, MAX_FIN_FREQUENCY,
             cfg.integral_limit]  # fmt: skip
     return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
-
-
-def _as_action_array(action: Any) -> np.ndarray:
-    """``action`` as a real-valued NumPy array, or a TypeError/ValueError that says what is wrong."""
-    if action is None or isinstance(action, (str, bytes, bytearray, Mapping, set, frozenset, complex)):
-        raise TypeError(f"action must be an array of real numbers, got {type(action).__name__}: {action!r}")
-    if isinstance(action, np.ndarray) and action.dtype.kind == "O":
-        raise TypeError(f"action must be an array of real numbers, got an object array: {action.tolist()!r}")
-    try:
-        a = np.asarray(action)
-    except (ValueError, TypeError) as exc:  # ragged nesting and the like
-        raise ValueError(f"action must be an array of real numbers: {exc}") from None
-    if a.dtype.kind == "O":
-        items = a.ravel().tolist()
-        if items and all(isinstance(v, int) and not isinstance(v, bool) for v in items):
-            # Python integers beyond int64 (NumPy keeps them as objects): numbers, if a float holds them
-            try:
-                return np.array([float(v) for v in items], dtype=np.float64).reshape(a.shape)
-            except OverflowError:
-                raise ValueError(f"action values must fit in a 64-bit float, got {a.tolist()}") from None
-        raise TypeError(f"action must be an array of real numbers, got an object array: {a.tolist()!r}")
-    if a.dtype.kind not in "fiu":
-        raise TypeError(f"action must be an array of real numbers, got dtype {a.dtype}")
-    return a
-
-
-def _to_float(a: np.ndarray) -> np.ndarray:
-    """Clip to [-1, 1] in the array's own dtype (no overflow), then convert to float64."""
-    if a.dtype.kind == "u":
-        return np.minimum(a, 1).astype(np.float64)
-    return np.clip(a, -1, 1).astype(np.float64)
-
-
-RESET_OPTIONS = (
-    "scenario",
-    "setpoints",
-    "setpoint_interpolation",
-    "setpoint_generator",
-    "target_depth",
-    "initial_state",
-    "current_speed",
-    "current_direction",
-    "current_vertical_fixed",
-)
-INITIAL_STATE_KEYS = ("depth", "trim", "nu", "fin_frequency")
-MAX_START_SPEED = 3.0  # m/s or rad/s: the observation's bounds
-
-
-@dataclasses.dataclass(frozen=True)
-class InitialState:
-    """A checked ``initial_state`` reset option: CG depth (m), trim (rad), body velocities
-    nu = (u, v, w, p, q, r) (m/s, rad/s) and both fins' frequency (Hz, circulation built up)."""
-
-    depth: float | None = None
-    trim: float = 0.0
-    nu: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    fin_frequency: tuple[float, float] = (0.0, 0.0)
-
-
-@dataclasses.dataclass(frozen=True)
-class ResetPlan:
-    """A checked ``reset(options=...)``: the setpoint trajectory (None: drawn per episode) and its
-    interpolation, the current's mean speed and direction and its deep vertical speed (None: drawn
-    per episode), and the initial state (None: floating at rest)."""
-
-    schedule: tuple[tuple[float, float], ...] | None
-    current_speed: float | None
-    current_direction: float | None
-    current_vertical_fixed: float | None = None
-    interpolation: str = "step"
-    initial_state: InitialState | None = None
-    random_kind: str = "random_steps"  # the draw when ``schedule`` is None: "random_steps" or "mission"
-
-
-# Memory a vehicle needs (bytes): the task's and the simulator's per-vehicle arrays (the noise
-# blocks dominate), the vector env's copies of observation and info, and a margin for the
-# autoreset and wrapper copies. Checked before allocating, so that an impossible ``num_envs`` fails
-# with a message instead of the machine swapping or the process being killed.
-SETPOINT_CAPACITY = 16  # trajectory points per vehicle allocated at first; grown on demand
-BYTES_PER_VEHICLE = 2 * 8 * (NOISE_BLOCK * N_NOISE + 2 * SETPOINT_CAPACITY + 3 * N_INFO + 3 * OBS_DIM + 36 + 64)
-
-
-def check_memory(n: int, points: int = SETPOINT_CAPACITY) -> None:
-    """Raise ValueError naming ``num_envs`` if ``n`` vehicles with setpoint trajectories of ``points``
-    points cannot fit in the memory available now."""
-    need = n * (BYTES_PER_VEHICLE + 2 * 8 * max(0, points - SETPOINT_CAPACITY))
-    avail = _available_memory()
-    if need > avail:
-        what = f"num_envs = {n}" if points <= SETPOINT_CAPACITY else f"num_envs = {n} with {points} setpoints each"
-        raise ValueError(
-            f"{what} needs about {need / 2**30:.1f} GiB, more than the {avail / 2**30:.1f} GiB of memory "
-            "available; use fewer environments"
-        )
-
-
-def _available_memory() -> int:
-    """Bytes of memory available to a new allocation (MemAvailable; physical memory elsewhere)."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES"))
-    except (ValueError, OSError, AttributeError):
-        return 2**62
 
 
 class DepthTask:
@@ -339,94 +227,9 @@ class DepthTask:
 
     # -- reset ----------------------------------------------------------------------
     def reset_plan(self, options: Any = None) -> ResetPlan:
-        """Check ``reset(options=...)`` and resolve it, changing nothing (a rejected reset is a no-op).
-
-        Options: ``scenario``, ``target_depth`` (implies "constant" unless a scenario is given),
-        ``setpoints`` (a trajectory of (time s, depth m) pairs; overrides both), ``setpoint_generator``
-        (a named trajectory, :mod:`buv_gym.envs.setpoints`), ``setpoint_interpolation`` ("step" or
-        "linear"), ``initial_state`` (a mapping of ``depth``, ``trim``, ``nu``, ``fin_frequency``),
-        ``current_speed``, ``current_direction``, ``current_vertical_fixed``; each validated against
-        this env's own configuration (its valid setpoint range, ``max_depth``, ``max_trim_deg``, ...).
-        """
-        if options is None:
-            return self._default_plan
-        if not isinstance(options, Mapping):
-            raise TypeError(f"reset options must be a dict or None, got {type(options).__name__}: {options!r}")
-        opts = dict(options)
-        unknown = sorted(set(opts) - set(RESET_OPTIONS), key=repr)
-        if unknown:
-            raise ValueError(
-                f"unknown reset option(s) {', '.join(map(repr, unknown))}; valid options: {', '.join(RESET_OPTIONS)}"
-            )
-        if "setpoints" in opts and "setpoint_generator" in opts:
-            raise ValueError("reset options: give setpoints or setpoint_generator, not both")
-        cfg = self.cfg
-        lo, hi = self.setpoint_bounds
-        interpolation = cfg.setpoint_interpolation  # the env's own, unless a generator or the option says
-        schedule: tuple[tuple[float, float], ...] | None
-        random_kind = self._default_plan.random_kind
-        if "setpoints" in opts:
-            schedule = validate_setpoints(opts["setpoints"], lo, hi)
-        elif "setpoint_generator" in opts:
-            points, interpolation = setpoint_generator(opts["setpoint_generator"])
-            schedule = validate_setpoints(points, lo, hi, name="setpoint_generator's trajectory")
-        elif "scenario" in opts or "target_depth" in opts:
-            scenario = opts.get("scenario", "constant")
-            target = opts.get("target_depth", cfg.target_depth)
-            if "target_depth" in opts:
-                target = check_depth_bounds("target_depth", number("target_depth", target), lo, hi)
-            schedule = dataclasses.replace(cfg, scenario=scenario, target_depth=target, setpoints=None).schedule()
-            random_kind = "mission" if scenario == "mission" else "random_steps"
-        else:
-            schedule = cfg.schedule()
-        if "setpoint_interpolation" in opts:
-            interpolation = opts["setpoint_interpolation"]
-            if not isinstance(interpolation, str) or interpolation not in INTERPOLATIONS:
-                raise ValueError(
-                    f"setpoint_interpolation must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}"
-                )
-        speed = opts.get("current_speed", cfg.current_speed)
-        if speed is not None:
-            speed = number("current_speed", speed, 0.0, CURRENT_SPEED_BOUND)
-        direction = opts.get("current_direction", cfg.current_direction)
-        if direction is not None:
-            direction = number("current_direction", direction, -1e3, 1e3)
-        down = opts.get("current_vertical_fixed", cfg.current_vertical_fixed)
-        if down is not None:
-            down = number("current_vertical_fixed", down, -CURRENT_SPEED_BOUND, CURRENT_SPEED_BOUND)
-        start = self._initial_state(opts["initial_state"]) if opts.get("initial_state") is not None else None
-        return ResetPlan(schedule, speed, direction, down, interpolation, start, random_kind)
-
-    def _initial_state(self, value: Any) -> InitialState:
-        """A checked ``initial_state`` option (see :class:`InitialState`)."""
-        if not isinstance(value, Mapping):
-            raise ValueError(f"initial_state must be a mapping of {', '.join(INITIAL_STATE_KEYS)}, got {value!r}")
-        bad = sorted(set(value) - set(INITIAL_STATE_KEYS), key=repr)
-        if bad:
-            raise ValueError(
-                f"unknown initial_state key(s) {', '.join(map(repr, bad))}; valid keys: {', '.join(INITIAL_STATE_KEYS)}"
-            )
-        cfg = self.cfg
-        depth = value.get("depth")
-        if depth is not None:
-            depth = number("initial_state depth", depth, 0.0, cfg.max_depth, hi_open=True)
-        max_trim = math.radians(cfg.max_trim_deg)
-        trim = number("initial_state trim", value.get("trim", 0.0), -max_trim, max_trim, lo_open=True, hi_open=True)
-        nu = value.get("nu", (0.0,) * 6)
-        if isinstance(nu, (str, bytes, Mapping)) or not hasattr(nu, "__len__") or len(nu) != 6:
-            raise ValueError(f"initial_state nu must be 6 numbers (u, v, w m/s; p, q, r rad/s), got {nu!r}")
-        names = ("u", "v", "w", "p", "q", "r")
-        nu_t = tuple(
-            number(f"initial_state nu[{i}] ({names[i]})", x, -MAX_START_SPEED, MAX_START_SPEED)
-            for i, x in enumerate(nu)
-        )
-        f = value.get("fin_frequency", 0.0)
-        if isinstance(f, (str, bytes, Mapping)) or not hasattr(f, "__len__"):
-            f = (f, f)
-        if len(f) != 2:
-            raise ValueError(f"initial_state fin_frequency must be a number or a (left, right) pair in Hz, got {f!r}")
-        fins = tuple(number("initial_state fin_frequency", x, 0.0, MAX_FIN_FREQUENCY) for x in f)
-        return InitialState(depth, trim, nu_t, fins)  # type: ignore[arg-type]
+        """Check ``reset(options=...)`` and resolve it, changing nothing (a rejected reset is a no-op):
+        :func:`buv_gym.envs.reset_options.reset_plan` against this task's configuration."""
+        return reset_plan(self.cfg, self.setpoint_bounds, self._default_plan, options)
 
     @property
     def setpoint_bounds(self) -> tuple[float, float]:
@@ -558,36 +361,8 @@ class DepthTask:
 
     # -- step -----------------------------------------------------------------------
     def check_action(self, action: Any) -> np.ndarray:
-        """Validate an action batch; returns an (N, act_dim) float array.
-
-        The single env (N = 1) takes shape ``(act_dim,)``, the vector env ``(N, act_dim)``;
-        any other shape raises ValueError. Real numbers only: strings, bytes, None, mappings,
-        bools, complex and object arrays raise TypeError; NaN or inf, and Python integers too
-        large for a float, raise ValueError. Every message starts with "action". A float32 or
-        float64 array of the right shape is returned as it is (no copy; :meth:`step` copies
-        and the kernel clips it), other numeric dtypes are clipped to [-1, 1] and converted.
-        """
-        single = self._single
-        expected = (self.act_dim,) if single else (self.n, self.act_dim)
-        if type(action) is np.ndarray and action.shape == expected and action.dtype.kind == "f":
-            # the common case: a float array of the right shape
-            if single:
-                vals = action.tolist()
-                if not all(math.isfinite(v) for v in vals):
-                    raise ValueError(f"action must be finite, got {vals}")
-            elif not np.isfinite(action).all():
-                bad = np.argwhere(~np.isfinite(action)).tolist()
-                raise ValueError(f"action must be finite, got non-finite values at {bad}")
-            a = action if action.dtype.itemsize in (4, 8) else _to_float(action)
-            return a.reshape(self.n, self.act_dim)
-        a = _as_action_array(action)
-        if a.shape != expected:
-            raise ValueError(f"action has shape {a.shape}, expected {expected}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        if a.dtype != np.float64 and a.dtype != np.float32:
-            a = _to_float(a)
-        return a.reshape(self.n, self.act_dim)
+        """Validate an action batch; returns an (N, act_dim) float array (:func:`actions.check_action`)."""
+        return check_action(action, self.n, self.act_dim, self._single)
 
     def step(self, action: np.ndarray, active: np.ndarray | None = None) -> None:
         """Advance the ``active`` vehicles (default all); ``action`` from :meth:`check_action`.
