@@ -1,9 +1,9 @@
-# TD3 for BUVDepth-v0 (see ppo.yml for the run-level keys). Not tuned: hand-set values (its study did not
-# fit in the session that tuned PPO and SAC; buv-gym tune --controller td3 runs it).
-# rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
-# reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
+# td3 for BUVDepth-v0: the best trial (15, objective 234.6) of the study 'td3'
+# (8 complete, 16 pruned trials; 150000 steps per trial, 5 evaluations, median pruner from step 75000 on; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller td3 --trials 24 --timesteps 150000 --evaluations 5 --n-jobs 1 --out runs/tune/td3
+# adopted with: python scripts/adopt_hyperparams.py runs/tune/td3/hyperparams.yml --algo td3 --timesteps 300000
 BUVDepth-v0:
-  n_timesteps: 150000
+  n_timesteps: 300000
   n_envs: 4
   normalize:
     norm_obs: true
@@ -57,14 +57,15 @@ BUVDepth-v0:
     depth_error_scale: 10.0
     w_smooth: 0.1
   policy: MlpPolicy
-  policy_kwargs: dict(net_arch=[64, 64])
-  learning_rate: 0.001
+  policy_kwargs: dict(net_arch=[128, 128])
+  learning_rate: 0.0016115931344383946
   buffer_size: 300000
   batch_size: 256
   learning_starts: 5000
-  gamma: 0.995
+  gamma: 0.9741624285974225
   train_freq: 4
   gradient_steps: 2
+  tau: 0.007334925300782498
   noise_type: normal
   noise_std: 0.1
 buv-gym:

@@ -1,6 +1,6 @@
-# td3 for BUVDepth-v0: the best trial (3, objective 361.7) of the study 'td3'
-# (5 complete, 7 pruned trials; 150000 steps per trial, 5 evaluations, median pruner; selection suite, 4 seed(s) per case),
-# written by: buv-gym tune --controller td3 --trials 12 --timesteps 150000 --evaluations 5 --n-jobs 1 --out runs/tune/td3
+# td3 for BUVDepth-v0: the best trial (15, objective 234.6) of the study 'td3'
+# (8 complete, 16 pruned trials; 150000 steps per trial, 5 evaluations, median pruner from step 75000 on; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller td3 --trials 24 --timesteps 150000 --evaluations 5 --n-jobs 1 --out runs/tune/td3
 BUVDepth-v0:
   n_timesteps: 150000
   n_envs: 4
@@ -56,15 +56,15 @@ BUVDepth-v0:
     depth_error_scale: 10.0
     w_smooth: 0.1
   policy: MlpPolicy
-  policy_kwargs: dict(net_arch=[64, 64])
-  learning_rate: 0.0006046930025795256
+  policy_kwargs: dict(net_arch=[128, 128])
+  learning_rate: 0.0016115931344383946
   buffer_size: 300000
   batch_size: 256
   learning_starts: 5000
-  gamma: 0.9597316203859886
+  gamma: 0.9741624285974225
   train_freq: 4
   gradient_steps: 2
-  tau: 0.014603177626417392
+  tau: 0.007334925300782498
   noise_type: normal
   noise_std: 0.1
 buv-gym:

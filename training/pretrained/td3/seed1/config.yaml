@@ -1,19 +1,20 @@
 algo: td3
 seed: 1
-total_timesteps: 150000
+total_timesteps: 300000
 hyperparams:
   policy: MlpPolicy
   policy_kwargs:
     net_arch:
-    - 64
-    - 64
-  learning_rate: 0.001
+    - 128
+    - 128
+  learning_rate: 0.0016115931344383946
   buffer_size: 300000
   batch_size: 256
   learning_starts: 5000
-  gamma: 0.995
+  gamma: 0.9741624285974225
   train_freq: 4
   gradient_steps: 2
+  tau: 0.007334925300782498
   action_noise_std: 0.1
 env_kwargs:
   scenario: mission
@@ -68,7 +69,7 @@ normalize:
   norm_obs: true
   norm_reward: false
   clip_obs: 10.0
-eval_freq: 7500
+eval_freq: 15000
 eval_episodes: 4
 checkpoint_freq: 50000
 torch_threads: 1
