@@ -40,7 +40,7 @@ def controllers() -> dict[str, object]:
 
 def traces(case: str) -> tuple[dict[str, dict[str, np.ndarray]], float]:
     from buv_gym.evaluation import run_episodes
-    from training.suites import suite_by_name
+    from buv_gym.evaluation.suites import suite_by_name
 
     suite = suite_by_name("test", "full", None, None)
     cases = [sc for sc in suite.scenarios if sc.name == case]

@@ -15,7 +15,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from training import report as R  # noqa: E402
+from buv_gym.evaluation import report as R  # noqa: E402
 from training.benchmark import ORACLE, REFERENCES, TRIVIAL, ZERO, read_csv, read_references  # noqa: E402
 
 

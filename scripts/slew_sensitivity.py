@@ -16,8 +16,8 @@ import argparse
 import dataclasses
 
 from baselines import PID, SMC
+from buv_gym.evaluation.suites import suite_by_name
 from training.benchmark import evaluate, mean_ci
-from training.suites import suite_by_name
 
 METRICS = ("IAE", "HoldRMSE", "SteadyStateError", "FinTotalVariation")
 

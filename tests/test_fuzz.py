@@ -814,7 +814,7 @@ def test_snapshots_many(snapshot_env, mangle):
 def _check_suite_case(tmp_path_factory, group, top) -> None:
     import yaml
 
-    from training.suites import SuiteError, load_suite
+    from buv_gym.evaluation.suites import SuiteError, load_suite
 
     path = tmp_path_factory.mktemp("suite") / "s.yml"
     try:

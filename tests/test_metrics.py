@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from buv_gym import metrics as M
+from buv_gym.evaluation import metrics as M
 
 
 def first_order(t, tau, y0, yf):
@@ -101,7 +101,7 @@ def test_settling_time_nan_when_still_outside_at_the_end():
 
 
 def test_hold_quality_by_hand():
-    from buv_gym.metrics import hold_quality
+    from buv_gym.evaluation.metrics import hold_quality
 
     t = np.arange(0, 20.0, 0.5)  # 40 samples, 0.5 s apart
     y = np.full(40, 2.0)

@@ -186,7 +186,8 @@ def test_the_hold_reward_is_a_sharp_peak_at_zero_error():
 
 
 def test_the_selection_suite_is_fixed_held_out_and_covers_every_kind():
-    from training.suites import SELECTION_SEED, selection_suite, suite_by_name, training_env_kwargs
+    from buv_gym.evaluation.suites import SELECTION_SEED, selection_suite, suite_by_name
+    from training.config import training_env_kwargs
 
     a, b = selection_suite(), selection_suite()
     assert a == b

@@ -15,9 +15,10 @@ from baselines import PID, SMC, Hover, Oracle
 from baselines.oracle import hover_frequency
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
 from buv_gym.evaluation import episode_metrics, run_episodes
-from training import report as R
+from buv_gym.evaluation import report as R
+from buv_gym.evaluation.suites import SuiteError, load_suite, suite_by_name, train_suite
+from training.config import training_env_kwargs
 from training.shipped import best_models
-from training.suites import SuiteError, load_suite, suite_by_name, train_suite, training_env_kwargs
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED_PPO = Path(best_models()["PPO (pretrained)"][0]).parent
@@ -310,7 +311,7 @@ def test_the_vectorised_probability_of_improvement_is_rliables():
     pytest.importorskip("rliable")
     from rliable import metrics
 
-    from training import report as R
+    from buv_gym.evaluation import report as R
 
     rng = np.random.default_rng(3)
     for nx, ny in ((5, 1), (3, 4), (1, 1)):

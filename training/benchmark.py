@@ -23,13 +23,13 @@ from typing import Any
 import numpy as np
 
 from buv_gym.evaluation import episode_metrics, run_episodes, segment_metrics
-from buv_gym.provenance import provenance, provenance_line
-from training.report import mean_ci
-from training.suites import (  # noqa: F401  (re-exported: the suites' home is training/suites.py)
+from buv_gym.evaluation.report import mean_ci
+from buv_gym.evaluation.suites import (  # noqa: F401  (re-exported: the suites' home is buv_gym/evaluation/suites.py)
     BASE_SEED,
     CURRENTS,
     N_SEEDS,
     RANDOMISATION,
+    REPO_ROOT,
     SCHEDULES,
     SUITES_DIR,
     Scenario,
@@ -37,6 +37,7 @@ from training.suites import (  # noqa: F401  (re-exported: the suites' home is t
     suite_by_name,
     train_suite,
 )
+from buv_gym.provenance import provenance, provenance_line
 
 MIN_STEP = 0.05  # m: the smallest step whose overshoot and settling (per cent of the step) count
 
@@ -63,7 +64,7 @@ METRICS: dict[str, tuple[str, str]] = {
 def scenario_suite(
     n_seeds: int = N_SEEDS, schedules: Iterable[str] | None = None, preset: str = "full"
 ) -> list[Scenario]:
-    """The train suite's cases (:func:`training.suites.train_suite`)."""
+    """The train suite's cases (:func:`buv_gym.evaluation.suites.train_suite`)."""
     return list(train_suite(n_seeds, schedules, preset).scenarios)
 
 
@@ -411,7 +412,7 @@ def run_benchmark(
         extra = [r for r in read_references(stored) if r["controller"] not in have]
         if extra:
             ref_rows += extra
-            sources.append(f"the stored references of {stored.relative_to(SUITES_DIR.parent.parent)}")
+            sources.append(f"the stored references of {stored.relative_to(REPO_ROOT)}")
     ref_source = "; ".join(sources)
     if {r["controller"] for r in ref_rows} != {ORACLE, ZERO}:
         ref_rows = []  # a score needs both references
@@ -470,8 +471,8 @@ def suite_report(
     traces: Mapping[tuple[str, str], list[dict[str, np.ndarray]]],
     out: Path,
 ) -> str:
-    """The report of one suite (training/report.py: scores, family tables, groups, plots)."""
-    from training import report as R
+    """The report of one suite (buv_gym/evaluation/report.py: scores, family tables, groups, plots)."""
+    from buv_gym.evaluation import report as R
 
     n_ep = {c: sum(1 for r in rows if r["controller"] == c) for c in controllers}
     n_runs = {c: len({r.get("run", "") for r in rows if r["controller"] == c}) for c in controllers}

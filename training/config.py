@@ -625,3 +625,8 @@ def steps_to_train(cfg: RunConfig, done: int = 0) -> int:
     size = rollout_size(cfg)
     remaining = max(0, cfg.total_timesteps - done)
     return done + math.ceil(remaining / size) * size
+
+
+def training_env_kwargs(algo: str = "ppo") -> dict[str, Any]:
+    """The training distribution: the env kwargs of the shipped hyperparameter file of ``algo``."""
+    return dict(load_hyperparams(algo).get("env_kwargs") or {})

@@ -36,6 +36,7 @@ import numpy as np
 
 from buv_gym import ENV_ID
 from buv_gym.envs.config import class_defaults
+from buv_gym.evaluation.suites import selection_suite
 from buv_gym.provenance import git_revision, provenance
 from training.config import (
     ConfigError,
@@ -44,7 +45,6 @@ from training.config import (
     steps_to_train,
 )
 from training.models import ModelFileError, algo_class, load_model, load_vecnormalize, zip_data
-from training.suites import selection_suite
 
 # files and folders a run writes; a restart from step 0 clears them (config.yaml is rewritten)
 GENERATED = ("tb", "eval", "best", "checkpoints", "final_model.zip", "final_model_vecnormalize.pkl", "summary.json")
@@ -269,7 +269,7 @@ def _callbacks(
 
     class Evaluation(BaseCallback):
         """At each multiple of ``eval_freq`` steps: the deterministic policy on the run's selection suite
-        (:func:`training.suites.selection_suite`: the same held-out episodes of the training distribution
+        (:func:`buv_gym.evaluation.suites.selection_suite`: the same held-out episodes of the training distribution
         at every evaluation, ``eval_episodes`` seeds per case), scored with the tuning objective
         (:data:`training.objective.OBJECTIVE`, lower is better) and appended to the history; a new best
         (lower objective) is saved atomically."""

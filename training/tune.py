@@ -146,8 +146,8 @@ def evaluate_params(
 ) -> float:
     """The objective of a controller on the selection suite (the training distribution's fixed held-out
     episodes, on which learned policies are selected too) or, ``suite_name="train"``, the train suite."""
+    from buv_gym.evaluation.suites import selection_suite, train_suite
     from training.benchmark import evaluate
-    from training.suites import selection_suite, train_suite
 
     suite = selection_suite(None, seeds) if suite_name == "selection" else train_suite(seeds, schedules)
     rows, _ = evaluate({controller: lambda: make_controller(controller, params)}, suite.scenarios, seeds,

@@ -213,7 +213,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
             except (OSError, ValueError) as exc:
                 raise UserError(f"--tuned: {exc}") from None
     if args.suite not in ("train", "test", "selection"):
-        from training.suites import SuiteError, load_suite
+        from buv_gym.evaluation.suites import SuiteError, load_suite
 
         try:
             load_suite(args.suite)
@@ -272,7 +272,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     require_extra("tune", "tune", TUNE_MODULES)
     if args.controller in ALGOS:
         require_extra("tune", "train", TRAIN_MODULES)
-    from training.suites import SCHEDULES, SELECTION_SEEDS
+    from buv_gym.evaluation.suites import SCHEDULES, SELECTION_SEEDS
     from training.tune import StorageError, tune
 
     out = check_out_dir(args.out)
@@ -457,8 +457,8 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         metavar="SUITE",
         help="train (setpoint steps from the surface and between 1..5 m, currents, randomisation off and on), "
         "selection (the fixed held-out episodes of the training distribution that learned policies are selected "
-        "and PID/SMC tuned on), test (the held-out suite, training/suites/test.yml) or the path of a suite file in "
-        "that format (default: test, the verdict; train gives the in-distribution table)",
+        "and PID/SMC tuned on), test (the held-out suite, buv_gym/evaluation/data/test.yml) or the path of a "
+        "suite file in that format (default: test, the verdict; train gives the in-distribution table)",
     )
     b.add_argument(
         "--oracle",

@@ -19,8 +19,8 @@ import gymnasium as gym
 import numpy as np
 
 from buv_gym import ENV_ID
-from buv_gym import metrics as M
 from buv_gym.envs.config import POLICY_INTERFACE, class_defaults
+from buv_gym.evaluation import metrics as M
 
 MIN_SEGMENT = 10.0  # s: a constant setpoint held at least this long is a step and a hold
 
@@ -166,7 +166,7 @@ def segment_metrics(
     over the last ``ss_window`` s, fin activity over the whole segment and over its
     last ``hold_fraction`` (``Hold*``), Z ripple (RMS of the instantaneous minus the
     cycle-averaged fin Z force, N) in the hold part, max |trim| (deg) and the
-    horizontal drift of the segment (m), and hold quality (:func:`buv_gym.metrics.hold_quality`:
+    horizontal drift of the segment (m), and hold quality (:func:`buv_gym.evaluation.metrics.hold_quality`:
     HoldRMSE, HoldPeakToPeak, SettledAt, TimeOutsideBand). Only segments of at least
     ``min_duration`` s count (a moving setpoint is a run of short segments: tracked, not held).
     """

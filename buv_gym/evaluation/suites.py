@@ -2,7 +2,7 @@
 
 A suite is a list of :class:`Scenario` cases, each run for ``seeds`` episodes. ``train`` is built in
 code (:func:`train_suite`, the distribution the shipped policy was trained on); ``test`` and any
-user suite are YAML files in the format documented at the top of ``training/suites/test.yml``.
+user suite are YAML files in the format documented at the top of ``buv_gym/evaluation/data/test.yml``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-SUITES_DIR = Path(__file__).resolve().parent / "suites"
+SUITES_DIR = Path(__file__).resolve().parent / "data"  # the test suite and the stored references
+REPO_ROOT = SUITES_DIR.parents[2]
 SUITE_NAMES = ("train", "test", "selection")
 DT = 1.0 / 18.0
 
@@ -104,7 +105,8 @@ def train_suite(n_seeds: int = N_SEEDS, schedules: Iterable[str] | None = None, 
         out.append(Scenario(name, SCHEDULES[name], current, dr, BASE_SEED + 100 * g, preset))
     return Suite(
         "train", "the shipped policy's training distribution: setpoint steps from the surface and between 1..5 m, "
-        "currents 0, 0.25 and 0.5 m/s, domain randomisation off and on", tuple(out), n_seeds, "training/suites.py",
+        "currents 0, 0.25 and 0.5 m/s, domain randomisation off and on", tuple(out), n_seeds,
+        "buv_gym/evaluation/suites.py",
     )  # fmt: skip
 
 
@@ -113,22 +115,17 @@ SELECTION_CURRENTS = (0.0, 0.25, 0.5)
 SELECTION_SEEDS = 4
 
 
-def training_env_kwargs(algo: str = "ppo") -> dict[str, Any]:
-    """The training distribution: the env kwargs of the shipped hyperparameter file of ``algo``."""
-    from training.config import load_hyperparams
-
-    return dict(load_hyperparams(algo).get("env_kwargs") or {})
-
-
 def selection_suite(env_kwargs: Mapping[str, Any] | None = None, n_seeds: int = SELECTION_SEEDS) -> Suite:
-    """Fixed held-out episodes of a training distribution (default: the shipped one), on which learned
+    """Fixed held-out episodes of a training distribution (default: the registered training task,
+    ``buv_gym.envs.config.TASKS["train"]``, which every shipped hyperparameter file trains on), on which learned
     policies are selected during training and PID/SMC are tuned: one case per mission kind (one case when
     the scenario is not "mission") and current speed (0, 0.25, 0.5 m/s, seeded directions), each
     ``n_seeds`` episodes. Everything else (randomisation, noise, vertical current, starts) is drawn as in
     training, from seeds SELECTION_SEED + 100 k + i that no training run or test case uses."""
+    from buv_gym.envs.config import TASKS
     from buv_gym.envs.missions import MissionSpec
 
-    kw = dict(training_env_kwargs() if env_kwargs is None else env_kwargs)
+    kw = dict(TASKS["train"] if env_kwargs is None else env_kwargs)
     steps = kw.pop("max_episode_steps", None)
     duration = (int(steps) if steps is not None else round(60.0 / DT)) * DT
     spec = MissionSpec.from_value(kw.get("mission")) if kw.get("scenario") == "mission" else None
@@ -143,7 +140,7 @@ def selection_suite(env_kwargs: Mapping[str, Any] | None = None, n_seeds: int = 
                             {}, extra, round(duration, 9)))  # fmt: skip
     return Suite(
         "selection", "fixed held-out episodes of the training distribution: one case per mission kind and current "
-        "(0, 0.25, 0.5 m/s), the rest drawn as in training", tuple(out), n_seeds, "training/suites.py",
+        "(0, 0.25, 0.5 m/s), the rest drawn as in training", tuple(out), n_seeds, "buv_gym/evaluation/suites.py",
     )  # fmt: skip
 
 
@@ -227,7 +224,7 @@ def load_suite(path: str | Path, preset: str = "full", n_seeds: int | None = Non
             sc = Scenario(g["name"], schedule, speed, False, base + 100 * len(out), preset, options, extra, duration)
             _check_case(where, sc)
             out.append(sc)
-    root = SUITES_DIR.parent.parent
+    root = REPO_ROOT
     shown = str(path.resolve().relative_to(root)) if path.resolve().is_relative_to(root) else str(path)
     return Suite(str(data.get("suite", path.stem)), str(data.get("description", "")).strip(), tuple(out), seeds, shown)
 

@@ -245,7 +245,7 @@ def hold_and_score_plots(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from buv_gym.evaluation import setpoint_segments
+    from buv_gym.evaluation.rollout import setpoint_segments
 
     paths = []
     errs: dict[str, list[float]] = {c: [] for c in controllers}
