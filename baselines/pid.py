@@ -59,7 +59,7 @@ class PID(DepthController):
 
     @classmethod
     def tuned(cls, path: str | Path | None = None) -> PID:
-        """The gains of the shipped tuning study (``training/tuned/pid_study/best.json``, ``buv-gym tune``),
+        """The gains of the shipped tuning study (``baselines/data/tuned/pid_study/best.json``, ``buv-gym tune``),
         or the ``best.json`` at ``path``. A corrupt file raises ValueError naming the file and the key
         (``baselines.tuned``)."""
         from baselines.tuned import tuned_controller

@@ -31,7 +31,7 @@ class SMC(DepthController):
 
     @classmethod
     def tuned(cls, path: str | Path | None = None) -> SMC:
-        """The values of the shipped tuning study (``training/tuned/smc_study/best.json``, ``buv-gym tune``),
+        """The values of the shipped tuning study (``baselines/data/tuned/smc_study/best.json``, ``buv-gym tune``),
         or the ``best.json`` at ``path``. A corrupt file raises ValueError naming the file and the key
         (``baselines.tuned``)."""
         from baselines.tuned import tuned_controller

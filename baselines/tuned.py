@@ -1,4 +1,5 @@
-"""The tuned gains shipped with the package: ``training/tuned/<name>_study/best.json``, written by ``buv-gym tune``.
+"""The tuned gains shipped with the package: ``baselines/data/tuned/<name>_study/best.json``, written by
+``buv-gym tune``.
 
 A tuned file is checked whole when it is read: a JSON object whose ``params`` is a non-empty mapping of
 the controller's own gains, each of its kind (a finite number, or the PID's anti-windup name). A file
@@ -14,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-TUNED_DIR = Path(__file__).resolve().parent.parent / "training" / "tuned"
+TUNED_DIR = Path(__file__).resolve().parent / "data" / "tuned"
 
 # each controller's gains in a tuned file: name -> "number" or the allowed strings; and the required ones
 GAINS: dict[str, dict[str, Any]] = {

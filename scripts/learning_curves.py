@@ -6,7 +6,7 @@ For every algorithm in training/pretrained/index.json: each training seed's eval
 on the selection suite, lower is better, at each evaluation: ``evaluations.npz``), drawn against the
 run's wall time and its env steps, the geometric mean over seeds with its 95 % t-interval (of log10 of
 the objective, which spans decades), beside the objectives
-of tuned PID and SMC on the same suite (training/tuned/*/best.json, "value") and of the paper's gains.
+of tuned PID and SMC on the same suite (baselines/data/tuned/*/best.json, "value") and of the paper's gains.
 Prints, per seed, the wall time and the steps at which the run first reached tuned SMC's objective
 (the issue's target: at most 10 minutes), and writes the figures to ``OUT`` with ``.json``.
 """
@@ -28,7 +28,7 @@ from training.shipped import PRETRAINED_DIR, read_index  # noqa: E402
 
 
 def _reference(name: str) -> tuple[float, float]:
-    best = json.loads((ROOT / "training" / "tuned" / f"{name}_study" / "best.json").read_text())
+    best = json.loads((ROOT / "baselines" / "data" / "tuned" / f"{name}_study" / "best.json").read_text())
     return float(best["value"]), float(best["paper_value"])
 
 

@@ -11,7 +11,15 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import buv_gym  # noqa: F401  (registers BUVDepth-v0)
 
 ROOT = Path(__file__).resolve().parent.parent
-SHIPPED = ("training/pretrained", "training/hyperparams", "buv_gym/evaluation/data", "buv_gym/data", "docs")
+SHIPPED = (
+    "training/pretrained",
+    "training/hyperparams",
+    "training/data",
+    "baselines/data",
+    "buv_gym/evaluation/data",
+    "buv_gym/data",
+    "docs",
+)
 
 
 def _digest() -> dict[str, str]:

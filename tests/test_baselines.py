@@ -158,7 +158,7 @@ def test_tuned_baselines_load_the_shipped_studies():
 
     from baselines import PID, SMC
 
-    root = Path(__file__).resolve().parent.parent / "training" / "tuned"
+    root = Path(__file__).resolve().parent.parent / "baselines" / "data" / "tuned"
     for cls, name in ((PID, "pid"), (SMC, "smc")):
         best = json.loads((root / f"{name}_study" / "best.json").read_text())
         c = cls.tuned()

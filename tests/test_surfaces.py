@@ -235,7 +235,7 @@ def test_the_shipped_tuned_files_load_and_a_corrupt_one_is_one_line_in_the_cli(t
     for name in ("pid", "smc"):
         (tmp_path / f"{name}_study").mkdir()
         (tmp_path / f"{name}_study" / "best.json").write_text(
-            (ROOT / "training" / "tuned" / f"{name}_study" / "best.json").read_text()
+            (ROOT / "baselines" / "data" / "tuned" / f"{name}_study" / "best.json").read_text()
         )
     (tmp_path / "smc_study" / "best.json").write_text('{"params": {"lam": 0.1, "phi": 0.01}}')
     monkeypatch.setattr(tuned_mod, "TUNED_DIR", tmp_path)
@@ -272,5 +272,5 @@ def test_every_vehicle_range_is_the_accepted_one_at_both_ends():
 
 def test_the_tuned_files_are_what_the_module_reads():
     for name in ("pid", "smc"):
-        data = json.loads((ROOT / "training" / "tuned" / f"{name}_study" / "best.json").read_text())
+        data = json.loads((ROOT / "baselines" / "data" / "tuned" / f"{name}_study" / "best.json").read_text())
         assert set(data["params"]) <= set(__import__("baselines.tuned", fromlist=["GAINS"]).GAINS[name])

@@ -360,7 +360,7 @@ def run_benchmark(
     if include_baselines:
         runs["PID"] = [("", PID)]
         runs["SMC"] = [("", SMC)]
-        if tuned:  # the shipped tuning studies' gains (training/tuned)
+        if tuned:  # the shipped tuning studies' gains (baselines/data/tuned)
             runs["PID (tuned)"] = [("", PID.tuned)]
             runs["SMC (tuned)"] = [("", SMC.tuned)]
     interfaces: list[str] = []

@@ -448,8 +448,8 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
     b.add_argument("--no-baselines", action="store_true", help="leave out PID and SMC (default: included)")
     b.add_argument(
         "--tuned", action=argparse.BooleanOptionalAction, default=True,
-        help="also PID and SMC at the shipped tuned gains (training/tuned, buv-gym tune) (default: on; --no-tuned "
-        "leaves them out)",
+        help="also PID and SMC at the shipped tuned gains (baselines/data/tuned, buv-gym tune) (default: on; "
+        "--no-tuned leaves them out)",
     )  # fmt: skip
     b.add_argument(
         "--suite",

@@ -1,6 +1,6 @@
 # RecurrentPPO (sb3-contrib, an LSTM policy) for BUVDepth-v0 (see ppo.yml for the run-level keys).
 # Not tuned on its own (a trial costs about 7x a PPO trial's wall time): PPO's tuned values (trial 18
-# of training/tuned/ppo_study) for the optimiser, a 64x64 network after a 64-unit LSTM, 128-step rollouts.
+# of training/data/tuned/ppo_study) for the optimiser, a 64x64 network after a 64-unit LSTM, 128-step rollouts.
 # rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
 # reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
 BUVDepth-v0:

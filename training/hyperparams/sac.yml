@@ -1,7 +1,7 @@
 # sac for BUVDepth-v0: the best trial (14, objective 93.53) of the study 'sac'
 # (16 complete, 44 pruned trials; 100000 steps per trial, 4 evaluations, median pruner from step 50000 on; selection suite, 4 seed(s) per case),
 # written by: buv-gym tune --controller sac --trials 16 --timesteps 100000 --evaluations 4 --n-jobs 1 --out runs/tune/sac --no-progress
-# adopted with: python scripts/adopt_hyperparams.py training/tuned/sac_study/hyperparams.yml --algo sac --timesteps 300000
+# adopted with: python scripts/adopt_hyperparams.py training/data/tuned/sac_study/hyperparams.yml --algo sac --timesteps 300000
 BUVDepth-v0:
   n_timesteps: 300000
   n_envs: 4
