@@ -50,6 +50,14 @@ import math
 import numpy as np
 from numba import njit
 
+from buv_gym.dynamics.fins import (  # noqa: F401  (re-exported: the kernel's public names)
+    INFLOW_SUBSTEPS,
+    fin_drive_batch,
+    fin_inflow,
+    steady_inflow,
+    table_lookup,
+    trim_compensated_angle,
+)
 from buv_gym.dynamics.fossen import (
     coriolis_times_nu,
     euler_rates,
@@ -58,81 +66,79 @@ from buv_gym.dynamics.fossen import (
     rotation_from_trig,
     sincos,
 )
-from buv_gym.dynamics.params import GRAVITY, RAD_DEGREE
 
-# --- packed layouts: one (name, width, unit) table each; the offsets are derived from it ----------
-
-
-def layout(table: tuple[tuple[str, int, str], ...]) -> tuple[dict[str, int], int]:
-    """Offsets of the entries of a packed (name, width, unit) table, and its total width."""
-    offsets: dict[str, int] = {}
-    k = 0
-    for name, width, _unit in table:
-        if name in offsets or width < 1:
-            raise ValueError(f"bad layout entry {name!r}")
-        offsets[name] = k
-        k += width
-    return offsets, k
-
-
-# The radiation damping's strip integrals T_bA, T_AA (heave) and their x^2-weighted T_bA2, T_AA2 (pitch)
-# are (1 + delta)^2.5 P(delta) in the axis depth delta R, each P of degree RAD_DEGREE
-# (``params.radiation_polynomials``); their coefficients, lowest first, in turn.
-RAD_NC = RAD_DEGREE + 1
-
-# The shared constant vector ``p`` (written once by ``simulator.pack_constants``).
-CONSTANTS: tuple[tuple[str, int, str], ...] = (
-    ("rho", 1, "kg/m^3"),
-    ("hull_radius", 1, "m"),
-    ("d_lin", 6, "kg/s, kg/s, kg/s, N m s, N m s, N m s"),
-    ("d_quad", 6, "kg/m, kg/m, kg/m, kg m^2, kg m^2, kg m^2"),
-    ("r_b", 3, "m, CB from CG"),
-    ("r_g", 3, "m, CG from the origin (0)"),
-    ("fin_left", 3, "m, left side-fin pivot"),
-    ("fin_right", 3, "m, right side-fin pivot"),
-    ("tail", 3, "m, tail-fin point"),
-    ("fin_area", 1, "m^2, one side fin"),
-    ("fin_cd", 1, "-, side-fin plate drag coefficient"),
-    ("ripple", 1, "-, 1: thrust ripples with the fin phase, 0: cycle-averaged"),
-    ("surface", 1, "-, 1: buoyancy follows the submerged fraction (free surface)"),
-    ("fin_dynamics", 1, "-, 1: fin drive slew and thrust build-up, 0: instant (the paper)"),
-    ("fin_slew", 1, "Hz/s, the drive's frequency slew-rate limit"),
-    ("fin_stroke", 1, "m, amplitude of the fin's trailing-edge excursion"),
-    ("inflow_strouhal", 1, "-, Strouhal number of zero thrust (0: no inflow dependence)"),
-    ("inflow_cap", 1, "-, largest thrust factor in reverse inflow"),
-    ("body_lift", 1, "kg/m, hull lift 1/2 rho d^2 c_ydbeta (0: none)"),
-    ("body_lift_x", 1, "m, x of the hull lift's centre of pressure (flow from ahead)"),
-    ("tail_lift", 1, "kg/m, tail-fin lift 1/2 rho S c_Lalpha (0: none)"),
-    ("tail_lift_x", 1, "m, x of the tail fin's centre of pressure"),
-    ("half_length", 1, "m, hull semi-axis a"),
-    ("current_accel", 1, "-, 1: the water's acceleration through the vertical current's profile acts"),
-    ("spheroid", 1, "-, 1: buoyancy of the spheroid's exact submerged volume at its centroid, 0: circular section"),
-    ("inflow_fin", 1, "m^2, 2 rho S of a fin's swept area for its induced inflow (0: no inflow lag)"),
-    ("inflow_mass", 1, "kg, apparent mass of the fluid a fin's stroke accelerates"),
-    ("rad_polys", 4 * RAD_NC, "-, polynomial coefficients of the radiation damping's strip integrals"),
+# fmt: off
+from buv_gym.dynamics.layout import (  # noqa: F401  (the packed layouts, re-exported)
+    _E,
+    _P,
+    _R,
+    BLOCK_ROWS,
+    BLOCK_SIZE,
+    CONSTANTS,
+    E_ADDED,
+    E_B,
+    E_RADH,
+    E_RADP,
+    E_THRUST,
+    E_W,
+    LANES,
+    N_CONST,
+    N_ENVP,
+    N_ROWS,
+    P_A,
+    P_CACC,
+    P_DLIN,
+    P_DQUAD,
+    P_FDYN,
+    P_FIN_AREA,
+    P_FIN_CD,
+    P_FIN_L,
+    P_FIN_R,
+    P_HULL_R,
+    P_IN2RS,
+    P_INCAP,
+    P_INMASS,
+    P_KB,
+    P_KT,
+    P_RADPOLY,
+    P_RB,
+    P_RG,
+    P_RHO,
+    P_RIPPLE,
+    P_SLEW,
+    P_SPHEROID,
+    P_ST0,
+    P_STROKE,
+    P_SURFACE,
+    P_TAIL,
+    P_XB,
+    P_XT,
+    R_AC,
+    R_ACC,
+    R_AS,
+    R_B,
+    R_CD,
+    R_DX,
+    R_FR,
+    R_FZ,
+    R_IU,
+    R_MI,
+    R_PH,
+    R_PHN,
+    R_RAD,
+    R_SD,
+    R_TB,
+    R_VC,
+    R_W,
+    R_X,
+    R_XS,
+    RAD_NC,
+    VEHICLE_CONSTANTS,
+    layout,
 )
-_P, N_CONST = layout(CONSTANTS)
-P_RHO, P_HULL_R, P_DLIN, P_DQUAD = _P["rho"], _P["hull_radius"], _P["d_lin"], _P["d_quad"]
-P_RB, P_RG, P_FIN_L, P_FIN_R, P_TAIL = _P["r_b"], _P["r_g"], _P["fin_left"], _P["fin_right"], _P["tail"]
-P_FIN_AREA, P_FIN_CD, P_RIPPLE, P_SURFACE = _P["fin_area"], _P["fin_cd"], _P["ripple"], _P["surface"]
-P_FDYN, P_SLEW, P_STROKE = _P["fin_dynamics"], _P["fin_slew"], _P["fin_stroke"]
-P_ST0, P_INCAP = _P["inflow_strouhal"], _P["inflow_cap"]
-P_KB, P_XB, P_KT, P_XT = _P["body_lift"], _P["body_lift_x"], _P["tail_lift"], _P["tail_lift_x"]
-P_A, P_SPHEROID, P_RADPOLY = _P["half_length"], _P["spheroid"], _P["rad_polys"]
-P_IN2RS, P_INMASS, P_CACC = _P["inflow_fin"], _P["inflow_mass"], _P["current_accel"]
 
-# Per-vehicle constants ``envp``, drawn at reset (domain randomisation).
-VEHICLE_CONSTANTS: tuple[tuple[str, int, str], ...] = (
-    ("weight", 1, "N"),
-    ("buoyancy", 1, "N, fully submerged"),
-    ("thrust_scale", 1, "-, side-fin thrust x this"),
-    ("added_mass_scale", 1, "-, M_A = scale * M_A0"),
-    ("rad_heave", 3, "kg/m^3, 1/m, 1/m: rho omega, k, kappa of the heave radiation damping (0: none)"),
-    ("rad_pitch", 3, "kg/m^3, 1/m, 1/m: rho omega, k, kappa of the pitch radiation damping (0: none)"),
-)
-_E, N_ENVP = layout(VEHICLE_CONSTANTS)
-E_W, E_B, E_THRUST, E_ADDED = _E["weight"], _E["buoyancy"], _E["thrust_scale"], _E["added_mass_scale"]
-E_RADH, E_RADP = _E["rad_heave"], _E["rad_pitch"]
+# fmt: on
+from buv_gym.dynamics.params import GRAVITY
 
 TWO_PI = 2.0 * math.pi
 
@@ -264,39 +270,6 @@ def _side_fin_wrench(
     fx = thrust * cdel + drag * nx
     fz = thrust * sdel + drag * nz
     return fx, fz, r1 * fz, r2 * fx - r0 * fz, -r1 * fx, thrust * sdel
-
-
-# --- the vehicle block: scratch rows of LANES values, one lane per vehicle -------------
-# Loops over the lanes of one row layout with a constant row stride let LLVM prove that
-# the rows do not overlap and vectorise the right-hand side across vehicles (SIMD).
-LANES = 8
-BLOCK_ROWS: tuple[tuple[str, int, str], ...] = (
-    ("x", 12, "state being integrated"),
-    ("x_stage", 12, "stage state the right-hand side reads"),
-    ("dx", 12, "right-hand side output"),
-    ("acc", 12, "RK4 accumulator k1 + 2 k2 + 2 k3 + k4"),
-    ("phase", 2, "rad, fin phases at the start of the period"),
-    ("freq", 2, "Hz, the fins' actual frequencies"),
-    ("tbar", 2, "N, the fins' mean thrust over the period at rest in the water"),
-    ("cos_delta", 2, "-, cos of the neutral angles"),
-    ("sin_delta", 2, "-, sin of the neutral angles"),
-    ("inv_u0", 2, "s/m, 1 / the inflow speed of zero thrust (0: no inflow dependence)"),
-    ("current", 3, "m/s, current in NED"),
-    ("current_accel", 1, "m/s^2, the water's own acceleration down (NED) at the vehicle"),
-    ("weight", 1, "N"),
-    ("buoyancy", 1, "N"),
-    ("added_mass_scale", 1, "-"),
-    ("rad", 6, "rho omega, k, kappa of heave, then of pitch (kernel.VEHICLE_CONSTANTS)"),
-    ("M_inv", 36, "M^-1, row-major"),
-    ("phase_end", 2, "rad, fin phases at the end of the period"),
-    ("fin_z", 1, "N, side fins' thrust Z force at the latest right-hand side"),
-)
-_R, N_ROWS = layout(BLOCK_ROWS)
-R_X, R_XS, R_DX, R_ACC = _R["x"], _R["x_stage"], _R["dx"], _R["acc"]
-R_PH, R_FR, R_TB, R_CD, R_SD, R_IU = _R["phase"], _R["freq"], _R["tbar"], _R["cos_delta"], _R["sin_delta"], _R["inv_u0"]
-R_VC, R_W, R_B, R_AS, R_MI = _R["current"], _R["weight"], _R["buoyancy"], _R["added_mass_scale"], _R["M_inv"]
-R_PHN, R_FZ, R_AC, R_RAD = _R["phase_end"], _R["fin_z"], _R["current_accel"], _R["rad"]
-BLOCK_SIZE = N_ROWS * LANES
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -509,143 +482,6 @@ def rhs_block(
         S[(R_DX + 3) * LANES + l] = e0
         S[(R_DX + 4) * LANES + l] = e1
         S[(R_DX + 5) * LANES + l] = e2
-
-
-@njit(cache=True)
-def trim_compensated_angle(theta: float, compensate: bool, step: float) -> float:
-    """Side-fin neutral angle delta (rad) that keeps the fin thrust vertical in NED.
-
-    Thrust along (cos delta, 0, sin delta) in body axes points straight down in NED
-    when delta = 90 deg + theta (section III). The motor controller sets it in
-    ``step`` increments (2 deg in the paper). Without compensation (the paper's
-    "notC") the angle stays at 90 deg.
-    """
-    half_pi = 0.5 * math.pi
-    if not compensate:
-        return half_pi
-    if step > 0.0:
-        return half_pi + step * math.floor(theta / step + 0.5)
-    return half_pi + theta
-
-
-@njit(cache=True, inline="always")
-def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
-    """Linear interpolation in a table with increasing ``xs``, held constant outside it.
-
-    The same as ``np.interp`` for finite x, at a fraction of its cost in compiled code.
-    """
-    n = xs.shape[0]
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[n - 1]:
-        return ys[n - 1]
-    # guess the interval from the mean spacing, then step to the one with xs[lo] <= x < xs[lo + 1]
-    # (the interval a bisection finds; one or no step on a uniform grid)
-    lo = min(max(int((x - xs[0]) * ((n - 1) / (xs[n - 1] - xs[0]))), 0), n - 2)
-    while xs[lo] > x:
-        lo -= 1
-    while xs[lo + 1] <= x:
-        lo += 1
-    hi = lo + 1
-    return ys[lo] + (ys[hi] - ys[lo]) / (xs[hi] - xs[lo]) * (x - xs[lo])
-
-
-INFLOW_SUBSTEPS = 2  # linearly implicit trapezoidal steps of a fin's induced inflow per control period
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def steady_inflow(t_ss: float, flow: float, two_rho_s: float) -> float:
-    """The induced inflow (m/s) through a fin's swept area that carries the thrust ``t_ss`` (N) by
-    momentum theory, ``2 rho S v (v + V) = T``, with the flow ``V`` (m/s) past the vehicle."""
-    if two_rho_s <= 0.0 or t_ss <= 0.0:
-        return 0.0
-    return 0.5 * (math.sqrt(flow * flow + 4.0 * t_ss / two_rho_s) - flow)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def fin_inflow(t_ss: float, f: float, v: float, flow: float, dt: float, p: np.ndarray) -> tuple[float, float]:
-    """One control period of a beating fin's induced inflow ``v`` (m/s) and its mean thrust (N).
-
-    The thrust table holds the steady thrust ``t_ss`` of the fin at rest in the water, with its
-    induced inflow ``v_ss`` built up. The fin's blade thrust falls with any excess inflow by the
-    inflow law of the thrust (``T (1 - (v - v_ss) / U_0)``, clipped to [0, cap], ``U_0 = 2 A f / St_0``),
-    and the inflow builds up by momentum theory with the apparent mass ``m_a`` of the water the
-    stroke accelerates: ``m_a dv/dt = T(v) - 2 rho S v (v + V)`` (Pitt-Peters dynamic inflow). It is
-    integrated in INFLOW_SUBSTEPS linearly implicit trapezoidal steps (second order, stable at any
-    step; the time constant is 0.03-0.1 s). Returns the new ``v`` and the period's mean thrust (trapezoidal).
-    """
-    two_rho_s = p[P_IN2RS]
-    st0 = p[P_ST0]
-    if two_rho_s <= 0.0 or st0 <= 0.0 or f <= 0.0 or t_ss <= 0.0:
-        # no inflow law or no stroke: the thrust is the table's; a stopped fin's jet decays
-        if two_rho_s > 0.0 and v > 0.0:
-            h = dt / INFLOW_SUBSTEPS
-            for _ in range(INFLOW_SUBSTEPS):
-                dv = -two_rho_s * v * (v + flow)
-                v = max(v + h * dv / (p[P_INMASS] + 0.5 * h * two_rho_s * (2.0 * v + flow)), 0.0)
-        return v, t_ss if f > 0.0 else 0.0
-    inv_u0 = st0 / (2.0 * p[P_STROKE] * f)
-    cap = p[P_INCAP]
-    v_ss = steady_inflow(t_ss, flow, two_rho_s)
-    m_a = p[P_INMASS]
-    h = dt / INFLOW_SUBSTEPS
-    x = 1.0 - (v - v_ss) * inv_u0
-    t0 = t_ss * min(max(x, 0.0), cap)
-    total = 0.5 * t0
-    for k in range(INFLOW_SUBSTEPS):
-        x = 1.0 - (v - v_ss) * inv_u0
-        t = t_ss * min(max(x, 0.0), cap)
-        slope = t_ss * inv_u0 if 0.0 < x < cap else 0.0
-        rate = t - two_rho_s * v * (v + flow)
-        v = max(v + h * rate / (m_a + 0.5 * h * (slope + two_rho_s * (2.0 * v + flow))), 0.0)
-        x = 1.0 - (v - v_ss) * inv_u0
-        t = t_ss * min(max(x, 0.0), cap)
-        total += t if k < INFLOW_SUBSTEPS - 1 else 0.5 * t
-    return v, total / INFLOW_SUBSTEPS
-
-
-@njit(cache=True, error_model="numpy")
-def fin_drive_batch(
-    lo: int, hi: int, active: np.ndarray, f_cmd: np.ndarray, state: np.ndarray, vc_n: np.ndarray,
-    freq: np.ndarray, inflow: np.ndarray, tbar: np.ndarray, envp: np.ndarray, p: np.ndarray,
-    f_grid: np.ndarray, t_grid: np.ndarray, dt: float,
-) -> None:  # fmt: skip
-    """The fin drives of the active vehicles lo..hi-1 for the coming period (``p[P_FDYN]`` = 1).
-
-    The drive moves each fin's frequency towards the command ``f_cmd`` (N, 2) Hz by at most
-    ``fin_slew * dt`` (held over the period); the fin's mean thrust then follows its frequency through
-    the build-up of its induced inflow (:func:`fin_inflow`). Updates the actual frequencies ``freq``
-    (N, 2), the induced inflows ``inflow`` (N, 2) m/s and the mean thrusts at rest in the water
-    ``tbar`` (N, 2) N. With ``p[P_FDYN]`` = 0 the command and its steady thrust act at once.
-    """
-    dynamic = p[P_FDYN] != 0.0
-    for e in range(lo, hi):
-        if not active[e]:
-            continue
-        flow = 0.0
-        if dynamic:
-            # the hull's speed through the water, |R nu_1 - v_c|: the flow through the fins' stroke
-            x = state[e]
-            sphi, cphi = sincos(x[3])
-            sth, cth = sincos(x[4])
-            spsi, cpsi = sincos(x[5])
-            R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
-            dn = R00 * x[6] + R01 * x[7] + R02 * x[8] - vc_n[e, 0]
-            de = R10 * x[6] + R11 * x[7] + R12 * x[8] - vc_n[e, 1]
-            dd = R20 * x[6] + R21 * x[7] + R22 * x[8] - vc_n[e, 2]
-            flow = math.sqrt(dn * dn + de * de + dd * dd)
-        for k in range(2):
-            if dynamic:
-                step = p[P_SLEW] * dt
-                f = freq[e, k] + min(max(f_cmd[e, k] - freq[e, k], -step), step)
-                t_ss = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
-                v, t = fin_inflow(t_ss, f, inflow[e, k], flow, dt, p)
-                inflow[e, k] = v
-            else:
-                f = f_cmd[e, k]
-                t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
-            freq[e, k] = f
-            tbar[e, k] = t
 
 
 @njit(cache=True, inline="always")

@@ -1,0 +1,158 @@
+"""The side fins' drive: the neutral angle's trim compensation, the thrust table, and each fin's
+frequency slew and induced inflow over a control period (``fin_drive_batch``), before the physics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from buv_gym.dynamics.fossen import rotation_from_trig, sincos
+from buv_gym.dynamics.layout import (
+    E_THRUST,
+    P_FDYN,
+    P_IN2RS,
+    P_INCAP,
+    P_INMASS,
+    P_SLEW,
+    P_ST0,
+    P_STROKE,
+)
+
+
+@njit(cache=True)
+def trim_compensated_angle(theta: float, compensate: bool, step: float) -> float:
+    """Side-fin neutral angle delta (rad) that keeps the fin thrust vertical in NED.
+
+    Thrust along (cos delta, 0, sin delta) in body axes points straight down in NED
+    when delta = 90 deg + theta (section III). The motor controller sets it in
+    ``step`` increments (2 deg in the paper). Without compensation (the paper's
+    "notC") the angle stays at 90 deg.
+    """
+    half_pi = 0.5 * math.pi
+    if not compensate:
+        return half_pi
+    if step > 0.0:
+        return half_pi + step * math.floor(theta / step + 0.5)
+    return half_pi + theta
+
+
+@njit(cache=True, inline="always")
+def table_lookup(x: float, xs: np.ndarray, ys: np.ndarray) -> float:
+    """Linear interpolation in a table with increasing ``xs``, held constant outside it.
+
+    The same as ``np.interp`` for finite x, at a fraction of its cost in compiled code.
+    """
+    n = xs.shape[0]
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    # guess the interval from the mean spacing, then step to the one with xs[lo] <= x < xs[lo + 1]
+    # (the interval a bisection finds; one or no step on a uniform grid)
+    lo = min(max(int((x - xs[0]) * ((n - 1) / (xs[n - 1] - xs[0]))), 0), n - 2)
+    while xs[lo] > x:
+        lo -= 1
+    while xs[lo + 1] <= x:
+        lo += 1
+    hi = lo + 1
+    return ys[lo] + (ys[hi] - ys[lo]) / (xs[hi] - xs[lo]) * (x - xs[lo])
+
+
+INFLOW_SUBSTEPS = 2  # linearly implicit trapezoidal steps of a fin's induced inflow per control period
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def steady_inflow(t_ss: float, flow: float, two_rho_s: float) -> float:
+    """The induced inflow (m/s) through a fin's swept area that carries the thrust ``t_ss`` (N) by
+    momentum theory, ``2 rho S v (v + V) = T``, with the flow ``V`` (m/s) past the vehicle."""
+    if two_rho_s <= 0.0 or t_ss <= 0.0:
+        return 0.0
+    return 0.5 * (math.sqrt(flow * flow + 4.0 * t_ss / two_rho_s) - flow)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def fin_inflow(t_ss: float, f: float, v: float, flow: float, dt: float, p: np.ndarray) -> tuple[float, float]:
+    """One control period of a beating fin's induced inflow ``v`` (m/s) and its mean thrust (N).
+
+    The thrust table holds the steady thrust ``t_ss`` of the fin at rest in the water, with its
+    induced inflow ``v_ss`` built up. The fin's blade thrust falls with any excess inflow by the
+    inflow law of the thrust (``T (1 - (v - v_ss) / U_0)``, clipped to [0, cap], ``U_0 = 2 A f / St_0``),
+    and the inflow builds up by momentum theory with the apparent mass ``m_a`` of the water the
+    stroke accelerates: ``m_a dv/dt = T(v) - 2 rho S v (v + V)`` (Pitt-Peters dynamic inflow). It is
+    integrated in INFLOW_SUBSTEPS linearly implicit trapezoidal steps (second order, stable at any
+    step; the time constant is 0.03-0.1 s). Returns the new ``v`` and the period's mean thrust (trapezoidal).
+    """
+    two_rho_s = p[P_IN2RS]
+    st0 = p[P_ST0]
+    if two_rho_s <= 0.0 or st0 <= 0.0 or f <= 0.0 or t_ss <= 0.0:
+        # no inflow law or no stroke: the thrust is the table's; a stopped fin's jet decays
+        if two_rho_s > 0.0 and v > 0.0:
+            h = dt / INFLOW_SUBSTEPS
+            for _ in range(INFLOW_SUBSTEPS):
+                dv = -two_rho_s * v * (v + flow)
+                v = max(v + h * dv / (p[P_INMASS] + 0.5 * h * two_rho_s * (2.0 * v + flow)), 0.0)
+        return v, t_ss if f > 0.0 else 0.0
+    inv_u0 = st0 / (2.0 * p[P_STROKE] * f)
+    cap = p[P_INCAP]
+    v_ss = steady_inflow(t_ss, flow, two_rho_s)
+    m_a = p[P_INMASS]
+    h = dt / INFLOW_SUBSTEPS
+    x = 1.0 - (v - v_ss) * inv_u0
+    t0 = t_ss * min(max(x, 0.0), cap)
+    total = 0.5 * t0
+    for k in range(INFLOW_SUBSTEPS):
+        x = 1.0 - (v - v_ss) * inv_u0
+        t = t_ss * min(max(x, 0.0), cap)
+        slope = t_ss * inv_u0 if 0.0 < x < cap else 0.0
+        rate = t - two_rho_s * v * (v + flow)
+        v = max(v + h * rate / (m_a + 0.5 * h * (slope + two_rho_s * (2.0 * v + flow))), 0.0)
+        x = 1.0 - (v - v_ss) * inv_u0
+        t = t_ss * min(max(x, 0.0), cap)
+        total += t if k < INFLOW_SUBSTEPS - 1 else 0.5 * t
+    return v, total / INFLOW_SUBSTEPS
+
+
+@njit(cache=True, error_model="numpy")
+def fin_drive_batch(
+    lo: int, hi: int, active: np.ndarray, f_cmd: np.ndarray, state: np.ndarray, vc_n: np.ndarray,
+    freq: np.ndarray, inflow: np.ndarray, tbar: np.ndarray, envp: np.ndarray, p: np.ndarray,
+    f_grid: np.ndarray, t_grid: np.ndarray, dt: float,
+) -> None:  # fmt: skip
+    """The fin drives of the active vehicles lo..hi-1 for the coming period (``p[P_FDYN]`` = 1).
+
+    The drive moves each fin's frequency towards the command ``f_cmd`` (N, 2) Hz by at most
+    ``fin_slew * dt`` (held over the period); the fin's mean thrust then follows its frequency through
+    the build-up of its induced inflow (:func:`fin_inflow`). Updates the actual frequencies ``freq``
+    (N, 2), the induced inflows ``inflow`` (N, 2) m/s and the mean thrusts at rest in the water
+    ``tbar`` (N, 2) N. With ``p[P_FDYN]`` = 0 the command and its steady thrust act at once.
+    """
+    dynamic = p[P_FDYN] != 0.0
+    for e in range(lo, hi):
+        if not active[e]:
+            continue
+        flow = 0.0
+        if dynamic:
+            # the hull's speed through the water, |R nu_1 - v_c|: the flow through the fins' stroke
+            x = state[e]
+            sphi, cphi = sincos(x[3])
+            sth, cth = sincos(x[4])
+            spsi, cpsi = sincos(x[5])
+            R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
+            dn = R00 * x[6] + R01 * x[7] + R02 * x[8] - vc_n[e, 0]
+            de = R10 * x[6] + R11 * x[7] + R12 * x[8] - vc_n[e, 1]
+            dd = R20 * x[6] + R21 * x[7] + R22 * x[8] - vc_n[e, 2]
+            flow = math.sqrt(dn * dn + de * de + dd * dd)
+        for k in range(2):
+            if dynamic:
+                step = p[P_SLEW] * dt
+                f = freq[e, k] + min(max(f_cmd[e, k] - freq[e, k], -step), step)
+                t_ss = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
+                v, t = fin_inflow(t_ss, f, inflow[e, k], flow, dt, p)
+                inflow[e, k] = v
+            else:
+                f = f_cmd[e, k]
+                t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
+            freq[e, k] = f
+            tbar[e, k] = t
