@@ -551,30 +551,32 @@ def integrate_block(
     over the ``L`` vehicles.
     """
     h = dt / n_sub
+    # the four 12-row groups as views of their own: the stage loops run over 12 LANES contiguous values
+    # of disjoint views, which LLVM vectorises (indexing the one buffer it cannot prove disjoint)
+    x = S[R_X * LANES : (R_X + 12) * LANES]
+    xs = S[R_XS * LANES : (R_XS + 12) * LANES]
+    dxs = S[R_DX * LANES : (R_DX + 12) * LANES]
+    acc = S[R_ACC * LANES : (R_ACC + 12) * LANES]
     for s in range(n_sub):
         t0 = s * h
-        for i in range(12):
-            for l in range(LANES):
-                S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l]
-                S[(R_ACC + i) * LANES + l] = 0.0
+        for j in range(12 * LANES):
+            xs[j] = x[j]
+            acc[j] = 0.0
         for k in range(4):
             c_now = 0.0 if k == 0 else (1.0 if k == 3 else 0.5)
             rhs_block(S, L, t0 + c_now * h, tail, M_RB, M_A0, p)
             w = 2.0 if k == 1 or k == 2 else 1.0
             c_next = 0.5 * h if k < 2 else h
             if k < 3:
-                for i in range(12):
-                    for l in range(LANES):
-                        dx = S[(R_DX + i) * LANES + l]
-                        S[(R_ACC + i) * LANES + l] += w * dx
-                        S[(R_XS + i) * LANES + l] = S[(R_X + i) * LANES + l] + c_next * dx
+                for j in range(12 * LANES):
+                    dx = dxs[j]
+                    acc[j] += w * dx
+                    xs[j] = x[j] + c_next * dx
             else:
-                for i in range(12):
-                    for l in range(LANES):
-                        S[(R_ACC + i) * LANES + l] += S[(R_DX + i) * LANES + l]
-        for i in range(12):
-            for l in range(LANES):
-                S[(R_X + i) * LANES + l] += h / 6.0 * S[(R_ACC + i) * LANES + l]
+                for j in range(12 * LANES):
+                    acc[j] += dxs[j]
+        for j in range(12 * LANES):
+            x[j] += h / 6.0 * acc[j]
 
 
 @njit(cache=True, inline="always")
