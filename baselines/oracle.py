@@ -160,6 +160,8 @@ class Oracle:
         self._rng = np.random.default_rng(seed)
         self._steps = 0
         self._seconds = 0.0
+        self._vehicle_steps = 0  # planning env-steps taken, summed over vehicles
+        self._vehicle_plans = 0  # control steps planned, summed over vehicles
 
     # -- the evaluated env ----------------------------------------------------------------
     def attach(self, env: Any) -> None:
@@ -191,7 +193,11 @@ class Oracle:
         return {
             "control_steps": float(self._steps),
             "ms_per_control_step": 1000.0 * per,
-            "planning_env_steps_per_control_step": float(self.horizon * (self.samples + len(self.guides))),
+            # counted as they are taken: the samples' rollouts, the guides' closed-loop rollouts and the
+            # rollout of MPPI's weighted mean, horizon steps each, per evaluated vehicle
+            "planning_env_steps_per_control_step": self._vehicle_steps / self._vehicle_plans
+            if self._vehicle_plans
+            else math.nan,
         }
 
     # -- planning -----------------------------------------------------------------------
@@ -212,6 +218,7 @@ class Oracle:
                 a = np.clip(np.asarray(a, dtype=np.float64).reshape(n, -1)[:, :1], -1.0, 1.0)
                 out[gi, :, j] = a[:, 0]
                 task.step(a)
+                self._vehicle_steps += n
                 o, start = task.obs.astype(np.float32), np.zeros(n, dtype=bool)
             live.predict(obs, state=None, episode_start=episode_start, deterministic=True)
         return out
@@ -227,6 +234,7 @@ class Oracle:
         dt, hold = task.cfg.dt, self._hold
         for j in range(h):
             task.step(seqs[:, j : j + 1])
+            self._vehicle_steps += rows
             err = task.obs[:, 2] - task.sim.state[:, 2]  # true error: setpoint - true depth
             idx = self._k + j + 1
             sq = self.w_square + (self.w_hold * np.repeat(hold[:, idx], copies) if idx < hold.shape[1] else 0.0)
@@ -278,6 +286,7 @@ class Oracle:
         self._u = np.concatenate([best[:, 1:], best[:, -1:]], axis=1)  # shift, repeat the last
         self._k += 1
         self._steps += 1
+        self._vehicle_plans += n
         self._seconds += time.perf_counter() - t0
         out = action.astype(np.float32)[:, None]
         obs = np.asarray(observation)

@@ -124,8 +124,9 @@ def test_the_oracle_plans_with_the_true_simulator_and_beats_smc():
         iae[name] = np.mean([episode_metrics(t)["IAE"] for t in run_episodes(pol, 2, kw, seed=3, options=opts)])
     assert iae["Oracle"] < iae["SMC"] and iae["Oracle"] < iae["PID (tuned)"]
     st = oracle.stats()
-    # 32 samples and the two guides' closed-loop rollouts (the tuned PID and SMC) per step
-    assert st["control_steps"] == 540 and st["planning_env_steps_per_control_step"] == 24 * (32 + 2)
+    # per vehicle and step: 32 samples, the two guides' closed-loop rollouts (the tuned PID and SMC) and
+    # the rollout of MPPI's weighted mean, 24 steps each
+    assert st["control_steps"] == 540 and st["planning_env_steps_per_control_step"] == 24 * (32 + 2 + 1)
     assert st["ms_per_control_step"] > 0
     with pytest.raises(ValueError, match="samples"):
         Oracle(samples=3)
