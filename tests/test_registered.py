@@ -62,11 +62,27 @@ def test_an_unknown_task_is_refused_with_the_names(bad):
         gym.make("BUVDepth-v0", task=bad)
 
 
-def test_a_task_is_not_changed_by_the_envs_built_from_it():
-    before = repr(TASKS)
+def test_a_task_is_not_changed_by_what_is_built_from_it():
+    import copy
+
+    from buv_gym.evaluation.suites import selection_suite
+
+    before = copy.deepcopy(TASKS)
     env = gym.make("BUVDepth-v0")
-    env.unwrapped.config.mission  # noqa: B018
-    assert repr(TASKS) == before
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    # the selection suite's cases hold the task's kwargs: changing every mutable value a case hands out
+    # must not reach the registry
+    for case in selection_suite().scenarios:
+        for held in (case.env_extra, case.env_kwargs()):
+            for value in held.values():
+                if isinstance(value, dict):
+                    value.clear()
+                elif isinstance(value, list):
+                    value.append(0.0)
+            if isinstance(held, dict):
+                held.clear()
+    assert before == TASKS
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "ppo_lstm"])
