@@ -21,7 +21,6 @@ import contextlib
 import json
 import math
 import multiprocessing
-import re
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -31,6 +30,14 @@ from typing import Any
 from buv_gym.provenance import provenance
 from training.config import ALGOS  # ppo, sac, td3, ppo_lstm
 from training.objective import OBJECTIVE, OBJECTIVE_TEXT, score  # noqa: F401  (re-exported)
+from training.storage import (  # noqa: F401  (re-exported)
+    DEFAULT_STORAGE_TIMEOUT,
+    StorageError,
+    check_storage_url,
+    mask_url,
+    storage_for,
+)
+from training.sweep import STALE_AFTER, last_write, sweep, sweep_models, sweep_worker  # noqa: F401  (re-exported)
 
 CONTROLLERS = ("pid", "smc")
 NET_ARCH = {"small": [64, 64], "medium": [128, 128], "large": [256, 256]}
@@ -153,100 +160,6 @@ def evaluate_params(
     rows, _ = evaluate({controller: lambda: make_controller(controller, params)}, suite.scenarios, seeds,
                        progress=False)  # fmt: skip
     return score(rows)
-
-
-DEFAULT_STORAGE_TIMEOUT = 10  # s: the longest a worker waits for the --storage database to answer
-
-
-class StorageError(ValueError):
-    """A ``--storage`` URL that is malformed, or whose database cannot be reached in time; the message
-    names the URL with its password masked."""
-
-
-def mask_url(url: str) -> str:
-    """``url`` with the password of its ``user:password@`` part replaced by ``***``: everything from the
-    ``:`` after the user name to the last ``@`` (a password may hold ``:``, ``/`` or ``@``; masking a
-    little too much is the safe side)."""
-    m = re.match(r"^([^:/]*://[^:/@]*:)(.*)@", url)
-    return f"{m.group(1)}***{url[m.end() - 1 :]}" if m else url
-
-
-def check_storage_url(url: str) -> Any:
-    """The parsed SQLAlchemy URL of a ``--storage`` value (a database server: not SQLite, whose file
-    is not safe for parallel workers); StorageError naming the URL otherwise."""
-    from sqlalchemy.engine import make_url
-    from sqlalchemy.exc import ArgumentError
-
-    shown = mask_url(url)
-    if "://" not in url:
-        raise StorageError(
-            f"--storage must be an SQLAlchemy URL (e.g. postgresql+psycopg2://user@host/db), got {shown}"
-        )
-    try:
-        parsed = make_url(url)
-        parsed.port  # noqa: B018  (the port is parsed lazily by some versions)
-    except (ArgumentError, ValueError, TypeError) as exc:
-        raise StorageError(f"--storage {shown} is not a valid SQLAlchemy URL: {exc}") from None
-    if parsed.get_backend_name() == "sqlite":
-        raise StorageError(
-            f"--storage {shown}: SQLite is not safe for parallel workers (Optuna's advice); use the default journal "
-            "file on one host, or PostgreSQL"
-        )
-    return parsed
-
-
-def storage_for(
-    url: str | None, journal: Path, heartbeat: int = 10, grace: int = 30, timeout: float = DEFAULT_STORAGE_TIMEOUT
-) -> Any:
-    """A journal file (default) or an RDB storage with heartbeats and retries of dead workers' trials.
-
-    A database URL is checked first (:func:`check_storage_url`) and connected to with a connection
-    timeout of ``timeout`` s (the driver's ``connect_timeout``, PostgreSQL and MySQL); a database that
-    does not answer within it, or refuses, raises StorageError naming the URL (password masked)."""
-    import optuna
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
-
-    if url is None:
-        journal.parent.mkdir(parents=True, exist_ok=True)
-        return JournalStorage(JournalFileBackend(str(journal)))
-    import random
-    import warnings
-
-    import sqlalchemy.exc
-
-    parsed = check_storage_url(url)
-    shown = mask_url(url)
-    connect_args = {}
-    if parsed.get_backend_name() in ("postgresql", "mysql", "mariadb"):
-        connect_args["connect_timeout"] = max(1, math.ceil(timeout))
-    retry = (
-        getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None) or optuna.storages.RetryFailedTrialCallback
-    )
-    for attempt in range(8):
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-                return optuna.storages.RDBStorage(
-                    url, engine_kwargs={"connect_args": connect_args, "pool_pre_ping": True},
-                    heartbeat_interval=heartbeat, grace_period=grace, heartbeat_stale_trial_callback=retry(max_retry=3),
-                )  # fmt: skip
-        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.ProgrammingError):
-            # two workers creating the tables of a new database at once: one wins, the other retries
-            if attempt == 7:
-                raise
-            time.sleep(0.2 + random.random())
-        except ImportError as exc:  # the URL's database driver is not installed
-            raise StorageError(
-                f"--storage {shown}: {exc} (is its database driver installed? pip install -e '.[tune]')"
-            ) from None
-        except (sqlalchemy.exc.SQLAlchemyError, OSError, ValueError) as exc:
-            first = str(getattr(exc, "orig", None) or exc).strip().splitlines()
-            raise StorageError(
-                f"--storage {shown}: the database did not answer within {timeout:g} s or refused: "
-                f"{first[0] if first else type(exc).__name__}"
-            ) from None
-    raise AssertionError("unreachable")
 
 
 def resumed_seed(seed: int, study: Any) -> int:
@@ -481,117 +394,3 @@ def write_plots(study: Any, out: Path) -> list[Path]:
         plt.close(fig)
         paths.append(p)
     return paths
-
-
-STALE_AFTER = 1800.0  # s: a sweep point's run directory unwritten this long is a dead worker's
-
-
-def last_write(run_dir: Path) -> float:
-    """The latest modification time of anything in ``run_dir`` (s since the epoch)."""
-    times = [p.stat().st_mtime for p in run_dir.rglob("*") if p.is_file()]
-    return max(times, default=run_dir.stat().st_mtime)
-
-
-def sweep_worker(
-    storage_url: str | None, journal: str, study_name: str, grid: dict[str, list[Any]], timesteps: int,
-    out: str, hyperparams: str | None, heartbeat: int, grace: int, progress: bool,
-    timeout: float = DEFAULT_STORAGE_TIMEOUT,
-) -> None:  # fmt: skip
-    """One sweep worker: train the grid's next (algo, seed) point, each in its own run directory."""
-    import optuna
-    import torch
-    from optuna.trial import TrialState
-
-    from training.config import resolve_config
-    from training.train import clear_generated, train
-
-    torch.set_num_threads(1)
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = storage_for(storage_url, Path(journal), heartbeat, grace, timeout)
-    study = optuna.create_study(
-        study_name=study_name, storage=storage, direction="minimize", load_if_exists=True,
-        sampler=optuna.samplers.GridSampler(grid, seed=0),  # one sampler seed for every worker
-    )  # fmt: skip
-
-    def objective(trial: Any) -> float:
-        algo = trial.suggest_categorical("algo", grid["algo"])
-        seed = trial.suggest_categorical("seed", grid["seed"])
-        cfg = resolve_config(algo, int(seed), timesteps, hyperparams, {})
-        run_dir = Path(out) / f"{algo}_seed{seed}"
-        trial.set_user_attr("run_dir", str(run_dir))
-        # When every point has started, Optuna's GridSampler hands out the points still running, so that
-        # a dead worker's point is not lost. A point another worker is training now (its run directory
-        # written within STALE_AFTER s) is left to it: training it twice in one directory would clobber
-        # the run. A stale one (its worker killed) starts over, its directory cleared.
-        others = [
-            t for t in study.get_trials(deepcopy=False)
-            if t.number != trial.number and t.params == trial.params and t.state == TrialState.RUNNING
-        ]  # fmt: skip
-        if others and run_dir.is_dir():
-            if time.time() - last_write(run_dir) < STALE_AFTER:
-                trial.set_user_attr("duplicate_of", others[0].number)
-                raise optuna.TrialPruned(f"{algo} seed {seed} is being trained by trial {others[0].number}")
-            clear_generated(run_dir)
-        # the point's run, recorded as the train command that gives it (its own command.txt and args.json)
-        argv = ["train", "--algo", algo, "--seed", str(seed), "--out", str(run_dir), "--no-progress"]
-        if hyperparams is not None:
-            argv[1:1] = ["--hyperparams", str(hyperparams)]
-        if timesteps is not None:
-            argv[1:1] = ["--timesteps", str(timesteps)]
-        summary = train(cfg, run_dir, argv=argv, progress_bar=False)
-        best = json.loads((run_dir / "best" / "best.json").read_text())["objective"] if (
-            run_dir / "best" / "best.json").is_file() else math.inf  # fmt: skip
-        if progress:
-            print(f"{algo} seed {seed}: {summary['num_timesteps']} steps, best objective {best:.4g}", flush=True)
-        return float(best)
-
-    study.optimize(objective, n_trials=None, gc_after_trial=False)
-
-
-def sweep(
-    algos: Sequence[str], seeds: Sequence[int], timesteps: int, out: Path, storage_url: str | None = None,
-    study_name: str = "sweep", n_jobs: int = 1, hyperparams: str | None = None, heartbeat: int = 10,
-    grace: int = 30, progress: bool = True, storage_timeout: float = DEFAULT_STORAGE_TIMEOUT,
-) -> list[dict[str, Any]]:  # fmt: skip
-    """A grid of algorithm x seed over the study's storage: every point one training run in ``out``.
-    Workers started anywhere with the same storage and study share the grid; each point runs once."""
-    import optuna
-    from optuna.trial import TrialState
-
-    grid = {"algo": list(algos), "seed": [int(s) for s in seeds]}
-    journal = out / f"{study_name}.journal"
-    args: tuple[Any, ...] = (
-        storage_url, str(journal), study_name, grid, timesteps, str(out), hyperparams, heartbeat, grace, progress,
-        storage_timeout,
-    )  # fmt: skip
-    if storage_url is not None:  # a bad database fails here, before any folder or worker
-        storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
-    out.mkdir(parents=True, exist_ok=True)
-    if n_jobs <= 1:
-        sweep_worker(*args)
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        procs = [ctx.Process(target=sweep_worker, args=args) for _ in range(n_jobs)]
-        for p in procs:
-            p.start()
-        for p in procs:
-            p.join()
-    study = optuna.load_study(
-        study_name=study_name, storage=storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
-    )
-    rows = [{"algo": t.params.get("algo"), "seed": t.params.get("seed"), "state": t.state.name.lower(),
-             "best_objective": t.value, "run_dir": t.user_attrs.get("run_dir")}
-            for t in study.get_trials(deepcopy=False)]  # fmt: skip
-    done = [r for r in rows if r["state"] == TrialState.COMPLETE.name.lower()]
-    (out / "sweep.json").write_text(json.dumps({"grid": grid, "timesteps": timesteps, "runs": rows}, indent=2) + "\n")
-    return done
-
-
-def sweep_models(folder: Path) -> dict[str, list[str]]:
-    """The best models of a sweep folder grouped by algorithm: {"PPO": [seed paths...], ...}."""
-    out: dict[str, list[str]] = {}
-    for d in sorted(folder.glob("*_seed*")):
-        model = d / "best" / "best_model.zip"
-        if model.is_file():
-            out.setdefault(d.name.split("_seed")[0].upper(), []).append(str(model))
-    return out
