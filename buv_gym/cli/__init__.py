@@ -68,8 +68,10 @@ def build_parser() -> Parser:
     p.set_defaults(func=_cmd_reproduce)
     from buv_gym.cli.bench import register_cli as register_bench
     from buv_gym.cli.training import register_cli as register_training
+    from buv_gym.cli.tuning import register_cli as register_tuning
 
     register_training(sub, helps)
+    register_tuning(sub, helps)
     register_bench(sub, helps["bench"])
     return parser
 
