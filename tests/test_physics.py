@@ -246,6 +246,18 @@ def test_thrust_table_interpolation():
     assert table(3.0) == pytest.approx(expected, rel=1e-6)
 
 
+def test_a_thrust_table_is_read_again_when_its_file_changes(tmp_path):
+    f = tmp_path / "t.csv"
+    f.write_text("0,0\n1,2\n2,5\n")
+    a, b = load_thrust_table(f), load_thrust_table(f)
+    assert a is b  # the same file read twice: one parse
+    with pytest.raises(ValueError, match="read-only"):
+        a.thrust[1] = 9.0  # a cached table cannot be changed under the envs that share it
+    f.write_text("0,0\n1,3\n2,5\n")  # the same size, within the same clock tick
+    c = load_thrust_table(f)
+    assert c is not a and c(1.0) == 3.0 and a(1.0) == 2.0
+
+
 def test_thrust_table_rejects_bad_files(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("frequency_hz,thrust_n\n0,0\n1,-2\n")

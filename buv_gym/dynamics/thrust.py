@@ -50,14 +50,35 @@ class ThrustTable:
         return np.interp(frequency, self.frequency, self.thrust)
 
 
+# tables read, by (path as given, the file's bytes): every env (and every check of a vehicle's floating
+# depth) reads the same two files, whose parsing cost 0.5 ms of each gym.make; reading the bytes is cheap
+_TABLES: dict[tuple[str, bytes], ThrustTable] = {}
+MAX_CACHED_TABLES = 64  # the oldest is dropped beyond this (a sweep over many table files)
+
+
 def load_thrust_table(path: str | Path) -> ThrustTable:
-    """Read a ``frequency_hz,thrust_n`` CSV file (``#`` comments allowed)."""
+    """Read a ``frequency_hz,thrust_n`` CSV file (``#`` comments allowed). A file read before with the same
+    content gives the same table, its arrays read-only."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"thrust table not found: {path}")
+    data = path.read_bytes()
+    key = (str(path), data)
+    table = _TABLES.get(key)
+    if table is None:
+        table = _parse_thrust_table(path, data)
+        table.frequency.setflags(write=False)
+        table.thrust.setflags(write=False)
+        if len(_TABLES) >= MAX_CACHED_TABLES:
+            _TABLES.pop(next(iter(_TABLES)))
+        _TABLES[key] = table
+    return table
+
+
+def _parse_thrust_table(path: Path, data: bytes) -> ThrustTable:
     rows = []
     try:
-        text = path.read_text()
+        text = data.decode()
     except UnicodeDecodeError:
         raise ValueError(f"{path}: not a text CSV file") from None
     for lineno, line in enumerate(text.splitlines(), start=1):
