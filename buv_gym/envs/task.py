@@ -405,10 +405,8 @@ class DepthTask:
                 if not math.isfinite(v):
                     raise ValueError(f"action must be finite, got {vals}")
                 flat[j] = v
-            prev = self.info
-            self._info_k = k = 1 - self._info_k
-            self.info = info = self._info_pair[k]
-            step_module.task_step(0, 1, self._all_active, self.kernel, info, prev, self._blocks[0])
+            prev, self.info = self.info, self._new_info()  # the other of the two arrays
+            step_module.task_step(0, 1, self._all_active, self.kernel, self.info, prev, self._blocks[0])
             if self.noise_idx.item(0) >= NOISE_BLOCK:
                 self._draw_noise(0)
             return
