@@ -9,10 +9,11 @@ step's info arrays, a scratch block). The records hold references to the arrays,
 writes its arrays in place and the kernel sees them; a task that replaces an array (a longer setpoint
 trajectory) binds again.
 
-Why records: numba types and unboxes every argument at each call. 43 positional arrays cost about
-5 us of dispatch per call, more than the single vehicle's physics; one record of records costs about
-1.5 us (``buv-gym bench`` reports both, the "dispatch" rows). Five records passed side by side cost
-more than the 43 arrays (each record's type is looked up in Python), hence the one record around them.
+Why records: numba types and unboxes every argument at each call. 43 positional arrays cost 3.4-5 us
+of dispatch per call, more than the single vehicle's physics; one record of records costs 1.3-2.5 us
+(``buv-gym bench``'s "dispatch" row; ``python scripts/dispatch_forms.py`` measures the forms side by
+side). Five records passed side by side cost about as much as the 43 arrays (each record's type is
+looked up in Python), hence the one record around them.
 """
 
 from __future__ import annotations
