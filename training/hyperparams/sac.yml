@@ -1,6 +1,6 @@
-# sac for BUVDepth-v0: the best trial (14, objective 93.53) of the study 'sac'
-# (16 complete, 44 pruned trials; 100000 steps per trial, 4 evaluations, median pruner from step 50000 on; selection suite, 4 seed(s) per case),
-# written by: buv-gym tune --controller sac --trials 16 --timesteps 100000 --evaluations 4 --n-jobs 1 --out runs/tune/sac --no-progress
+# sac for BUVDepth-v0: the best trial (85, objective 64.89) of the study 'sac'
+# (21 complete, 100 pruned trials; 100000 steps per trial, 4 evaluations, median pruner from step 50000 on; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller sac --trials 120 --timesteps 100000 --evaluations 4 --n-jobs 2 --out runs/tune/sac
 # adopted with: python scripts/adopt_hyperparams.py training/data/tuned/sac_study/hyperparams.yml --algo sac --timesteps 300000
 BUVDepth-v0:
   n_timesteps: 300000
@@ -58,12 +58,12 @@ BUVDepth-v0:
     w_smooth: 0.1
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[64, 64])
-  learning_rate: 0.0014643165114229123
+  learning_rate: 0.0010382485666590006
   buffer_size: 300000
   batch_size: 512
   learning_starts: 5000
-  gamma: 0.9904010331119927
-  tau: 0.028673120281996402
+  gamma: 0.995012047799918
+  tau: 0.03717115347561764
   train_freq: 4
   gradient_steps: 2
 buv-gym:

@@ -7,12 +7,12 @@ hyperparams:
     net_arch:
     - 64
     - 64
-  learning_rate: 0.0014643165114229123
+  learning_rate: 0.0010382485666590006
   buffer_size: 300000
   batch_size: 512
   learning_starts: 5000
-  gamma: 0.9904010331119927
-  tau: 0.028673120281996402
+  gamma: 0.995012047799918
+  tau: 0.03717115347561764
   train_freq: 4
   gradient_steps: 2
 env_kwargs:
