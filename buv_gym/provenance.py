@@ -46,7 +46,7 @@ def model_constants() -> dict[str, Any]:
     the physics switches and presets, the class's defaults (reward, observation, episode), the named tasks and
     the ids they are registered under, and the control rate."""
     from buv_gym import ENV_ID, MAX_EPISODE_STEPS, REGISTERED_TASKS
-    from buv_gym.dynamics import params
+    from buv_gym.dynamics import free_surface, params
     from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS, PAPER_PHYSICS
     from buv_gym.envs.config import PRESETS, TASKS, TaskConfig
 
@@ -55,7 +55,7 @@ def model_constants() -> dict[str, Any]:
     return {
         "env_id": ENV_ID,
         "vehicle": _plain(params.VehicleParams()),
-        "radiation_polys": _plain(params.RADIATION_POLYS),
+        "radiation_polys": _plain(free_surface.RADIATION_POLYS),
         "thrust_tables": tables,
         "paper_physics": _plain(PAPER_PHYSICS),
         "presets": _plain(PRESETS),

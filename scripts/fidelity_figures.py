@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from buv_gym.dynamics import kernel as K
-from buv_gym.dynamics.params import radiation_damping
+from buv_gym.dynamics.free_surface import radiation_damping
 from buv_gym.dynamics.simulator import PAPER_PHYSICS, Simulator
 
 

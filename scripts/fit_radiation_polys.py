@@ -1,10 +1,10 @@
-"""Fit the radiation damping's strip integrals and print the coefficients params.RADIATION_POLYS holds.
+"""Fit the radiation damping's strip integrals and print the coefficients free_surface.RADIATION_POLYS holds.
 
     python scripts/fit_radiation_polys.py
 
-The four strip integrals of ``params.radiation_tables`` over the axis depth delta R are fitted as
+The four strip integrals of ``free_surface.radiation_tables`` over the axis depth delta R are fitted as
 ``(1 + delta)^2.5 P_k(delta)``, each P_k a Chebyshev least-squares polynomial of degree
-``params.RAD_DEGREE`` converted to a power series (lowest coefficient first). The kernel evaluates them
+``free_surface.RAD_DEGREE`` converted to a power series (lowest coefficient first). The kernel evaluates them
 branch-free; shipping the coefficients keeps the fit (a few seconds and a large temporary grid) out of
 every process start. Prints the coefficients and each fit's largest error relative to its integral's
 largest value (about 5e-5).
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from buv_gym.dynamics.params import RAD_DEGREE, radiation_tables
+from buv_gym.dynamics.free_surface import RAD_DEGREE, radiation_tables
 
 NAMES = ("T_bA", "T_AA", "T_bA2", "T_AA2")
 

@@ -16,8 +16,9 @@ import argparse
 import dataclasses
 
 from baselines import PID, SMC
+from buv_gym.evaluation.report import mean_ci
 from buv_gym.evaluation.suites import suite_by_name
-from training.benchmark import evaluate, mean_ci
+from training.benchmark import evaluate
 
 METRICS = ("IAE", "HoldRMSE", "SteadyStateError", "FinTotalVariation")
 

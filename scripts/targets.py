@@ -29,7 +29,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from buv_gym.evaluation import report as R  # noqa: E402
-from training.benchmark import ORACLE, REFERENCES, ZERO, mean_ci, read_csv, read_references  # noqa: E402
+from buv_gym.evaluation.report import mean_ci  # noqa: E402
+from training.benchmark import ORACLE, REFERENCES, ZERO, read_csv, read_references  # noqa: E402
 
 CLASSICAL = ("PID (tuned)", "SMC (tuned)")
 

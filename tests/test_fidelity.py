@@ -13,7 +13,8 @@ import pytest
 
 import buv_gym  # noqa: F401  (registers the env)
 from buv_gym.dynamics import kernel as K
-from buv_gym.dynamics.params import GRAVITY, VehicleParams
+from buv_gym.dynamics.free_surface import GRAVITY
+from buv_gym.dynamics.params import VehicleParams
 from buv_gym.dynamics.simulator import CONTROL_DT, PAPER_PHYSICS, Simulator
 from buv_gym.envs import task as T
 from buv_gym.envs.config import PHYSICS_SWITCHES, PRESETS, TaskConfig
@@ -532,9 +533,9 @@ def test_the_water_accelerates_through_a_vertical_currents_profile_by_hand():
 
 
 def test_the_shipped_radiation_polynomials_fit_the_strip_integrals():
-    """params.RADIATION_POLYS (printed by scripts/fit_radiation_polys.py) against the strip integrals
+    """free_surface.RADIATION_POLYS (printed by scripts/fit_radiation_polys.py) against the strip integrals
     computed afresh on another grid: within 1e-4 of each integral's largest value, zero where dry."""
-    from buv_gym.dynamics.params import radiation_integrals, radiation_tables
+    from buv_gym.dynamics.free_surface import radiation_integrals, radiation_tables
 
     tab = radiation_tables(n=161, points=2001)
     deltas = np.linspace(-1.0, 1.0, 161)

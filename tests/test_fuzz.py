@@ -908,3 +908,38 @@ def test_tuned_files(tmp_path_factory, params, name):
     obs[0, 1] = 0.5
     action, _ = ctrl.predict(obs)
     assert np.isfinite(action).all()
+
+
+# -- hyperparameter sections against their schema (training/schema.py) ------------------------------
+def _hyper_sections():
+    from training.schema import HYPERPARAMS
+
+    keys = sorted({k for m in HYPERPARAMS.values() for k in m.model_fields} | {"warp"})
+    nested = st.dictionaries(st.sampled_from(["net_arch", "activation_fn", "n_critics", "ortho_init", "pi", "qq"]),
+                             st.one_of(_values(), st.lists(st.integers(-3, 70_000), max_size=3),
+                                       st.dictionaries(st.sampled_from(["pi", "vf", "qf", "x"]),
+                                                       st.lists(st.integers(-3, 70_000), max_size=3), max_size=2)),
+                             max_size=3)  # fmt: skip
+    value = st.one_of(_values(), nested, st.sampled_from(["lin_3e-4", "lin_0", "auto", "auto_0.1", "MlpPolicy"]))
+    return st.dictionaries(st.sampled_from(keys), value, max_size=4)
+
+
+@FAST
+@given(hp=_hyper_sections(), algo=st.sampled_from(["ppo", "sac", "td3", "ppo_lstm"]))
+def test_hyperparameter_sections(hp, algo):
+    """Any section is either taken (values of their kind, keys in the file's order) or refused in one
+    line that names a key the section holds, with its location."""
+    from training.config import ConfigError, check_hyperparams
+
+    try:
+        out = check_hyperparams(algo, hp, "f.yml")
+    except ConfigError as exc:
+        msg = str(exc)
+        assert "\n" not in msg and msg
+        assert any(str(k) in msg for k in hp), msg
+        event("refused")
+        return
+    event("accepted")
+    assert list(out) == [k for k in hp if k in out] and set(out) == set(hp)
+    for k, v in out.items():
+        assert not isinstance(v, np.generic), (k, v)

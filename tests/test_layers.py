@@ -32,3 +32,18 @@ def test_no_module_imports_itself_through_others():
             if back is not None:
                 circles.append(" -> ".join((a, *back)))
     assert not circles, "import circles:\n" + "\n".join(circles)
+
+
+def test_the_env_and_the_cli_listing_need_no_extra():
+    """The env (make, reset, step) and the CLI's module imports stay on the core install: the file
+    schemas' pydantic, SB3, torch and Optuna are imported only by the commands that read files or train
+    (in a fresh interpreter, so that no other test's imports count; PyYAML is left out: numba's own
+    configuration imports it where it is installed)."""
+    code = (
+        "import sys, gymnasium as gym, buv_gym, buv_gym.cli, training.config\n"
+        "e = gym.make('BUVDepth-v0'); e.reset(seed=0); e.step(e.action_space.sample())\n"
+        "print(sorted(m for m in ('pydantic', 'stable_baselines3', 'torch', 'optuna') if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]", out.stdout

@@ -257,3 +257,78 @@ def test_hyperparameter_files_in_rl_zoo3s_format_read_as_buv_gyms(tmp_path):
         with pytest.raises(ConfigError, match=None) as info:
             resolve_config("td3", 0, None, bad, {})
         assert fragment in str(info.value), (text, str(info.value))
+
+
+@pytest.mark.parametrize(
+    ("algo", "hp", "message"),
+    [
+        ("sac", {"policy_kwargs": {"net_arch": {"pi": [64, 0]}}},
+         "f.yml: policy_kwargs.net_arch.pi[1] must be a whole number in [1, 65536], got 0"),
+        ("ppo", {"policy_kwargs": {"net_arch": {"pi": [8], "qf": [8]}}},
+         "unknown key(s) 'qf' in f.yml: policy_kwargs.net_arch; valid keys: pi, vf"),
+        ("td3", {"tau": 0.0}, "f.yml: tau must be in (0, 1], got 0.0"),
+        ("td3", {"gradient_steps": 0}, "f.yml: gradient_steps must be >= 1, or -1 (as many as env steps), got 0"),
+        ("sac", {"ent_coef": "auto_x"}, "f.yml: ent_coef must be a number > 0, 'auto' or 'auto_<initial value>'"),
+        ("ppo", {"clip_range": "lin_-1"}, "f.yml: clip_range must be a number > 0 or lin_<number > 0>"),
+        ("ppo_lstm", {"policy": "MlpPolicy"}, "f.yml: policy must be MlpLstmPolicy, got 'MlpPolicy'"),
+        ("ppo_lstm", {"policy_kwargs": {"n_lstm_layers": 9}}, "n_lstm_layers must be a whole number in [1, 8]"),
+        ("ppo", {"n_steps": 2.5}, "f.yml: n_steps must be a whole number, got 2.5"),
+        ("ppo", {"use_sde": "yes"}, "f.yml: use_sde must be true or false, got 'yes'"),
+        ("ppo", {"gamma": "0.99"}, "f.yml: gamma must be a number, got '0.99'"),
+    ],
+)  # fmt: skip
+def test_hyperparameter_schema_names_the_key_by_its_location(algo, hp, message):
+    from training.config import ConfigError, check_hyperparams
+
+    with pytest.raises(ConfigError) as info:
+        check_hyperparams(algo, hp, "f.yml")
+    assert message in str(info.value) and "\n" not in str(info.value), str(info.value)
+
+
+def test_hyperparameter_schema_keeps_the_files_values_and_order():
+    """Whole floats become ints, lists and head mappings of layers pass, None policy_kwargs is {}, and the
+    keys come back in the file's order with nothing added (the library's defaults stay its own)."""
+    from training.config import check_hyperparams
+
+    hp = {"train_freq": 4.0, "policy_kwargs": {"net_arch": {"qf": [400, 300], "pi": [64]}}, "gamma": 1, "tau": 0.5}
+    out = check_hyperparams("td3", hp, "f.yml")
+    assert out == {"train_freq": 4, "policy_kwargs": {"net_arch": {"qf": [400, 300], "pi": [64]}}, "gamma": 1.0,
+                   "tau": 0.5}  # fmt: skip
+    assert list(out) == list(hp) and list(out["policy_kwargs"]["net_arch"]) == ["qf", "pi"]
+    assert type(out["train_freq"]) is int and type(out["gamma"]) is float
+    assert check_hyperparams("sac", {"policy_kwargs": None}, "f.yml") == {"policy_kwargs": {}}
+
+
+def test_stored_run_configuration_names_the_missing_key(tmp_path):
+    import yaml
+
+    from training.config import ConfigError, load_run_config, resolve_config
+
+    cfg = resolve_config("sac", 3, 1000, None, {}).to_dict()
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    assert load_run_config(tmp_path).to_dict() == cfg
+    for change, message in [
+        ({"eval_freq": None}, "config.yaml: eval_freq must be a whole number, got None"),
+        ({"hyperparams": {**cfg["hyperparams"], "gamma": 2.0}}, "config.yaml: hyperparams: gamma must be in (0, 1]"),
+        ({"normalize": {"clip_obs": -1.0}}, "config.yaml: normalize.clip_obs must be in (0, 1e+06], got -1.0"),
+        ({"colour": "red"}, "unknown key(s) 'colour' in"),
+    ]:
+        (tmp_path / "config.yaml").write_text(yaml.safe_dump({**cfg, **change}))
+        with pytest.raises(ConfigError, match=None) as info:
+            load_run_config(tmp_path)
+        assert message in str(info.value), str(info.value)
+    del cfg["torch_threads"]
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    with pytest.raises(ConfigError, match="torch_threads is missing"):
+        load_run_config(tmp_path)
+
+
+def test_run_keys_are_the_schemas():
+    """config.RUN_KEYS (listed without pydantic for the plain install) is the schema's run-level keys and the
+    policy's, and every algorithm's file model takes exactly the run keys and its own."""
+    from training.config import ALGOS, RUN_KEYS
+    from training.schema import FILES, HYPERPARAMS, RunKeys
+
+    assert (*RunKeys.model_fields, "policy", "policy_kwargs") == RUN_KEYS
+    for algo in ALGOS:
+        assert set(FILES[algo].model_fields) == set(RunKeys.model_fields) | set(HYPERPARAMS[algo].model_fields)

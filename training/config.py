@@ -2,24 +2,24 @@
 
 The YAML files are rl-baselines3-zoo style: top-level keys are env ids, and under
 ``BUVDepth-v0`` every key is either a run-level key (:data:`RUN_KEYS`) or an argument of
-the stable-baselines3 algorithm that this project supports (:data:`ALGO_KEYS`). Every key,
-at every level (``normalize``, ``policy_kwargs``, ``env_kwargs``, ``vehicle``), is checked
-against its list and every value against its kind and range before anything is built or
-written, so a typo fails in one line instead of being ignored or failing an hour later.
+the stable-baselines3 algorithm that this project supports. Every key, at every level
+(``normalize``, ``policy_kwargs``, ``net_arch``), is checked against the pydantic models of
+:mod:`training.schema`, and ``env_kwargs`` (``vehicle`` included) by building the env's task,
+before anything is built or written, so a typo fails in one line that names the key by its
+location instead of being ignored or failing an hour later.
 
 Only the standard library is imported at module level (the CLI lists :data:`ALGOS` on a
-plain install); PyYAML is imported where a file is read.
+plain install); PyYAML and pydantic are imported where a file is read.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from buv_gym.validation import flag, number
 from training.files import (  # noqa: F401  (re-exported: the configuration's public names)
     RUN_SECTION,
     RUN_SECTION_KEYS,
@@ -35,30 +35,24 @@ from training.files import (  # noqa: F401  (re-exported: the configuration's pu
     yaml_loader,
     zoo_document,
 )
+from training.names import (  # noqa: F401  (re-exported)
+    ACTIVATIONS,
+    ALGOS,
+    ENV_ID,
+    MAX_N_ENVS,
+    MAX_SEED,
+    MAX_TIMESTEPS,
+    MAX_TORCH_THREADS,
+    POLICIES,
+    VEC_KINDS,
+)
 
-ENV_ID = "BUVDepth-v0"
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
-# the algorithms with a shipped hyperparameter file; A2C and DDPG are not offered (no tuned file).
-# ppo_lstm is sb3-contrib's RecurrentPPO: PPO with an LSTM in the policy (a memory of the episode)
-ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
-POLICIES = {"ppo": "MlpPolicy", "sac": "MlpPolicy", "td3": "MlpPolicy", "ppo_lstm": "MlpLstmPolicy"}
-VEC_KINDS = ("native", "dummy", "subproc")
-ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
-MAX_TIMESTEPS = 10**10  # 10 billion env steps: days of training on this project's machines
-MAX_N_ENVS = 65_536
-MAX_SEED = 2**32 - 1 - MAX_N_ENVS  # NumPy's legacy seeding takes < 2**32; sub-env i gets seed + i
-MAX_TORCH_THREADS = 256
 EVALUATIONS = 20  # evaluations over a run unless --eval-freq says otherwise
 # the packages of the train extra that the commands import (checked by buv_gym.args.missing_modules)
-TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich")
-
-
-Check = Callable[[str, Any], Any]
-
-
-# -- value checks (name, value) -> the value to use ---------------------------------------
-def _num(lo: float, hi: float, lo_open: bool = False) -> Check:
-    return lambda name, v: number(name, v, lo, hi, lo_open=lo_open)
+TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich", "pydantic")
+# run-level keys of a hyperparameter file (the rest go to the algorithm): training.schema.RunKeys's and the policy's
+RUN_KEYS = ("n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "env_kwargs", "policy", "policy_kwargs")
 
 
 def count(name: str, value: Any, lo: int = 0, hi: int = 2**62) -> int:
@@ -73,200 +67,14 @@ def count(name: str, value: Any, lo: int = 0, hi: int = 2**62) -> int:
     return v
 
 
-def _int(lo: int, hi: int) -> Check:
-    return lambda name, v: count(name, v, lo, hi)
+def validated(model: Any, value: Any, where: str, valid_extra: tuple[str, ...] = ()) -> Any:
+    """``value`` validated by the pydantic ``model`` (training.schema); its first problem as one ConfigError line."""
+    from buv_gym.schema import ValidationError, first_error
 
-
-def _bool(name: str, v: Any) -> bool:
-    return flag(name, v)
-
-
-def _optional(check: Check) -> Check:
-    return lambda name, v: None if v is None else check(name, v)
-
-
-def _schedule(name: str, v: Any) -> float | str:
-    """A number > 0, or ``lin_<number>``: decaying linearly from that number to 0 (rl-zoo style)."""
-    if isinstance(v, str) and v.startswith("lin_"):
-        try:
-            start = float(v[4:])
-        except ValueError:
-            start = math.nan
-        if not (math.isfinite(start) and start > 0):
-            raise ValueError(f"{name} must be a number > 0 or lin_<number > 0>, got {v!r}")
-        return v
-    if isinstance(v, str):
-        raise ValueError(f"{name} must be a number > 0 or lin_<number > 0>, got {v!r}")
-    return number(name, v, 0.0, 1e3, lo_open=True)
-
-
-def _gradient_steps(name: str, v: Any) -> int:
-    n = count(name, v, -1, 10_000)
-    if n == 0:
-        raise ValueError(f"{name} must be >= 1, or -1 (as many as env steps), got 0")
-    return n
-
-
-def _sac_ent_coef(name: str, v: Any) -> float | str:
-    if isinstance(v, str):
-        if v == "auto" or (v.startswith("auto_") and _is_positive_number(v[5:])):
-            return v
-        raise ValueError(f"{name} must be a number > 0, 'auto' or 'auto_<initial value>', got {v!r}")
-    return number(name, v, 0.0, 100.0, lo_open=True)
-
-
-def _target_entropy(name: str, v: Any) -> float | str:
-    if v == "auto":
-        return v
-    return number(name, v, -1e3, 1e3)
-
-
-def _is_positive_number(text: str) -> bool:
     try:
-        x = float(text)
-    except ValueError:
-        return False
-    return math.isfinite(x) and x > 0
-
-
-def _choice(*options: str) -> Check:
-    def check(name: str, v: Any) -> str:
-        if not isinstance(v, str) or v not in options:
-            raise ValueError(f"{name} must be one of {', '.join(options)}, got {v!r}")
-        return v
-
-    return check
-
-
-def _layers(name: str, v: Any) -> list[int]:
-    if not isinstance(v, list) or not v:
-        raise ValueError(f"{name} must be a non-empty list of layer sizes, got {v!r}")
-    return [count(f"{name}[{i}]", x, 1, 65_536) for i, x in enumerate(v)]
-
-
-def _net_arch(heads: tuple[str, ...]) -> Check:
-    def check(name: str, v: Any) -> Any:
-        if isinstance(v, Mapping):
-            bad = sorted(set(v) - set(heads), key=str)
-            if bad:
-                raise ValueError(f"unknown key(s) {', '.join(map(repr, bad))} in {name}; valid: {', '.join(heads)}")
-            return {k: _layers(f"{name}.{k}", x) for k, x in v.items()}
-        return _layers(name, v)
-
-    return check
-
-
-GAMMA = _num(0.0, 1.0, lo_open=True)
-COMMON = {
-    "learning_rate": _schedule,
-    "batch_size": _int(1, 2**24),
-    "gamma": GAMMA,
-    "stats_window_size": _int(1, 10**6),
-}
-OFF_POLICY = {
-    **COMMON,
-    "buffer_size": _int(1, 10**8),
-    "learning_starts": _int(0, 10**9),
-    "tau": _num(0.0, 1.0, lo_open=True),
-    "train_freq": _int(1, 10**6),
-    "gradient_steps": _gradient_steps,
-    "optimize_memory_usage": _bool,
-    "action_noise_std": _num(0.0, 10.0),  # Gaussian exploration noise on the scaled action (ours)
-}
-ALGO_KEYS: dict[str, dict[str, Check]] = {
-    "ppo": {
-        **COMMON,
-        "n_steps": _int(1, 2**20),
-        "n_epochs": _int(1, 1000),
-        "gae_lambda": _num(0.0, 1.0),
-        "clip_range": _schedule,
-        "clip_range_vf": _optional(_schedule),
-        "normalize_advantage": _bool,
-        "ent_coef": _num(0.0, 10.0),
-        "vf_coef": _num(0.0, 100.0),
-        "max_grad_norm": _num(0.0, 1e6, lo_open=True),
-        "use_sde": _bool,
-        "sde_sample_freq": _int(-1, 10**6),
-        "target_kl": _optional(_num(0.0, 10.0, lo_open=True)),
-    },
-    "sac": {
-        **OFF_POLICY,
-        "ent_coef": _sac_ent_coef,
-        "target_update_interval": _int(1, 10**6),
-        "target_entropy": _target_entropy,
-        "use_sde": _bool,
-        "sde_sample_freq": _int(-1, 10**6),
-        "use_sde_at_warmup": _bool,
-    },
-    "td3": {
-        **OFF_POLICY,
-        "policy_delay": _int(1, 1000),
-        "target_policy_noise": _num(0.0, 10.0),
-        "target_noise_clip": _num(0.0, 10.0),
-    },
-}
-ALGO_KEYS["ppo_lstm"] = dict(ALGO_KEYS["ppo"])
-POLICY_KEYS: dict[str, dict[str, Check]] = {
-    "ppo": {
-        "net_arch": _net_arch(("pi", "vf")),
-        "activation_fn": _choice(*ACTIVATIONS),
-        "log_std_init": _num(-20.0, 20.0),
-        "ortho_init": _bool,
-        "use_expln": _bool,
-        "squash_output": _bool,
-        "full_std": _bool,
-        "share_features_extractor": _bool,
-    },
-    "sac": {
-        "net_arch": _net_arch(("pi", "qf")),
-        "activation_fn": _choice(*ACTIVATIONS),
-        "log_std_init": _num(-20.0, 20.0),
-        "use_expln": _bool,
-        "n_critics": _int(1, 10),
-        "share_features_extractor": _bool,
-    },
-    "td3": {
-        "net_arch": _net_arch(("pi", "qf")),
-        "activation_fn": _choice(*ACTIVATIONS),
-        "n_critics": _int(1, 10),
-        "share_features_extractor": _bool,
-    },
-}
-POLICY_KEYS["ppo_lstm"] = {
-    **POLICY_KEYS["ppo"],
-    "lstm_hidden_size": _int(1, 4096),
-    "n_lstm_layers": _int(1, 8),
-    "shared_lstm": _bool,
-    "enable_critic_lstm": _bool,
-}
-# VecNormalize's arguments (``training`` is set by the run: on for training, off for evaluation)
-NORMALIZE_KEYS: dict[str, Check] = {
-    "norm_obs": _bool,
-    "norm_reward": _bool,
-    "clip_obs": _num(0.0, 1e6, lo_open=True),
-    "clip_reward": _num(0.0, 1e6, lo_open=True),
-    "gamma": GAMMA,
-    "epsilon": _num(0.0, 1.0, lo_open=True),
-}
-# run-level keys of a hyperparameter file (the rest go to the algorithm)
-RUN_KEYS = ("n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "env_kwargs", "policy", "policy_kwargs")
-
-
-def _mapping(name: str, value: Any, allowed: Mapping[str, Check]) -> dict[str, Any]:
-    if not isinstance(value, Mapping):
-        raise ConfigError(f"{name} must be a mapping, got {value!r}")
-    bad = sorted((k for k in value if k not in allowed), key=str)
-    if bad:
-        raise ConfigError(
-            f"unknown key(s) {', '.join(map(repr, bad))} in {name}; valid keys: {', '.join(sorted(allowed))}"
-        )
-    out = {}
-    for k, v in value.items():
-        try:
-            out[k] = allowed[k](f"{name}.{k}", v)
-        except ValueError as exc:
-            raise ConfigError(str(exc)) from None
-    return out
+        return model.model_validate(value)
+    except ValidationError as exc:
+        raise ConfigError(first_error(exc, model, where, valid_extra)) from None
 
 
 def check_env_kwargs(env_kwargs: Any, where: str = "env_kwargs") -> dict[str, Any]:
@@ -288,42 +96,13 @@ def check_env_kwargs(env_kwargs: Any, where: str = "env_kwargs") -> dict[str, An
 
 
 def check_hyperparams(algo: str, hp: Any, where: str) -> dict[str, Any]:
-    """The algorithm part of a hyperparameter set (policy, policy_kwargs and algorithm keys), checked."""
+    """The algorithm part of a hyperparameter set (policy, policy_kwargs and algorithm keys), checked
+    against ``training.schema.HYPERPARAMS[algo]``; the keys given, in their order."""
+    from training.schema import HYPERPARAMS
+
     if not isinstance(hp, Mapping):
         raise ConfigError(f"{where} must be a mapping, got {hp!r}")
-    algo_keys = ALGO_KEYS[algo]
-    allowed = set(algo_keys) | {"policy", "policy_kwargs"}
-    bad = sorted((k for k in hp if k not in allowed), key=str)
-    if bad:
-        raise ConfigError(
-            f"unknown key(s) {', '.join(map(repr, bad))} in {where} for {algo}; valid keys: "
-            f"{', '.join(sorted(allowed | set(RUN_KEYS)))}"
-        )
-    out: dict[str, Any] = {}
-    for k, v in hp.items():
-        if k == "policy":
-            if v != POLICIES[algo]:
-                raise ConfigError(
-                    f"{where}: policy must be {POLICIES[algo]} for {algo} (the observation is a vector), got {v!r}"
-                )
-            out[k] = v
-        elif k == "policy_kwargs":
-            out[k] = _mapping(f"{where}: policy_kwargs", v or {}, POLICY_KEYS[algo])
-        else:
-            try:
-                out[k] = algo_keys[k](f"{where}: {k}", v)
-            except ValueError as exc:
-                raise ConfigError(str(exc)) from None
-    return out
-
-
-def check_normalize(value: Any, where: str) -> dict[str, Any] | None:
-    """``normalize``: true (VecNormalize's defaults), false/absent (none) or a mapping of its arguments."""
-    if value is None or value is False:
-        return None
-    if value is True:
-        return {}
-    return _mapping(where, value, NORMALIZE_KEYS)
+    return validated(HYPERPARAMS[algo], hp, where, RUN_KEYS).given(hp)
 
 
 # -- the run's configuration --------------------------------------------------------------
@@ -350,37 +129,14 @@ class RunConfig:
     @classmethod
     def from_dict(cls, data: Any, where: str) -> RunConfig:
         """A config read back from ``config.yaml``, checked like a new one."""
+        from training.schema import StoredRun
+
         if not isinstance(data, Mapping):
             raise ConfigError(f"{where} is not a run configuration (expected a mapping, got {type(data).__name__})")
-        names = [f.name for f in fields(cls)]
-        missing = [n for n in names if n not in data]
-        extra = sorted((k for k in data if k not in names), key=str)
-        if missing or extra:
-            parts = ([f"missing {', '.join(missing)}"] if missing else []) + (
-                [f"unknown {', '.join(map(str, extra))}"] if extra else []
-            )
-            raise ConfigError(f"{where} is not a valid run configuration ({'; '.join(parts)})")
-        algo = data["algo"]
-        if algo not in ALGOS:
-            raise ConfigError(f"{where}: algo must be one of {', '.join(ALGOS)}, got {algo!r}")
-        try:
-            cfg = cls(
-                algo=algo,
-                seed=check_seed(data["seed"], f"{where}: seed"),
-                total_timesteps=count(f"{where}: total_timesteps", data["total_timesteps"], 1, MAX_TIMESTEPS),
-                hyperparams=check_hyperparams(algo, data["hyperparams"], f"{where}: hyperparams"),
-                env_kwargs=check_env_kwargs(data["env_kwargs"], f"{where}: env_kwargs"),
-                n_envs=count(f"{where}: n_envs", data["n_envs"], 1, MAX_N_ENVS),
-                vec_env=_choice(*VEC_KINDS)(f"{where}: vec_env", data["vec_env"]),
-                normalize=check_normalize(data["normalize"], f"{where}: normalize"),
-                eval_freq=count(f"{where}: eval_freq", data["eval_freq"], 1, MAX_TIMESTEPS),
-                eval_episodes=count(f"{where}: eval_episodes", data["eval_episodes"], 1, 100_000),
-                checkpoint_freq=count(f"{where}: checkpoint_freq", data["checkpoint_freq"], 1, MAX_TIMESTEPS),
-                torch_threads=count(f"{where}: torch_threads", data["torch_threads"], 1, MAX_TORCH_THREADS),
-            )
-        except ValueError as exc:
-            raise ConfigError(str(exc)) from None
-        return cfg
+        run = validated(StoredRun, data, where).given(data)
+        run["hyperparams"] = check_hyperparams(run["algo"], run["hyperparams"], f"{where}: hyperparams")
+        run["env_kwargs"] = check_env_kwargs(run["env_kwargs"], f"{where}: env_kwargs")
+        return cls(**{f.name: run[f.name] for f in fields(cls)})
 
 
 def check_seed(value: Any, name: str = "seed") -> int:
@@ -401,7 +157,9 @@ def load_hyperparams(algo: str, path: str | Path | None = None, env_id: str = EN
     if run is None:
         return section
     # the keys checked here, their values where the run is resolved (resolve_config)
-    run = _mapping(f"{p}: {RUN_SECTION}", run, dict.fromkeys(RUN_SECTION_KEYS, lambda _name, v: v))
+    from training.schema import RunSection
+
+    run = validated(RunSection, run, f"{p}: {RUN_SECTION}").given(run)
     both = sorted(k for k in run if k in section)
     if both:
         raise ConfigError(f"{p}: {', '.join(both)} given both under {env_id} and under {RUN_SECTION}")
@@ -430,21 +188,21 @@ def resolve_config(
     bad_keys = [k for k in hp if not isinstance(k, str)]
     if bad_keys:
         raise ConfigError(f"hyperparameter keys must be names, got {bad_keys!r} in {where}")
-    env_kwargs = hp.pop("env_kwargs", None) or {}
-    if not isinstance(env_kwargs, Mapping):
-        raise ConfigError(f"{where}: env_kwargs must be a mapping of BUVDepth-v0 arguments, got {env_kwargs!r}")
-    env_kwargs = {**env_kwargs, **env_kwargs_cli}
+    from training.schema import FILES
+
+    section = validated(FILES[algo], hp, where).given(hp)
+    env_kwargs = {**(section.pop("env_kwargs", None) or {}), **env_kwargs_cli}
     env_kwargs = check_env_kwargs(env_kwargs, f"{where}: env_kwargs" if not env_kwargs_cli else "env kwargs")
     try:
         total = count("--timesteps", timesteps, 1, MAX_TIMESTEPS) if timesteps is not None else None
-        yaml_total = count(f"{where}: n_timesteps", hp.pop("n_timesteps", 1_000_000), 1, MAX_TIMESTEPS)
-        kind = _choice(*VEC_KINDS)(f"{where}: vec_env", hp.pop("vec_env", "native"))
-        yaml_n = count(f"{where}: n_envs", hp.pop("n_envs", 1), 1, MAX_N_ENVS)
-        threads = count(f"{where}: torch_threads", hp.pop("torch_threads", 1), 1, MAX_TORCH_THREADS)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    normalize = check_normalize(hp.pop("normalize", None), f"{where}: normalize")
-    hyperparams = check_hyperparams(algo, hp, where)
+    yaml_total = section.pop("n_timesteps", 1_000_000)
+    kind = section.pop("vec_env", "native")
+    yaml_n = section.pop("n_envs", 1)
+    threads = section.pop("torch_threads", 1)
+    normalize = section.pop("normalize", None)
+    hyperparams = section  # the algorithm's keys, policy and policy_kwargs
     total = total if total is not None else yaml_total
     if eval_freq is None:
         eval_freq = max(1, -(-total // EVALUATIONS))

@@ -33,7 +33,8 @@ def sweep_worker(
     from optuna.trial import TrialState
 
     from training.config import resolve_config
-    from training.train import clear_generated, train
+    from training.rundir import clear_generated
+    from training.train import train
 
     torch.set_num_threads(1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)

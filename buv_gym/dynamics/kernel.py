@@ -66,6 +66,7 @@ from buv_gym.dynamics.fossen import (
     rotation_from_trig,
     sincos,
 )
+from buv_gym.dynamics.free_surface import GRAVITY
 
 # fmt: off
 from buv_gym.dynamics.layout import (  # noqa: F401  (the packed layouts, re-exported)
@@ -138,8 +139,6 @@ from buv_gym.dynamics.layout import (  # noqa: F401  (the packed layouts, re-exp
 )
 
 # fmt: on
-from buv_gym.dynamics.params import GRAVITY
-
 TWO_PI = 2.0 * math.pi
 
 
@@ -326,7 +325,7 @@ def rhs_block(
     spheroid = p[P_SPHEROID] != 0.0
     accel_on = p[P_CACC]
     inv_g = 1.0 / GRAVITY
-    # radiation damping, strip theory (params.radiation_tables): per unit rho omega, heave
+    # radiation damping, strip theory (free_surface.radiation_tables): per unit rho omega, heave
     # I_bb - 2 kappa E I_bA + kappa^2 E^2 I_AA with I_bb = (16/3) a R^2 s^3 in closed form and the others
     # fitted over the axis depth; pitch the same with x^2 (I_bb2 = (16/15) a^3 R^2 s^5)
     c_bb = (16.0 / 3.0) * half_a * radius**2

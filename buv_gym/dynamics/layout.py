@@ -3,7 +3,7 @@ rows of a vehicle block, each one (name, width, unit) table whose offsets are de
 
 from __future__ import annotations
 
-from buv_gym.dynamics.params import RAD_DEGREE
+from buv_gym.dynamics.free_surface import RAD_DEGREE
 
 # --- packed layouts: one (name, width, unit) table each; the offsets are derived from it ----------
 
@@ -22,7 +22,7 @@ def layout(table: tuple[tuple[str, int, str], ...]) -> tuple[dict[str, int], int
 
 # The radiation damping's strip integrals T_bA, T_AA (heave) and their x^2-weighted T_bA2, T_AA2 (pitch)
 # are (1 + delta)^2.5 P(delta) in the axis depth delta R, each P of degree RAD_DEGREE
-# (``params.radiation_polynomials``); their coefficients, lowest first, in turn.
+# (``free_surface.radiation_polynomials``); their coefficients, lowest first, in turn.
 RAD_NC = RAD_DEGREE + 1
 
 # The shared constant vector ``p`` (written once by ``simulator.pack_constants``).

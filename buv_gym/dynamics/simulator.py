@@ -14,7 +14,8 @@ import math
 import numpy as np
 
 from buv_gym.dynamics import kernel as K
-from buv_gym.dynamics.params import GRAVITY, VehicleModel, VehicleParams, floating_axis_depth, radiation_polynomials
+from buv_gym.dynamics.free_surface import GRAVITY, floating_axis_depth, radiation_polynomials
+from buv_gym.dynamics.params import VehicleModel, VehicleParams
 
 CONTROL_DT = 1.0 / 18.0  # s, the paper's control period
 DEFAULT_SUBSTEPS = 2

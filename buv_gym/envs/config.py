@@ -111,7 +111,7 @@ def floating_depth(vehicle: VehicleParams, spheroid: bool = True, buoyancy_margi
     """Depth (m) of the CG of the level vehicle floating at rest (0 if it does not float): the spheroid's
     hydrostatics (``spheroid``, the default model's ``surface_effects``) or the circular section's (the
     paper preset's), with the vehicle's own buoyancy margin or ``buoyancy_margin`` (N)."""
-    from buv_gym.dynamics.params import floating_axis_depth
+    from buv_gym.dynamics.free_surface import floating_axis_depth
 
     model = VehicleModel.from_params(vehicle)
     B = model.buoyancy if buoyancy_margin is None else model.weight + buoyancy_margin

@@ -7,7 +7,6 @@ user suite are YAML files in the format documented at the top of ``buv_gym/evalu
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -148,8 +147,13 @@ class SuiteError(ValueError):
     """A suite file that cannot be used; the message names the file, the group and the key."""
 
 
-_GROUP_KEYS = {"name", "duration", "setpoints", "interpolation", "generator", "initial_state", "current", "env_kwargs"}
-_TOP_KEYS = {"suite", "description", "seeds", "base_seed", "defaults", "groups"}
+def _validated(model: Any, value: Any, where: str) -> Any:
+    from buv_gym.schema import ValidationError, first_error
+
+    try:
+        return model.model_validate(value)
+    except ValidationError as exc:
+        raise SuiteError(first_error(exc, model, where)) from None
 
 
 def load_suite(path: str | Path, preset: str = "full", n_seeds: int | None = None) -> Suite:
@@ -164,69 +168,44 @@ def load_suite(path: str | Path, preset: str = "full", n_seeds: int | None = Non
         data = yaml.safe_load(path.read_text())
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         raise SuiteError(f"{path}: not a YAML file: {str(exc).splitlines()[0]}") from None
+    from buv_gym.evaluation.suite_schema import Group, SuiteFile
+
     if not isinstance(data, Mapping):
-        raise SuiteError(f"{path}: a suite file is a mapping with {', '.join(sorted(_TOP_KEYS))}")
-    bad = sorted(set(data) - _TOP_KEYS)
-    if bad:
-        raise SuiteError(f"{path}: unknown key(s) {', '.join(map(str, bad))}; valid: {', '.join(sorted(_TOP_KEYS))}")
-    seeds = n_seeds if n_seeds is not None else _int(path, "seeds", data.get("seeds", N_SEEDS), 1, 1000)
-    base = _int(path, "base_seed", data.get("base_seed", 500_000), 0, 2**31)
-    defaults = data.get("defaults") or {}
-    if not isinstance(defaults, Mapping):
-        raise SuiteError(f"{path}: defaults must be a mapping of env kwargs, got {type(defaults).__name__}")
-    groups = data.get("groups")
-    if not isinstance(groups, list) or not groups:
-        raise SuiteError(f"{path}: groups must be a non-empty list")
+        raise SuiteError(f"{path}: a suite file is a mapping with {', '.join(SuiteFile.model_fields)}")
+    top = _validated(SuiteFile, data, str(path))
+    seeds = n_seeds if n_seeds is not None else top.seeds
+    defaults = top.defaults or {}
     out: list[Scenario] = []
     names: set[str] = set()
-    for gi, g in enumerate(groups):
-        where = f"{path}: groups[{gi}]"
-        if not isinstance(g, Mapping) or not isinstance(g.get("name"), str) or not g["name"]:
-            raise SuiteError(f"{where} must be a mapping with a name")
-        where = f"{path}: group {g['name']!r}"
-        if g["name"] in names:
+    for gi, raw in enumerate(top.groups):
+        named = isinstance(raw, Mapping) and isinstance(raw.get("name"), str) and raw["name"]
+        where = f"{path}: group {raw['name']!r}" if named else f"{path}: groups[{gi}]"
+        g = _validated(Group, raw, where)
+        if g.name in names:
             raise SuiteError(f"{where} appears twice")
-        names.add(g["name"])
-        bad = sorted(set(g) - _GROUP_KEYS)
-        if bad:
-            raise SuiteError(
-                f"{where}: unknown key(s) {', '.join(map(str, bad))}; valid: {', '.join(sorted(_GROUP_KEYS))}"
-            )
-        if ("setpoints" in g) == ("generator" in g):
-            raise SuiteError(f"{where}: give exactly one of setpoints and generator")
-        duration = _num(where, "duration", g.get("duration", 60.0), 1.0, 3600.0)
+        names.add(g.name)
         options: dict[str, Any] = {}
         schedule: tuple[tuple[float, float], ...] = ()
-        if "setpoints" in g:
-            pts = g["setpoints"]
-            if not isinstance(pts, list):
-                raise SuiteError(f"{where}: setpoints must be a list of [time, depth] pairs")
-            schedule = tuple(tuple(p) if isinstance(p, list) else p for p in pts)
-            if "interpolation" in g:
-                options["setpoint_interpolation"] = g["interpolation"]
+        if g.setpoints is not None:
+            schedule = tuple(tuple(p) if isinstance(p, list) else p for p in g.setpoints)
+            if g.interpolation is not None:
+                options["setpoint_interpolation"] = g.interpolation
         else:
-            if not isinstance(g["generator"], Mapping):
-                raise SuiteError(f"{where}: generator must be a mapping with a name")
-            options["setpoint_generator"] = dict(g["generator"])
-        if g.get("initial_state") is not None:
-            options["initial_state"] = dict(g["initial_state"]) if isinstance(g["initial_state"], Mapping) else g[
-                "initial_state"]  # fmt: skip
-        currents = g.get("current", 0.0)
-        currents = currents if isinstance(currents, list) else [currents]
-        if not currents:
-            raise SuiteError(f"{where}: current must be a speed or a non-empty list of speeds")
-        env_kwargs = g.get("env_kwargs") or {}
-        if not isinstance(env_kwargs, Mapping):
-            raise SuiteError(f"{where}: env_kwargs must be a mapping of env kwargs, got {type(env_kwargs).__name__}")
-        extra = {**defaults, **env_kwargs}
-        for c in currents:
-            speed = _num(where, "current", c, 0.0, 0.5)
-            sc = Scenario(g["name"], schedule, speed, False, base + 100 * len(out), preset, options, extra, duration)
+            options["setpoint_generator"] = dict(g.generator)
+        if g.initial_state is not None:
+            options["initial_state"] = (
+                dict(g.initial_state) if isinstance(g.initial_state, Mapping) else g.initial_state
+            )
+        currents = g.current if isinstance(g.current, list) else [g.current]
+        extra = {**defaults, **(g.env_kwargs or {})}
+        for speed in currents:
+            sc = Scenario(g.name, schedule, speed, False, top.base_seed + 100 * len(out), preset, options, extra,
+                          g.duration)  # fmt: skip
             _check_case(where, sc)
             out.append(sc)
     root = REPO_ROOT
     shown = str(path.resolve().relative_to(root)) if path.resolve().is_relative_to(root) else str(path)
-    return Suite(str(data.get("suite", path.stem)), str(data.get("description", "")).strip(), tuple(out), seeds, shown)
+    return Suite(top.suite or path.stem, top.description.strip(), tuple(out), seeds, shown)
 
 
 def suite_by_name(
@@ -259,22 +238,3 @@ def _check_case(where: str, sc: Scenario) -> None:
             venv.close()
     except (TypeError, ValueError, OverflowError, MemoryError) as exc:
         raise SuiteError(f"{where}: {exc}") from None
-
-
-def _num(where: str, key: str, value: Any, lo: float, hi: float) -> float:
-    ok = not isinstance(value, bool) and isinstance(value, (int, float))
-    try:
-        ok = ok and math.isfinite(float(value)) and lo <= value <= hi
-    except OverflowError:  # an integer beyond the float range
-        ok = False
-    if not ok:
-        shown = repr(value) if len(repr(value)) <= 40 else f"{repr(value)[:20]}... ({len(repr(value))} characters)"
-        raise SuiteError(f"{where}: {key} must be a number in [{lo:g}, {hi:g}], got {shown}")
-    return float(value)
-
-
-def _int(where: Path, key: str, value: Any, lo: int, hi: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        shown = repr(value) if len(repr(value)) <= 40 else f"{repr(value)[:20]}... ({len(repr(value))} characters)"
-        raise SuiteError(f"{where}: {key} must be a whole number in [{lo}, {hi}], got {shown}")
-    return value
