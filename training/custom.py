@@ -102,7 +102,7 @@ def check_controller(where: str, controller: Any, n: int = 2) -> None:
             action = np.asarray(out[0], dtype=np.float64)
         except Exception as exc:
             raise ControllerError(f"{where}: predict raised {type(exc).__name__}: {exc}") from None
-        if action.size != n * venv.single_action_space.shape[0]:
+        if action.size != n * (venv.single_action_space.shape or (0,))[0]:
             raise ControllerError(
                 f"{where}: predict gave an action of shape {action.shape} for {n} observations; expected ({n}, 1)"
             )

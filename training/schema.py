@@ -180,7 +180,7 @@ def _hyper(algo: str, keys: type[Model], policy_kwargs: type[Model]) -> type[Mod
         __base__=keys,
         __module__=__name__,
         policy=(_policy(POLICIES[algo]), UNSET),
-        policy_kwargs=(Annotated[policy_kwargs, BeforeValidator(_empty)], UNSET),
+        policy_kwargs=(Annotated[policy_kwargs, BeforeValidator(_empty)], UNSET),  # type: ignore[arg-type]
     )
 
 

@@ -76,13 +76,13 @@ def ship(sweep_dirs: list[Path], algos: list[str] | None = None, root: Path = PR
     runs: dict[str, list[tuple[int, Path]]] = {}
     for sweep_dir in sweep_dirs:
         for d in sorted(sweep_dir.glob("*_seed*")):
-            algo, _, seed = d.name.rpartition("_seed")
-            if not seed.isdigit() or (algos and algo not in algos):
+            algo, _, seed_text = d.name.rpartition("_seed")
+            if not seed_text.isdigit() or (algos and algo not in algos):
                 continue
             if (d / "best" / "best_model.zip").is_file() and (d / "summary.json").is_file():
-                if any(s == int(seed) for s, _ in runs.get(algo, [])):
-                    raise ShippedError(f"{d}: {algo} seed {seed} is in two sweep folders")
-                runs.setdefault(algo, []).append((int(seed), d))
+                if any(s == int(seed_text) for s, _ in runs.get(algo, [])):
+                    raise ShippedError(f"{d}: {algo} seed {seed_text} is in two sweep folders")
+                runs.setdefault(algo, []).append((int(seed_text), d))
     if not runs:
         raise ShippedError(f"{', '.join(map(str, sweep_dirs))}: no finished ALGO_seedS run (best/best_model.zip "
                            "and summary.json)")  # fmt: skip

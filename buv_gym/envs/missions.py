@@ -124,7 +124,7 @@ def _kinds(value: Any) -> tuple[tuple[str, float], ...]:
     elif isinstance(value, (list, tuple)) and all(isinstance(k, str) for k in value):
         items = [(k, 1.0) for k in value]
     elif isinstance(value, (list, tuple)):
-        items = [tuple(kv) for kv in value]  # type: ignore[misc]
+        items = [tuple(kv) for kv in value]
     else:
         raise ValueError(f"mission kinds must be a mapping {{kind: weight}} of {', '.join(KINDS)}, got {value!r}")
     out = []

@@ -37,7 +37,7 @@ class Panel:
         self.x0, self.x1 = x_range
         self.y0, self.y1 = y_range
 
-    def px(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def px(self, x: np.ndarray | list[float], y: np.ndarray | list[float]) -> np.ndarray:
         left, top, right, bottom = self.box
         dx, dy = self.x1 - self.x0, self.y1 - self.y0
         sx = (right - left) / (dx if abs(dx) > 1e-9 else 1e-9)

@@ -19,6 +19,7 @@ looked up in Python), hence the one record around them.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -481,8 +482,8 @@ def _new_kernel(state, schedule, vehicle, shared, outputs):
     return KernelRecord(state, schedule, vehicle, shared, outputs)
 
 
-_CONSTRUCTORS = {"state": _new_state, "schedule": _new_schedule, "vehicle": _new_vehicle, "shared": _new_shared,
-                 "outputs": _new_outputs}  # fmt: skip
+_CONSTRUCTORS: dict[str, Any] = {"state": _new_state, "schedule": _new_schedule, "vehicle": _new_vehicle,
+                                  "shared": _new_shared, "outputs": _new_outputs}  # fmt: skip
 
 
 def bind(sources: dict[str, object]) -> KernelRecord:

@@ -301,7 +301,7 @@ class DepthTask:
                 lo, hi = cfg.depth_range
                 depths = rng.uniform(lo, hi, size=n_random)
                 pts = np.column_stack((np.arange(n_random) * cfg.step_interval, depths))
-            elif mission is None:
+            elif mission is None and fixed is not None:
                 pts = fixed
             m = pts.shape[0]
             self.sp_count[e] = m
