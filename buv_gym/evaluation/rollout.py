@@ -20,28 +20,14 @@ import numpy as np
 
 from buv_gym import ENV_ID
 from buv_gym.envs.config import POLICY_INTERFACE, class_defaults
+from buv_gym.envs.layout import INFO_KEYS, REWARD_TERMS
 from buv_gym.evaluation import metrics as M
 
 MIN_SEGMENT = 10.0  # s: a constant setpoint held at least this long is a step and a hold
 
-TRACE_KEYS = (
-    "time",
-    "depth",
-    "setpoint",
-    "trim",
-    "fin_frequency_left",
-    "fin_frequency_right",
-    "fin_command_left",
-    "fin_command_right",
-    "neutral_angle",
-    "fin_force_z",
-    "fin_thrust_mean",
-    "x",
-    "y",
-    "current_north",
-    "current_east",
-    "current_down",
-)
+# an episode's recorded quantities: the info's physical ones (the depth error is setpoint - depth; the
+# reward's terms are summed in "reward")
+TRACE_KEYS = tuple(k for k in INFO_KEYS if k != "depth_error" and k not in REWARD_TERMS)
 
 
 class Policy(Protocol):
