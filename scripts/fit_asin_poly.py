@@ -1,4 +1,4 @@
-"""Coefficients of the polynomial asin in ``buv_gym.dynamics.kernel`` (``ASIN_COEFFS``).
+"""Coefficients of the polynomial asin in ``buv_gym.dynamics.branchfree`` (``ASIN_COEFFS``).
 
 asin(x) = x + x z P(z), z = x^2, for 0 <= x <= 1/2. P is the least-squares fit of degree
 11 at 400 Chebyshev nodes to g(z) = (asin(sqrt z) / sqrt z - 1) / z, which is summed

@@ -156,3 +156,47 @@ def fin_drive_batch(
                 t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
             freq[e, k] = f
             tbar[e, k] = t
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def side_fin_wrench(
+    r0: float,
+    r1: float,
+    r2: float,
+    thrust: float,
+    cdel: float,
+    sdel: float,
+    u_r: float,
+    w_r: float,
+    p: float,
+    q: float,
+    r: float,
+    half_rho_cd_s: float,
+    inv_u0: float,
+    cap: float,
+) -> tuple[float, float, float, float, float, float]:
+    """One side fin's thrust plus plate drag: (X, Z, K, M, N) about the CG, body axes, and the
+    thrust's Z force alone.
+
+    ``thrust`` is the fin's thrust at rest in the water (the table's); it falls linearly with the
+    fin's own speed ``V_in`` through the water along the thrust axis, ``thrust * (1 - V_in / U_0)``
+    clipped to [0, cap], with ``inv_u0 = 1 / U_0`` (0: no inflow dependence).
+    """
+    # local flow at the fin, nu_r1 + omega x r_i; v does not enter (the plate normal has no y part)
+    vx = u_r + (q * r2 - r * r1)
+    vz = w_r + (p * r1 - q * r0)
+    v_in = cdel * vx + sdel * vz
+    thrust = thrust * min(max(1.0 - v_in * inv_u0, 0.0), cap)
+    nx = sdel
+    nz = -cdel
+    vn = nx * vx + nz * vz
+    drag = -half_rho_cd_s * vn * abs(vn)
+    fx = thrust * cdel + drag * nx
+    fz = thrust * sdel + drag * nz
+    return fx, fz, r1 * fz, r2 * fx - r0 * fz, -r1 * fx, thrust * sdel
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def side_fin_thrust_now(tbar: float, phase: float, ripple: float) -> float:
+    """Instantaneous side-fin thrust (N) for mean ``tbar`` at fin phase ``phase``."""
+    return tbar * (1.0 + ripple * sincos(2.0 * phase)[1])

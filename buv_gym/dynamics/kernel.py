@@ -50,10 +50,13 @@ import math
 import numpy as np
 from numba import njit
 
+from buv_gym.dynamics.branchfree import acos_poly, exp_neg, horner, poly_coeffs
 from buv_gym.dynamics.fins import (  # noqa: F401  (re-exported: the kernel's public names)
     INFLOW_SUBSTEPS,
     fin_drive_batch,
     fin_inflow,
+    side_fin_thrust_now,
+    side_fin_wrench,
     steady_inflow,
     table_lookup,
     trim_compensated_angle,
@@ -142,44 +145,6 @@ from buv_gym.dynamics.layout import (  # noqa: F401  (the packed layouts, re-exp
 TWO_PI = 2.0 * math.pi
 
 
-# asin(x) = x + x z P(z), z = x^2, on 0 <= x <= 1/2: least-squares polynomial of degree 11,
-# within 1.2e-16 of libm (scripts/fit_asin_poly.py prints these and the error).
-ASIN_COEFFS = (
-    0.16666666666666652,
-    0.07500000000022487,
-    0.0446428571006785,
-    0.03038194754112152,
-    0.02237204193242911,
-    0.017355369071821173,
-    0.013928350208165505,
-    0.011885477718711299,
-    0.007753837308990206,
-    0.016185412866592933,
-    -0.011007385356740739,
-    0.02836132099932338,
-)
-HALF_PI = 0.5 * math.pi
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def acos_poly(c: float) -> float:
-    """acos(c) for -1 <= c <= 1 from a polynomial, branch-free (so loops over vehicles vectorise).
-
-    |c| <= 1/2: acos = pi/2 - asin(c); beyond: asin|c| = pi/2 - 2 asin(sqrt((1 - |c|)/2)).
-    Within 4.5e-16 of libm (tested).
-    """
-    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11 = ASIN_COEFFS
-    a = abs(c)
-    big = a > 0.5
-    x = math.sqrt(0.5 * (1.0 - a)) if big else a
-    z = x * x
-    pz = a0 + z * (a1 + z * (a2 + z * (a3 + z * (a4 + z * (a5 + z * (a6 + z * (a7 + z * (a8 + z * (a9 + z * (
-        a10 + z * a11))))))))))  # fmt: skip
-    s = x + x * z * pz
-    asin_a = HALF_PI - 2.0 * s if big else s
-    return HALF_PI - (asin_a if c >= 0.0 else -asin_a)
-
-
 @njit(cache=True, inline="always", error_model="numpy")
 def submerged_fraction(depth_axis: float, radius: float) -> float:
     """Submerged area fraction of a horizontal circular section (0..1), branch-free.
@@ -212,89 +177,6 @@ def spheroid_buoyancy(
     frac = 0.25 * t * t * (3.0 - t)
     c = 0.75 * radius * (2.0 - t) ** 2 / (3.0 - t) * inv_norm
     return frac, c * ar * an0, c * n1, c * n2
-
-
-@njit(cache=True, inline="always")
-def _poly_coeffs(p: np.ndarray, k0: int) -> tuple[float, ...]:
-    """The 13 coefficients ``p[k0 : k0 + 13]`` as a tuple: read once before the lane loop (reads of ``p``
-    inside it, which the block's stores might alias, would stop the vectorisation)."""
-    return (
-        p[k0], p[k0 + 1], p[k0 + 2], p[k0 + 3], p[k0 + 4], p[k0 + 5], p[k0 + 6], p[k0 + 7], p[k0 + 8],
-        p[k0 + 9], p[k0 + 10], p[k0 + 11], p[k0 + 12],
-    )  # fmt: skip
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _horner(c: tuple[float, ...], d: float) -> float:
-    """The degree-12 polynomial with coefficients ``c`` (lowest first) at ``d``, written out (a loop here
-    can stop the vectorisation)."""
-    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12 = c
-    return c0 + d * (c1 + d * (c2 + d * (c3 + d * (c4 + d * (c5 + d * (c6 + d * (c7 + d * (c8 + d * (c9 + d * (
-        c10 + d * (c11 + d * c12)))))))))))  # fmt: skip
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _side_fin_wrench(
-    r0: float,
-    r1: float,
-    r2: float,
-    thrust: float,
-    cdel: float,
-    sdel: float,
-    u_r: float,
-    w_r: float,
-    p: float,
-    q: float,
-    r: float,
-    half_rho_cd_s: float,
-    inv_u0: float,
-    cap: float,
-) -> tuple[float, float, float, float, float, float]:
-    """One side fin's thrust plus plate drag: (X, Z, K, M, N) about the CG, body axes, and the
-    thrust's Z force alone.
-
-    ``thrust`` is the fin's thrust at rest in the water (the table's); it falls linearly with the
-    fin's own speed ``V_in`` through the water along the thrust axis, ``thrust * (1 - V_in / U_0)``
-    clipped to [0, cap], with ``inv_u0 = 1 / U_0`` (0: no inflow dependence).
-    """
-    # local flow at the fin, nu_r1 + omega x r_i; v does not enter (the plate normal has no y part)
-    vx = u_r + (q * r2 - r * r1)
-    vz = w_r + (p * r1 - q * r0)
-    v_in = cdel * vx + sdel * vz
-    thrust = thrust * min(max(1.0 - v_in * inv_u0, 0.0), cap)
-    nx = sdel
-    nz = -cdel
-    vn = nx * vx + nz * vz
-    drag = -half_rho_cd_s * vn * abs(vn)
-    fx = thrust * cdel + drag * nx
-    fz = thrust * sdel + drag * nz
-    return fx, fz, r1 * fz, r2 * fx - r0 * fz, -r1 * fx, thrust * sdel
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def exp_neg(x: float) -> float:
-    """exp(-x) for x >= 0, branch-free (so loops over vehicles vectorise); relative error < 1e-9 for
-    x <= 20, and x is clipped to 20 (exp(-20) = 2e-9 of the surface value: nothing here needs less).
-
-    exp(-x) = (e^(-x/256))^256: a degree-6 Taylor polynomial of the small exponent, squared eight
-    times (written out: a loop here can stop the vectorisation).
-    """
-    y = min(x, 20.0) * (1.0 / 256.0)
-    t = 1.0 - y * (1.0 - y * (0.5 - y * (1.0 / 6.0 - y * (1.0 / 24.0 - y * (1.0 / 120.0 - y * (1.0 / 720.0))))))
-    t = t * t
-    t = t * t
-    t = t * t
-    t = t * t
-    t = t * t
-    t = t * t
-    t = t * t
-    return t * t
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def side_fin_thrust_now(tbar: float, phase: float, ripple: float) -> float:
-    """Instantaneous side-fin thrust (N) for mean ``tbar`` at fin phase ``phase``."""
-    return tbar * (1.0 + ripple * sincos(2.0 * phase)[1])
 
 
 @njit(cache=True, error_model="numpy")
@@ -334,10 +216,10 @@ def rhs_block(
     c_aa = half_a * radius**4
     c_ba2 = half_a**3 * radius**3
     c_aa2 = half_a**3 * radius**4
-    poly_ba = _poly_coeffs(p, P_RADPOLY)
-    poly_aa = _poly_coeffs(p, P_RADPOLY + RAD_NC)
-    poly_ba2 = _poly_coeffs(p, P_RADPOLY + 2 * RAD_NC)
-    poly_aa2 = _poly_coeffs(p, P_RADPOLY + 3 * RAD_NC)
+    poly_ba = poly_coeffs(p, P_RADPOLY)
+    poly_aa = poly_coeffs(p, P_RADPOLY + RAD_NC)
+    poly_ba2 = poly_coeffs(p, P_RADPOLY + 2 * RAD_NC)
+    poly_aa2 = poly_coeffs(p, P_RADPOLY + 3 * RAD_NC)
     tfx = tail[0] * tail[1]
     tfy = tail[0] * tail[2]
     mrb = mat6_entries(M_RB)
@@ -365,10 +247,10 @@ def rhs_block(
         s3 = s2 * math.sqrt(s2)
         wet = 1.0 + dlt
         env = wet * wet * math.sqrt(wet)
-        i_ba = c_ba * env * _horner(poly_ba, dlt)
-        i_aa = c_aa * env * _horner(poly_aa, dlt)
-        i_ba2 = c_ba2 * env * _horner(poly_ba2, dlt)
-        i_aa2 = c_aa2 * env * _horner(poly_aa2, dlt)
+        i_ba = c_ba * env * horner(poly_ba, dlt)
+        i_aa = c_aa * env * horner(poly_aa, dlt)
+        i_ba2 = c_ba2 * env * horner(poly_ba2, dlt)
+        i_aa2 = c_aa2 * env * horner(poly_aa2, dlt)
         h_sub = max(z_axis, 0.0)
         kap_h = S[(R_RAD + 2) * LANES + l] * exp_neg(S[(R_RAD + 1) * LANES + l] * h_sub)
         kap_p = S[(R_RAD + 5) * LANES + l] * exp_neg(S[(R_RAD + 4) * LANES + l] * h_sub)
@@ -391,13 +273,13 @@ def rhs_block(
 
         # propulsion: the two side fins (rippling thrust) and the tail fin
         ph_l = S[R_PH * LANES + l] + TWO_PI * S[R_FR * LANES + l] * t_off
-        wl = _side_fin_wrench(
+        wl = side_fin_wrench(
             lx, ly, lz, side_fin_thrust_now(S[R_TB * LANES + l], ph_l, ripple), S[R_CD * LANES + l],
             S[R_SD * LANES + l],
             ur, wr, pr, qr, rr, half_rho_cd_s, S[R_IU * LANES + l], cap,
         )  # fmt: skip
         ph_r = S[(R_PH + 1) * LANES + l] + TWO_PI * S[(R_FR + 1) * LANES + l] * t_off
-        wrt = _side_fin_wrench(
+        wrt = side_fin_wrench(
             rx, ry, rz, side_fin_thrust_now(S[(R_TB + 1) * LANES + l], ph_r, ripple), S[(R_CD + 1) * LANES + l],
             S[(R_SD + 1) * LANES + l], ur, wr, pr, qr, rr, half_rho_cd_s, S[(R_IU + 1) * LANES + l], cap,
         )  # fmt: skip
