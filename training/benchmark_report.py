@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from buv_gym.evaluation.report import mean_ci
+from buv_gym.evaluation.report import draw_case, mean_ci
 from buv_gym.evaluation.suites import CURRENTS, SUITES_DIR, Scenario, Suite
 
 # metric name -> (column, unit, description); lower is better for every one
@@ -73,17 +73,7 @@ def write_plots(
     for name in names:
         fig, axes = plt.subplots(1, len(CURRENTS), figsize=(4.2 * len(CURRENTS), 3.4), sharey=True)
         for ax, cur in zip(np.atleast_1d(axes), CURRENTS, strict=True):
-            key = f"{name}|current={cur}|dr=0"
-            sp_drawn = False
-            for c in controllers:
-                trajs = traces.get((c, key))
-                if not trajs:
-                    continue
-                tr = trajs[0]
-                if not sp_drawn:
-                    ax.step(tr["time"], tr["setpoint"], where="post", color="0.5", ls="--", lw=1, label="setpoint")
-                    sp_drawn = True
-                ax.plot(tr["time"], tr["depth"], color=colors[c], lw=1, label=c)
+            draw_case(ax, traces, controllers, f"{name}|current={cur}|dr=0", colors, step=True)
             ax.set_title(f"{name}, current {cur} m/s")
             ax.set_xlabel("time [s]")
             ax.grid(alpha=0.3)

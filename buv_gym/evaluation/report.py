@@ -286,6 +286,33 @@ def hold_and_score_plots(
     return paths
 
 
+def draw_case(
+    ax: Any,
+    traces: Mapping[tuple[str, str], list[dict[str, np.ndarray]]],
+    controllers: Sequence[str],
+    key: str,
+    colors: Mapping[str, Any],
+    lw: float = 1.0,
+    step: bool = False,
+) -> None:
+    """The first kept episode of case ``key`` of every controller on ``ax``: its depth, and the setpoint
+    once (dashed; ``step``: drawn as steps)."""
+    drawn = False
+    for c in controllers:
+        trajs = traces.get((c, key))
+        if not trajs:
+            continue
+        tr = trajs[0]
+        if not drawn:
+            style = {"color": "0.5", "ls": "--", "lw": 1, "label": "setpoint"}
+            if step:
+                ax.step(tr["time"], tr["setpoint"], where="post", **style)
+            else:
+                ax.plot(tr["time"], tr["setpoint"], **style)
+            drawn = True
+        ax.plot(tr["time"], tr["depth"], color=colors.get(c), lw=lw, label=c)
+
+
 def trace_plot(
     traces: Mapping[tuple[str, str], list[dict[str, np.ndarray]]],
     controllers: Sequence[str],
@@ -304,16 +331,7 @@ def trace_plot(
     fig, axes = plt.subplots(rows_n, cols, figsize=(4.2 * cols, 2.8 * rows_n), squeeze=False)
     colors = dict(zip(controllers, plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False))
     for ax, key in zip(axes.flat, keys, strict=False):
-        drawn = False
-        for c in controllers:
-            trajs = traces.get((c, key))
-            if not trajs:
-                continue
-            tr = trajs[0]
-            if not drawn:
-                ax.plot(tr["time"], tr["setpoint"], color="0.5", ls="--", lw=1, label="setpoint")
-                drawn = True
-            ax.plot(tr["time"], tr["depth"], color=colors.get(c), lw=0.9, label=c)
+        draw_case(ax, traces, controllers, key, colors, lw=0.9)
         ax.set_title(key.split("|")[0] + ", " + key.split("|")[1].replace("current=", "current "), fontsize=9)
         ax.invert_yaxis()
         ax.grid(alpha=0.3)
