@@ -71,7 +71,8 @@ def test_schedules_help_lists_the_valid_names():
 
 
 def test_train_offers_only_algorithms_with_a_hyperparameter_file():
-    from training.config import ALGOS, HYPERPARAMS_DIR
+    from training.config import HYPERPARAMS_DIR
+    from training.names import ALGOS
 
     sub = _subparsers(build_parser())["train"]
     algo = next(a for a in sub._actions if "--algo" in a.option_strings)

@@ -208,7 +208,8 @@ def test_the_selection_suite_is_fixed_held_out_and_covers_every_kind():
 
 
 def test_the_shipped_hyperparameter_files_train_on_one_distribution():
-    from training.config import ALGOS, load_hyperparams
+    from training.config import load_hyperparams
+    from training.names import ALGOS
 
     envs = [load_hyperparams(a)["env_kwargs"] for a in ALGOS]
     assert all(e == envs[0] for e in envs)

@@ -326,7 +326,8 @@ def test_stored_run_configuration_names_the_missing_key(tmp_path):
 def test_run_keys_are_the_schemas():
     """config.RUN_KEYS (listed without pydantic for the plain install) is the schema's run-level keys and the
     policy's, and every algorithm's file model takes exactly the run keys and its own."""
-    from training.config import ALGOS, RUN_KEYS
+    from training.config import RUN_KEYS
+    from training.names import ALGOS
     from training.schema import FILES, HYPERPARAMS, RunKeys
 
     assert (*RunKeys.model_fields, "policy", "policy_kwargs") == RUN_KEYS

@@ -35,17 +35,7 @@ from training.files import (  # noqa: F401  (re-exported: the configuration's pu
     yaml_loader,
     zoo_document,
 )
-from training.names import (  # noqa: F401  (re-exported)
-    ACTIVATIONS,
-    ALGOS,
-    ENV_ID,
-    MAX_N_ENVS,
-    MAX_SEED,
-    MAX_TIMESTEPS,
-    MAX_TORCH_THREADS,
-    POLICIES,
-    VEC_KINDS,
-)
+from training.names import ALGOS, ENV_ID, MAX_SEED, MAX_TIMESTEPS
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 EVALUATIONS = 20  # evaluations over a run unless --eval-freq says otherwise

@@ -13,7 +13,8 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from training.config import ALGOS, ConfigError, read_yaml
+from training.config import ConfigError, read_yaml
+from training.names import ALGOS
 
 # what the SB3 zip format holds: "data" (JSON: class, spaces, hyperparameters) and the weights
 REQUIRED_MEMBERS = ("data", "policy.pth")

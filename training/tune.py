@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from buv_gym.provenance import provenance
-from training.config import ALGOS  # ppo, sac, td3, ppo_lstm
+from training.names import ALGOS  # ppo, sac, td3, ppo_lstm
 from training.objective import OBJECTIVE, OBJECTIVE_TEXT, score  # noqa: F401  (re-exported)
 from training.storage import (  # noqa: F401  (re-exported)
     DEFAULT_STORAGE_TIMEOUT,

@@ -10,14 +10,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from training.config import (
-    ALGOS,
-    MAX_N_ENVS,
-    MAX_SEED,
-    MAX_TIMESTEPS,
-    TRAIN_MODULES,
-    VEC_KINDS,
-)
+from training.config import TRAIN_MODULES
+from training.names import ALGOS, MAX_N_ENVS, MAX_SEED, MAX_TIMESTEPS, VEC_KINDS
 
 # what a resumed run keeps from its config.yaml (the option, its value in args)
 FIXED_BY_RUN = (

@@ -10,7 +10,8 @@ import argparse
 from collections.abc import Sequence
 from typing import Any
 
-from training.config import ALGOS, TRAIN_MODULES
+from training.config import TRAIN_MODULES
+from training.names import ALGOS
 
 TUNE_MODULES = ("optuna", "yaml")
 
