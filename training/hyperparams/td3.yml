@@ -1,7 +1,7 @@
-# td3 for BUVDepth-v0: the best trial (15, objective 234.6) of the study 'td3'
-# (8 complete, 16 pruned trials; 150000 steps per trial, 5 evaluations, median pruner from step 75000 on; selection suite, 4 seed(s) per case),
-# written by: buv-gym tune --controller td3 --trials 24 --timesteps 150000 --evaluations 5 --n-jobs 1 --out runs/tune/td3
-# adopted with: python scripts/adopt_hyperparams.py runs/tune/td3/hyperparams.yml --algo td3 --timesteps 300000
+# td3 for BUVDepth-v0: the best trial (60, objective 132.8) of the study 'td3'
+# (20 complete, 52 pruned trials; 150000 steps per trial, 5 evaluations, median pruner from step 75000 on; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller td3 --trials 100 --timesteps 150000 --evaluations 5 --n-jobs 1 --seed 11 (and a second worker with --seed 23) --out runs/tune/td3_s4, resumed from 24 trials and stopped at 72 (files written by the same command with --trials 72)
+# adopted with: python scripts/adopt_hyperparams.py training/data/tuned/td3_study/hyperparams.yml --algo td3 --timesteps 300000
 BUVDepth-v0:
   n_timesteps: 300000
   n_envs: 4
@@ -58,14 +58,14 @@ BUVDepth-v0:
     w_smooth: 0.1
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[128, 128])
-  learning_rate: 0.0016115931344383946
+  learning_rate: 0.0004970197134868397
   buffer_size: 300000
   batch_size: 256
   learning_starts: 5000
-  gamma: 0.9741624285974225
+  gamma: 0.9901093938615844
   train_freq: 4
   gradient_steps: 2
-  tau: 0.007334925300782498
+  tau: 0.035460951440122776
   noise_type: normal
   noise_std: 0.1
 buv-gym:

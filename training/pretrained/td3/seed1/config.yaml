@@ -7,14 +7,14 @@ hyperparams:
     net_arch:
     - 128
     - 128
-  learning_rate: 0.0016115931344383946
+  learning_rate: 0.0004970197134868397
   buffer_size: 300000
   batch_size: 256
   learning_starts: 5000
-  gamma: 0.9741624285974225
+  gamma: 0.9901093938615844
   train_freq: 4
   gradient_steps: 2
-  tau: 0.007334925300782498
+  tau: 0.035460951440122776
   action_noise_std: 0.1
 env_kwargs:
   scenario: mission
