@@ -26,10 +26,11 @@ from pydantic_core import PydanticCustomError
 
 __all__ = [
     "Flag",
-    "Mapping_",
     "Model",
     "ValidationError",
     "choice",
+    "either",
+    "fail",
     "first_error",
     "real",
     "whole",
@@ -96,9 +97,6 @@ Flag = Annotated[bool, BeforeValidator(_plain_flag)]
 def choice(*options: str) -> Any:
     """One of ``options`` (strings)."""
     return Literal[options]
-
-
-Mapping_ = dict[str, Any]
 
 
 def either(kinds: dict[str, Any], pick: Any) -> Any:
