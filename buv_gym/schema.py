@@ -33,6 +33,7 @@ __all__ = [
     "fail",
     "first_error",
     "real",
+    "validate",
     "whole",
 ]
 
@@ -191,6 +192,16 @@ def _interval(meta: list[Any], whole_number: bool) -> str:
 
 
 BOUNDS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+
+
+def validate(
+    model: type[BaseModel], value: Any, where: str, error: type[Exception] = ValueError, valid_extra: Iterable[str] = ()
+) -> Any:
+    """``value`` validated by ``model``; its first problem raised as ``error`` with :func:`first_error`'s line."""
+    try:
+        return model.model_validate(value)
+    except ValidationError as exc:
+        raise error(first_error(exc, model, where, valid_extra)) from None
 
 
 def first_error(exc: ValidationError, model: type[BaseModel], where: str = "", valid_extra: Iterable[str] = ()) -> str:

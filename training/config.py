@@ -59,12 +59,9 @@ def count(name: str, value: Any, lo: int = 0, hi: int = 2**62) -> int:
 
 def validated(model: Any, value: Any, where: str, valid_extra: tuple[str, ...] = ()) -> Any:
     """``value`` validated by the pydantic ``model`` (training.schema); its first problem as one ConfigError line."""
-    from buv_gym.schema import ValidationError, first_error
+    from buv_gym.schema import validate
 
-    try:
-        return model.model_validate(value)
-    except ValidationError as exc:
-        raise ConfigError(first_error(exc, model, where, valid_extra)) from None
+    return validate(model, value, where, ConfigError, valid_extra)
 
 
 def check_env_kwargs(env_kwargs: Any, where: str = "env_kwargs") -> dict[str, Any]:

@@ -9,6 +9,7 @@ Each key an algorithm takes is a field with its kind and range; every level (``n
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 from pydantic import AfterValidator, BeforeValidator, Field, create_model
@@ -33,7 +34,7 @@ def _positive(text: str) -> bool:
         x = float(text)
     except ValueError:
         return False
-    return x == x and x not in (float("inf"),) and x > 0
+    return math.isfinite(x) and x > 0
 
 
 def _lin(v: str) -> str:

@@ -148,12 +148,9 @@ class SuiteError(ValueError):
 
 
 def _validated(model: Any, value: Any, where: str) -> Any:
-    from buv_gym.schema import ValidationError, first_error
+    from buv_gym.schema import validate
 
-    try:
-        return model.model_validate(value)
-    except ValidationError as exc:
-        raise SuiteError(first_error(exc, model, where)) from None
+    return validate(model, value, where, SuiteError)
 
 
 def load_suite(path: str | Path, preset: str = "full", n_seeds: int | None = None) -> Suite:
