@@ -312,3 +312,44 @@ def test_the_rl_pruner_waits_for_half_the_budget():
     assert not slow.should_prune()
     slow.report(1000.0, 50_000)
     assert slow.should_prune()
+
+
+def test_rerank_trains_the_best_trials_on_more_seeds_and_resumes(tmp_path, capsys):
+    import yaml
+
+    from buv_gym.cli import main
+    from training.config import load_hyperparams
+    from training.rerank import RerankError, rerank
+
+    study_dir = tmp_path / "study"
+    assert main(["tune", "--controller", "ppo", "--trials", "2", "--timesteps", "16384", "--evaluations", "2",
+                 "--seeds", "1", "--out", str(study_dir), "--no-progress"]) == 0  # fmt: skip
+    out = tmp_path / "rerank"
+    with pytest.raises(RerankError, match="seed 1 is trial 1's own"):
+        rerank(study_dir, "ppo", 2, [1], out)
+    with pytest.raises(RerankError, match="distinct"):
+        rerank(study_dir, "ppo", 2, [5, 5], out)
+    with pytest.raises(RerankError, match=r"best\.json is missing"):
+        rerank(tmp_path, "ppo", 2, [5], out)
+    record = rerank(study_dir, "ppo", 2, [101], out, log=lambda line: None)
+    assert json.loads((out / "rerank.json").read_text()) == json.loads(json.dumps(record))
+    rows = record["ranking"]
+    assert len(rows) == 2 and [len(r["runs"]) for r in rows] == [2, 2]
+    assert rows[0]["mean"] <= rows[1]["mean"]
+    for r in rows:  # the study's own run and the new seed, both counted in the mean
+        assert [x["seed"] for x in r["runs"]] == [r["trial"], 101]
+        assert r["mean"] == pytest.approx(sum(x["objective"] for x in r["runs"]) / 2)
+        assert r["worst"] == max(x["objective"] for x in r["runs"])
+        cfg = yaml.safe_load((out / "runs" / f"trial{r['trial']:04d}_seed101" / "config.yaml").read_text())
+        assert cfg["seed"] == 101 and cfg["total_timesteps"] == 16384  # the study's budget
+        assert cfg["eval_freq"] == 8192 and cfg["eval_episodes"] == 1
+        assert cfg["hyperparams"]["learning_rate"] == pytest.approx(r["hyperparams"]["learning_rate"])
+    winner = load_hyperparams("ppo", out / "hyperparams.yml")
+    assert winner["learning_rate"] == pytest.approx(rows[0]["hyperparams"]["learning_rate"])
+    assert f"trial {rows[0]['trial']} of the study" in (out / "hyperparams.yml").read_text().splitlines()[0]
+    assert len((out / "rerank.md").read_text().splitlines()) == 4 + 2
+    # a second call reads the finished runs instead of training them again
+    model = out / "runs" / f"trial{rows[0]['trial']:04d}_seed101" / "best" / "best_model.zip"
+    stamp = model.stat().st_mtime_ns
+    assert rerank(study_dir, "ppo", 2, [101], out, log=lambda line: None)["ranking"] == json.loads(json.dumps(rows))
+    assert model.stat().st_mtime_ns == stamp

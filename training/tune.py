@@ -95,6 +95,27 @@ def suggest_rl(trial: Any, algo: str) -> dict[str, Any]:
     return hp
 
 
+def trial_config(
+    algo: str, hp: dict[str, Any], seed: int, timesteps: int, evaluations: int, hyperparams: str | None,
+    eval_seeds: int = 4, where: str = "trial",
+) -> Any:  # fmt: skip
+    """The run of one trial: the base file's configuration with the trial's hyperparameters ``hp`` over it,
+    ``evaluations`` evaluations on ``eval_seeds`` episodes per case of the selection suite, trained with
+    ``seed`` (a PPO batch larger than a rollout is cut to the rollout). ``scripts/rerank_trials.py`` trains a
+    study's trials on further seeds with it."""
+    from training.config import check_hyperparams, resolve_config
+
+    cfg = resolve_config(
+        algo, seed, timesteps, hyperparams, {}, eval_freq=max(1, timesteps // evaluations),
+        eval_episodes=eval_seeds, checkpoint_freq=timesteps,
+    )  # fmt: skip
+    merged = {**cfg.hyperparams, **hp}
+    if algo in ("ppo", "ppo_lstm") and merged["batch_size"] > merged["n_steps"] * cfg.n_envs:
+        merged["batch_size"] = merged["n_steps"] * cfg.n_envs
+    cfg.hyperparams = check_hyperparams(algo, merged, where)
+    return cfg
+
+
 def rl_objective(
     trial: Any,
     algo: str,
@@ -110,18 +131,11 @@ def rl_objective(
     are reported to the pruner, which may stop the run early."""
     import optuna
 
-    from training.config import check_hyperparams, resolve_config
     from training.train import train
 
     hp = suggest_rl(trial, algo)
-    cfg = resolve_config(
-        algo, seed + trial.number, timesteps, hyperparams, {}, eval_freq=max(1, timesteps // evaluations),
-        eval_episodes=eval_seeds, checkpoint_freq=timesteps,
-    )  # fmt: skip
-    merged = {**cfg.hyperparams, **hp}
-    if algo in ("ppo", "ppo_lstm") and merged["batch_size"] > merged["n_steps"] * cfg.n_envs:
-        merged["batch_size"] = merged["n_steps"] * cfg.n_envs
-    cfg.hyperparams = check_hyperparams(algo, merged, f"trial {trial.number}")
+    cfg = trial_config(algo, hp, seed + trial.number, timesteps, evaluations, hyperparams, eval_seeds,
+                       f"trial {trial.number}")  # fmt: skip
     trial.set_user_attr("seed", cfg.seed)
     best = math.inf
     pruned = False
@@ -325,10 +339,12 @@ def tune(
 
 
 def write_best_hyperparams(
-    algo: str, params: dict[str, Any], base: str | None, path: Path, result: dict[str, Any]
+    algo: str, params: dict[str, Any], base: str | None, path: Path, result: dict[str, Any],
+    header: str | None = None,
 ) -> Path:  # fmt: skip
     """The base hyperparameter file (default: the shipped one) with the best trial's values put in, as a
-    file ``buv-gym train/sweep --hyperparams`` takes; its header says where the values come from."""
+    file ``buv-gym train/sweep --hyperparams`` takes; its header (``header``, comment lines, or one made
+    from the study's ``result``) says where the values come from."""
     import yaml
 
     from training.config import RUN_KEYS, check_hyperparams, load_hyperparams, zoo_document
@@ -339,7 +355,7 @@ def write_best_hyperparams(
     # the trials ran with the base file's normalize (its VecNormalize gamma included): kept as it was
     run_keys = set(RUN_KEYS) - {"policy", "policy_kwargs"}  # the rest is the algorithm's, checked here
     check_hyperparams(algo, {k: v for k, v in merged.items() if k not in run_keys}, str(path))
-    header = (
+    header = header or (
         f"# {algo} for BUVDepth-v0: the best trial ({result['trial']}, objective {result['value']:.4g}) of the study "
         f"{result['study']!r}\n# ({result['trials_complete']} complete, {result['trials_pruned']} pruned trials; "
         f"{result['budget']}),\n# written by: {result['command']}\n"
