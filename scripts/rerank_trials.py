@@ -30,6 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--hyperparams", help="the study's base file (default: training/hyperparams/ALGO.yml)")
     ap.add_argument("--n-jobs", type=int, default=1, help="runs side by side, one torch thread each (default: 1)")
     ap.add_argument("--out", type=Path, help="output folder (default: STUDY_DIR/rerank)")
+    ap.add_argument("--timesteps", type=int, help="steps per new run (default: the study's trials'); another length "
+                    "leaves the study's own run out of the mean")  # fmt: skip
     args = ap.parse_args(argv)
     try:
         import optuna  # noqa: F401
@@ -44,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         record = rerank(args.study_dir, args.algo, args.top, args.seeds, args.out or args.study_dir / "rerank",
                         args.hyperparams, args.n_jobs, f"python scripts/rerank_trials.py {shown}",
-                        log=lambda line: print(line, flush=True))  # fmt: skip
+                        log=lambda line: print(line, flush=True), timesteps=args.timesteps)  # fmt: skip
     except RerankError as exc:
         print(f"rerank_trials: {exc}", file=sys.stderr)
         return 2

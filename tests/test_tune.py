@@ -353,3 +353,9 @@ def test_rerank_trains_the_best_trials_on_more_seeds_and_resumes(tmp_path, capsy
     stamp = model.stat().st_mtime_ns
     assert rerank(study_dir, "ppo", 2, [101], out, log=lambda line: None)["ranking"] == json.loads(json.dumps(rows))
     assert model.stat().st_mtime_ns == stamp
+    # longer runs than the study's trials: the study's own run is left out of the mean
+    longer = rerank(study_dir, "ppo", 1, [101], tmp_path / "longer", log=lambda line: None, timesteps=24576)
+    row = longer["ranking"][0]
+    assert not longer["study_run_counted"] and longer["budget"]["steps"] == 24576
+    assert row["mean"] == row["worst"] == row["runs"][1]["objective"]
+    assert "not in the mean" in (tmp_path / "longer" / "rerank.md").read_text()

@@ -93,19 +93,27 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
 
 def rerank(
     study_dir: Path, algo: str, top: int, seeds: Sequence[int], out: Path, hyperparams: str | None = None,
-    n_jobs: int = 1, command: str = "", log: Any = print,
+    n_jobs: int = 1, command: str = "", log: Any = print, timesteps: int | None = None,
 ) -> dict[str, Any]:  # fmt: skip
     """Train the study's ``top`` best complete trials on every seed of ``seeds`` and rank them by the mean
     objective over their seeds (the study's own run included). Writes ``out/rerank.json`` (every run's
     objective, wall time and seed), ``out/rerank.md`` (the table) and ``out/hyperparams.yml`` (the winner,
     as ``buv-gym train --hyperparams`` and ``scripts/adopt_hyperparams.py`` take it); runs go to
     ``out/runs``, and a run already finished there is read, not trained again (an interrupted rerank
-    resumes). ``n_jobs`` runs side by side, one torch thread each. Returns the record of rerank.json."""
+    resumes). ``n_jobs`` runs side by side, one torch thread each. ``timesteps`` trains the new runs longer
+    (or shorter) than the study's trials, with as many evaluations per run as a trial had (a study whose
+    short trials rank hyperparameters poorly for the shipped run's length is re-ranked at that length);
+    the study's own run then keeps its shorter length and is left out of the mean. Returns the record of
+    rerank.json."""
     if top < 1 or n_jobs < 1:
         raise RerankError(f"top and n_jobs must be at least 1, got {top} and {n_jobs}")
     if not seeds or len(set(seeds)) != len(seeds):
         raise RerankError(f"seeds must be distinct and at least one, got {list(seeds)}")
     steps, evaluations, episodes = study_budget(study_dir)
+    if timesteps is not None and timesteps < 1:
+        raise RerankError(f"timesteps must be at least 1, got {timesteps}")
+    own_counts = timesteps is None or timesteps == steps  # the study's run is comparable with the new ones
+    steps = steps if timesteps is None else timesteps
     trials = top_trials(study_dir, top)
     for t in trials:
         if t.user_attrs.get("seed") in seeds:
@@ -134,13 +142,20 @@ def rerank(
     for t in trials:
         own = {"trial": t.number, "seed": t.user_attrs.get("seed"), "objective": float(t.value), "study": True}
         runs = [own] + [r for r in results if r["trial"] == t.number]
-        vals = [r["objective"] for r in runs]
+        vals = [r["objective"] for r in (runs if own_counts else runs[1:])]
         rows.append({"trial": t.number, "study_value": float(t.value), "runs": runs,
                      "mean": sum(vals) / len(vals), "worst": max(vals), "hyperparams": _hp(t)})  # fmt: skip
     rows.sort(key=lambda r: r["mean"])
     wall = round(time.perf_counter() - t0, 1)
-    record = {"command": command, "study": str(study_dir), "budget": {"steps": steps, "evaluations": evaluations,
-              "episodes_per_case": episodes}, "seeds": list(seeds), "wall_time_s": wall, "ranking": rows}  # fmt: skip
+    record = {
+        "command": command,
+        "study": str(study_dir),
+        "budget": {"steps": steps, "evaluations": evaluations, "episodes_per_case": episodes},
+        "study_run_counted": own_counts,
+        "seeds": list(seeds),
+        "wall_time_s": wall,
+        "ranking": rows,
+    }
     out.mkdir(parents=True, exist_ok=True)
     tmp = out / "rerank.json.tmp"
     tmp.write_text(json.dumps(record, indent=2) + "\n")
@@ -151,8 +166,10 @@ def rerank(
     best = rows[0]
     header = (
         f"# {algo} for BUVDepth-v0: trial {best['trial']} of the study in {study_dir}, the best of its {len(trials)} "
-        f"best trials\n# by the mean objective over {len(best['runs'])} training seeds ({best['mean']:.4g}; the "
-        f"study's own run {best['study_value']:.4g}; {steps} steps, {evaluations} evaluations a run),\n"
+        f"best trials\n# by the mean objective over {len(best['runs']) - (not own_counts)} training seeds "
+        f"({best['mean']:.4g}; the "
+        f"study's own run {best['study_value']:.4g}{'' if own_counts else ', shorter, not counted'}; {steps} steps, "
+        f"{evaluations} evaluations a run),\n"
         f"# written by: {command or 'training.rerank.rerank'}\n"
     )
     write_best_hyperparams(algo, best["hyperparams"], hyperparams, out / "hyperparams.yml", {}, header)
@@ -172,7 +189,9 @@ def table(record: dict[str, Any]) -> list[str]:
         f"Written by `{record['command']}` ({record['wall_time_s']:.0f} s; {b['steps']} steps, {b['evaluations']} "
         "evaluations per run; objective on the selection suite, lower is better).",
         "",
-        "| rank | trial | the study's run (its seed) | " + " | ".join(f"seed {s}" for s in seeds) + " | mean | worst |",
+        f"| rank | trial | the study's run (its seed{'' if record['study_run_counted'] else '; not in the mean'}) | "
+        + " | ".join(f"seed {s}" for s in seeds)
+        + " | mean | worst |",
         "|---|---|---|" + "---|" * len(seeds) + "---|---|",
     ]
     for k, r in enumerate(record["ranking"], 1):
