@@ -1,16 +1,14 @@
-# ppo for BUVDepth-v0: the best trial (18, objective 48.72) of the study 'ppo'
-# (11 complete, 14 pruned trials; 1000000 steps per trial, 5 evaluations, median pruner; selection suite, 4 seed(s) per case),
-# written by: buv-gym tune --controller ppo --trials 24 --timesteps 1000000 --evaluations 5 --n-jobs 2 --out runs/tune/ppo
+# ppo for BUVDepth-v0: the best trial (51, objective 48.59) of the study 'ppo'
+# (29 complete, 31 pruned trials; 1000000 steps per trial, 5 evaluations, median pruner from step 500000 on; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller ppo --trials 100 --timesteps 1000000 --evaluations 5 --n-jobs 2 --out runs/tune/ppo_cont, resumed from 25 trials (copied from training/data/tuned/ppo_study) and stopped at 62 after 2806 s (2 in-flight trials failed), files written by the same command with --trials 60
 BUVDepth-v0:
-  n_timesteps: 5000000
+  n_timesteps: 1500000
   n_envs: 32
-  vec_env: native
-  torch_threads: 1
   normalize:
     norm_obs: true
     norm_reward: true
     clip_obs: 10.0
-    gamma: 0.9947001010067239
+    gamma: 0.995
   env_kwargs:
     scenario: mission
     depth_range:
@@ -59,18 +57,16 @@ BUVDepth-v0:
     depth_error_scale: 10.0
     w_smooth: 0.1
   policy: MlpPolicy
-  policy_kwargs:
-    net_arch:
-    - 256
-    - 256
-    activation_fn: tanh
-    log_std_init: 0.0
+  policy_kwargs: dict(net_arch=[256, 256], activation_fn=nn.Tanh, log_std_init=0.0)
   n_steps: 256
   batch_size: 512
   n_epochs: 10
-  gamma: 0.9947001010067239
-  gae_lambda: 0.9472519410166982
-  learning_rate: 0.00019456673438891336
-  clip_range: 0.15020733443278642
-  ent_coef: 4.953871837643281e-06
+  gamma: 0.9930474882133331
+  gae_lambda: 0.9742222698521024
+  learning_rate: 0.0001956923792711725
+  clip_range: 0.1292456815941412
+  ent_coef: 2.3080112923149807e-06
   max_grad_norm: 0.5
+buv-gym:
+  vec_env: native
+  torch_threads: 1
