@@ -1,7 +1,8 @@
-# ppo for BUVDepth-v0: the best trial (18, objective 48.72) of the study 'ppo'
-# (11 complete, 14 pruned trials; 1000000 steps per trial, 5 evaluations, median pruner; selection suite, 4 seed(s) per case),
-# written by: buv-gym tune --controller ppo --trials 24 --timesteps 1000000 --evaluations 5 --n-jobs 2 --out runs/tune/ppo
-# adopted with: python scripts/adopt_hyperparams.py runs/tune/ppo/hyperparams.yml --algo ppo --timesteps 1500000
+# ppo for BUVDepth-v0: trial 53 of the study in runs/tune/ppo_cont, the best of its 4 best trials
+# by the mean objective over 3 training seeds (75.73; the study's own run 48.85; 1000000 steps, 5 evaluations a run),
+# written by: python scripts/rerank_trials.py runs/tune/ppo_cont --algo ppo --top 4 --seeds 7001 7002 --n-jobs 2 --out runs/tune/ppo_cont/rerank
+# adopted with: python scripts/adopt_hyperparams.py runs/tune/ppo_cont/rerank/hyperparams.yml --algo ppo --timesteps 1500000
+# the study and its re-ranking: training/data/tuned/ppo_study (rerank/ holds rerank.json and rerank.md)
 # rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
 # reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
 BUVDepth-v0:
@@ -64,11 +65,11 @@ BUVDepth-v0:
   n_steps: 256
   batch_size: 512
   n_epochs: 10
-  gamma: 0.9947001010067239
-  gae_lambda: 0.9472519410166982
-  learning_rate: 0.00019456673438891336
-  clip_range: 0.15020733443278642
-  ent_coef: 4.953871837643281e-06
+  gamma: 0.9921790816806397
+  gae_lambda: 0.9872251468841929
+  learning_rate: 0.00019769968100619378
+  clip_range: 0.14575296011986105
+  ent_coef: 0.00017263916156899455
   max_grad_norm: 0.5
 buv-gym:
   vec_env: native

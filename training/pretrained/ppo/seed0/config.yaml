@@ -12,11 +12,11 @@ hyperparams:
   n_steps: 256
   batch_size: 512
   n_epochs: 10
-  gamma: 0.9947001010067239
-  gae_lambda: 0.9472519410166982
-  learning_rate: 0.00019456673438891336
-  clip_range: 0.15020733443278642
-  ent_coef: 4.953871837643281e-06
+  gamma: 0.9921790816806397
+  gae_lambda: 0.9872251468841929
+  learning_rate: 0.00019769968100619378
+  clip_range: 0.14575296011986105
+  ent_coef: 0.00017263916156899455
   max_grad_norm: 0.5
 env_kwargs:
   scenario: mission
