@@ -278,6 +278,9 @@ def run_benchmark(
     if oracle_policy is not None:
         runs[ORACLE] = [("", _constant(oracle_policy))]
     out.mkdir(parents=True, exist_ok=True)
+    # the checkout that runs, taken before anything is written (a sibling run's outputs in the same tree
+    # would otherwise mark this one's code "uncommitted")
+    record = provenance()
     rows: list[dict[str, Any]] = []
     traces: dict[tuple[str, str], list[dict[str, np.ndarray]]] = {}
     keep = (lambda sc: not sc.randomised) if the_suite.name == "train" else (lambda sc: True)
@@ -290,7 +293,6 @@ def run_benchmark(
             for k, v in t.items():
                 traces.setdefault(k, v[:KEEP_TRACES])
     controllers = list(runs)
-    record = provenance()
     for row in rows:
         row["model_digest"] = record["model_digest"]
     write_csv(rows, out / "results.csv")
