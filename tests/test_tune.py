@@ -331,6 +331,8 @@ def test_rerank_trains_the_best_trials_on_more_seeds_and_resumes(tmp_path, capsy
         rerank(study_dir, "ppo", 2, [5, 5], out)
     with pytest.raises(RerankError, match=r"best\.json is missing"):
         rerank(tmp_path, "ppo", 2, [5], out)
+    with pytest.raises(RerankError, match="the study tuned 'ppo', not 'sac'"):
+        rerank(study_dir, "sac", 2, [5], out)
     record = rerank(study_dir, "ppo", 2, [101], out, log=lambda line: None)
     assert json.loads((out / "rerank.json").read_text()) == json.loads(json.dumps(record))
     rows = record["ranking"]
@@ -353,6 +355,9 @@ def test_rerank_trains_the_best_trials_on_more_seeds_and_resumes(tmp_path, capsy
     stamp = model.stat().st_mtime_ns
     assert rerank(study_dir, "ppo", 2, [101], out, log=lambda line: None)["ranking"] == json.loads(json.dumps(rows))
     assert model.stat().st_mtime_ns == stamp
+    # the same folder asked for runs of another length: refused, not read as if they were
+    with pytest.raises(RerankError, match="trained for 16384 steps, not 24576"):
+        rerank(study_dir, "ppo", 1, [101], out, log=lambda line: None, timesteps=24576)
     # longer runs than the study's trials: the study's own run is left out of the mean
     longer = rerank(study_dir, "ppo", 1, [101], tmp_path / "longer", log=lambda line: None, timesteps=24576)
     row = longer["ranking"][0]

@@ -32,12 +32,16 @@ def _journal(study_dir: Path) -> Path:
     return found[0]
 
 
-def study_budget(study_dir: Path) -> tuple[int, int, int]:
-    """(steps, evaluations, episodes per case) of the study's trials, from its best.json."""
+def study_budget(study_dir: Path, algo: str | None = None) -> tuple[int, int, int]:
+    """(steps, evaluations, episodes per case) of the study's trials, from its best.json; with ``algo``,
+    the study must have tuned that algorithm."""
     path = study_dir / "best.json"
     if not path.is_file():
         raise RerankError(f"{path} is missing (written by buv-gym tune)")
-    budget = json.loads(path.read_text()).get("budget", "")
+    best = json.loads(path.read_text())
+    if algo is not None and best.get("controller") != algo:
+        raise RerankError(f"{path}: the study tuned {best.get('controller')!r}, not {algo!r}")
+    budget = best.get("budget", "")
     words = budget.replace(",", " ").replace(";", " ").split()
     try:
         steps = int(words[words.index("steps") - 1])
@@ -86,6 +90,9 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
             shutil.rmtree(run_dir)
         train(cfg, run_dir, progress_bar=False)
     summary = json.loads((run_dir / "summary.json").read_text())
+    if summary.get("requested_timesteps") != job["steps"]:  # a finished run of another request in this folder
+        raise RerankError(f"{run_dir} was trained for {summary.get('requested_timesteps')} steps, not {job['steps']}: "
+                          "give another output folder")  # fmt: skip
     best = json.loads(done.read_text())
     return {"trial": job["trial"], "seed": job["seed"], "objective": float(best["objective"]),
             "wall_time_s": float(summary["wall_time_s"]), "run": str(run_dir)}  # fmt: skip
@@ -109,7 +116,7 @@ def rerank(
         raise RerankError(f"top and n_jobs must be at least 1, got {top} and {n_jobs}")
     if not seeds or len(set(seeds)) != len(seeds):
         raise RerankError(f"seeds must be distinct and at least one, got {list(seeds)}")
-    steps, evaluations, episodes = study_budget(study_dir)
+    steps, evaluations, episodes = study_budget(study_dir, algo)
     if timesteps is not None and timesteps < 1:
         raise RerankError(f"timesteps must be at least 1, got {timesteps}")
     own_counts = timesteps is None or timesteps == steps  # the study's run is comparable with the new ones
