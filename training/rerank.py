@@ -20,6 +20,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from training.tune import trial_hyperparams
+
 
 class RerankError(ValueError):
     """A study folder or a request that cannot be re-ranked; the message is one line naming it."""
@@ -68,10 +70,6 @@ def top_trials(study_dir: Path, top: int) -> list[Any]:
     if not complete:
         raise RerankError(f"{study_dir}: the study has no complete trial")
     return sorted(complete, key=lambda t: math.inf if t.value is None else t.value)[:top]
-
-
-def _hp(trial: Any) -> dict[str, Any]:
-    return {k[3:]: v for k, v in trial.user_attrs.items() if k.startswith("hp_")}
 
 
 def run_job(job: dict[str, Any]) -> dict[str, Any]:
@@ -125,7 +123,7 @@ def rerank(
     for t in trials:
         if t.user_attrs.get("seed") in seeds:
             raise RerankError(f"seed {t.user_attrs['seed']} is trial {t.number}'s own; give others")
-    jobs = [{"algo": algo, "hp": _hp(t), "seed": s, "steps": steps, "evaluations": evaluations,
+    jobs = [{"algo": algo, "hp": trial_hyperparams(t), "seed": s, "steps": steps, "evaluations": evaluations,
              "episodes": episodes, "base": hyperparams, "trial": t.number,
              "run_dir": str(out / "runs" / f"trial{t.number:04d}_seed{s}")}
             for t in trials for s in seeds]  # fmt: skip
@@ -150,8 +148,9 @@ def rerank(
         own = {"trial": t.number, "seed": t.user_attrs.get("seed"), "objective": float(t.value), "study": True}
         runs = [own] + [r for r in results if r["trial"] == t.number]
         vals = [r["objective"] for r in (runs if own_counts else runs[1:])]
+        hp = trial_hyperparams(t)
         rows.append({"trial": t.number, "study_value": float(t.value), "runs": runs,
-                     "mean": sum(vals) / len(vals), "worst": max(vals), "hyperparams": _hp(t)})  # fmt: skip
+                     "mean": sum(vals) / len(vals), "worst": max(vals), "hyperparams": hp})  # fmt: skip
     rows.sort(key=lambda r: r["mean"])
     wall = round(time.perf_counter() - t0, 1)
     record = {

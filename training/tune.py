@@ -95,6 +95,11 @@ def suggest_rl(trial: Any, algo: str) -> dict[str, Any]:
     return hp
 
 
+def trial_hyperparams(trial: Any) -> dict[str, Any]:
+    """The SB3 keyword arguments an RL trial ran with (logged by :func:`suggest_rl` as ``hp_*`` user attrs)."""
+    return {k[3:]: v for k, v in trial.user_attrs.items() if k.startswith("hp_")}
+
+
 def trial_config(
     algo: str, hp: dict[str, Any], seed: int, timesteps: int, evaluations: int, hyperparams: str | None,
     eval_seeds: int = 4, where: str = "trial",
@@ -307,7 +312,7 @@ def tune(
     paper = next((t for t in complete if t.user_attrs.get("paper_gains")), None)
     params = dict(best.params)
     if rl:
-        params = {k[3:]: v for k, v in best.user_attrs.items() if k.startswith("hp_")}
+        params = trial_hyperparams(best)
     result = {
         "controller": controller,
         "params": params,
