@@ -354,6 +354,35 @@ def test_the_single_envs_short_path_gives_what_the_general_path_gives(info_strin
     assert ("termination_reason" in i1) is info_strings
 
 
+def test_the_single_envs_short_path_leaves_the_unusual_actions_to_the_general_path():
+    # values whose sum overflows, a byte-swapped float and float16 are taken as the general path takes them
+    cases = [np.array([1e308, 1e308]), np.array([0.3, -0.7], dtype=">f8"), np.array([0.25, 0.5], np.float16)]
+    same = [[1.0, 1.0], [0.3, -0.7], [0.25, 0.5]]
+    for a, b in zip(cases, same, strict=True):
+        fast = gym.make(ENV_ID, task=None, independent_fins=True)
+        slow = gym.make(ENV_ID, task=None, independent_fins=True)
+        fast.reset(seed=1)
+        slow.reset(seed=1)
+        for _ in range(5):
+            o1, r1, *_ = fast.step(a)
+            o2, r2, *_ = slow.step(b)
+            np.testing.assert_array_equal(o1, o2)
+            assert r1 == r2
+
+
+def test_dict_builder_makes_the_dict_of_its_keys():
+    from buv_gym.envs.layout import INFO_KEYS, dict_builder
+
+    build = dict_builder(INFO_KEYS)
+    values = [float(i) for i in range(len(INFO_KEYS))]
+    out = build(values)
+    assert out == dict(zip(INFO_KEYS, values, strict=True)) and list(out) == list(INFO_KEYS)
+    assert build(values) is not out  # a new dict every call
+    with pytest.raises(ValueError):
+        build(values[:-1])
+    assert dict_builder(("a b", "'q'"))([1, 2]) == {"a b": 1, "'q'": 2}
+
+
 def test_the_single_envs_short_path_refuses_what_check_action_refuses():
     env = gym.make(ENV_ID, task=None)
     env.reset(seed=0)

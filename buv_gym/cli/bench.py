@@ -204,8 +204,9 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
     """Where a single-env step's time goes (median microseconds per step), and one RHS evaluation (ns).
 
     Layers, outermost first: ``gym.make`` wrappers (TimeLimit, OrderEnforcing, PassiveEnvChecker)
-    around ``BUVDepthEnv.step``, which validates the action, calls ``DepthTask.step`` (clip, the
-    compiled task step, noise refill) and builds the observation and info.
+    around ``BUVDepthEnv.step``, which calls ``DepthTask.step_single`` (the action's check, the compiled
+    task step through its bound overload, noise refill) and builds the observation and info; beside
+    it ``DepthTask.step``, the general path (check_action's array, the dispatcher).
     """
     from numba import njit
 
@@ -232,15 +233,20 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
     out = {
         "gym.make step": per_step(lambda: env.step(a)),
         "BUVDepthEnv.step": per_step(lambda: u.step(a)),
-        "DepthTask.step": per_step(lambda: task.step(a2)),
-        "info dict": per_step(lambda: task.info_dict(0)),
+        "DepthTask.step_single (the single env's path)": per_step(lambda: task.step_single(a)),
+        "DepthTask.step (the general path)": per_step(lambda: task.step(a2)),
+        "info dict": per_step(lambda: task.info_single()),
     }
+    from buv_gym.envs import step as step_module
     from buv_gym.envs.threads import step_chunk
 
     sim = task.sim
     none_active = task.kernel_args(np.zeros(1, dtype=np.bool_), task.info)
-    # a compiled step of no vehicle: numba's dispatch of the arguments alone
+    # a compiled step of no vehicle: numba's dispatch of the arguments alone, and the bound overload's call
     out["compiled step call, no vehicle (dispatch)"] = per_step(lambda: step_chunk(0, 0, none_active, sim.block))
+    args = (0, 0, *none_active, sim.block)
+    entry = step_module.compiled_entry(step_module.task_step, args)
+    out["compiled step call, no vehicle (bound overload)"] = per_step(lambda: entry(*args))
     block = np.zeros(K.BLOCK_SIZE)
     vehicles = np.zeros((K.LANES, 12))
     vehicles[:, 2] = 3.0  # submerged

@@ -3,6 +3,9 @@ codes and the sensor-noise blocks. Shared by the task, its compiled kernel and i
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 NOISE_BLOCK = 256
 N_NOISE = 3  # per step: current speed, depth sensor, trim sensor (a source with zero std is not drawn)
 
@@ -47,3 +50,20 @@ INFO_KEYS = (
 )
 N_INFO = len(INFO_KEYS)
 I_TERMS = INFO_KEYS.index(REWARD_TERMS[0])  # the reward terms' first row
+
+
+def dict_builder(keys: tuple[str, ...]) -> Callable[[list[Any]], dict[str, Any]]:
+    """A function that makes the dict of ``keys`` and a list of as many values, in that order.
+
+    The function is written for these keys (one dict display with constant keys: Python builds it
+    at its final size in one step), about twice as fast as ``dict(zip(keys, values))`` for the
+    single env's 24 info keys; a list of another length raises ValueError.
+    """
+    names = [f"v{i}" for i in range(len(keys))]
+    source = (
+        f"def build(values):\n    {', '.join(names)}, = values\n"
+        f"    return {{{', '.join(f'{k!r}: {n}' for k, n in zip(keys, names, strict=True))}}}\n"
+    )
+    namespace: dict[str, Any] = {}
+    exec(compile(source, f"<dict_builder of {len(keys)} keys>", "exec"), namespace)
+    return namespace["build"]

@@ -22,7 +22,7 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
 from numba.core import types
 from numba.experimental import structref
 
@@ -496,6 +496,20 @@ def bind(sources: dict[str, object]) -> KernelRecord:
         raise ValueError(f"kernel record: missing fields {missing}, unknown fields {extra}")
     records = [_CONSTRUCTORS[group](*(sources[name] for name in _names(group))) for group in KERNEL_RECORDS]
     return _new_kernel(*records)
+
+
+def compiled_entry(dispatcher: Any, args: tuple[Any, ...]) -> Any:
+    """The compiled overload of the numba ``dispatcher`` for the types of ``args``, as a callable that
+    skips the dispatcher's type resolution on each call (about 1.5 us for ``task_step``'s record).
+
+    Safe only for arguments of exactly these types: the caller binds it to fixed arrays and records
+    (the single env's step), and binds it again whenever one of them is replaced."""
+    sig = tuple(typeof(a) for a in args)
+    result = dispatcher.overloads.get(sig)
+    if result is None:
+        dispatcher.compile(sig)  # loads the cached overload if there is one
+        result = dispatcher.overloads[sig]
+    return result.entry_point
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

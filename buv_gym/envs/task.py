@@ -42,6 +42,7 @@ from buv_gym.envs.layout import (  # noqa: F401  (the layout's names, re-exporte
     REWARD_TERMS,
     T_TOTAL,
     TERMINATION_REASONS,
+    dict_builder,
 )
 from buv_gym.envs.memory import SETPOINT_CAPACITY, check_memory
 from buv_gym.envs.missions import MissionSpec
@@ -81,6 +82,9 @@ from buv_gym.envs.step import (  # noqa: F401  (re-exported: the kernel's consta
 )
 from buv_gym.envs.step import bind as bind_kernel
 from buv_gym.envs.threads import PARALLEL_MIN_ENVS, step_threads
+
+# the action dtypes of the single env's short step (native byte order); any other takes check_action's path
+_STEP_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -160,6 +164,7 @@ class DepthTask:
             self._info_k = 1
             keys = (*INFO_KEYS, "nonfinite", "termination_code")
             self._info_keys = (*keys, "termination_reason") if cfg.info_strings else keys
+            self._info_builder = dict_builder(self._info_keys)
         self.info = self._new_info()
         self.info[...] = 0.0
         self.vc = np.zeros((n, 4))
@@ -173,6 +178,7 @@ class DepthTask:
         self.term = np.zeros(n, dtype=np.int64)
         self._action = np.zeros((n, self.act_dim))  # float64 copy of the actions; the kernel clips
         self._action_flat = self._action.reshape(-1)
+        self._act_shape = (self.act_dim,) if self._single else (n, self.act_dim)
         self._all_active = np.ones(n, dtype=np.bool_)
         self._blocks: list[np.ndarray] = [self.sim.block]  # zeroed scratch buffers, one per stepping thread
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
@@ -185,7 +191,7 @@ class DepthTask:
     def __getstate__(self) -> dict[str, Any]:
         # the compiled record and the views are rebuilt on unpickling (a pickled view is a copy)
         state = self.__dict__.copy()
-        for name in ("kernel", "_info_col", "_action_flat"):
+        for name in ("kernel", "_info_col", "_action_flat", "_single_step", "_single_args", "_info_builder"):
             state.pop(name, None)
         return state
 
@@ -194,6 +200,7 @@ class DepthTask:
         self._action_flat = self._action.reshape(-1)
         if self._single:
             self._info_col = (self._info_pair[0][:, 0], self._info_pair[1][:, 0])
+            self._info_builder = dict_builder(self._info_keys)
         self._bind_kernel_args()
 
     def _bind_kernel_args(self) -> None:
@@ -211,6 +218,12 @@ class DepthTask:
             "dt": float(sim.dt), "n_sub": int(sim.n_substeps),
             "obs": self.obs, "fin_z": self.fin_z, "terms": self.terms, "term": self.term,
         })  # fmt: skip
+        if self._single:
+            # the single env's step: task_step's compiled overload called directly, on arguments bound
+            # once per info array it writes (the two alternate), none of them replaced until the next bind
+            pair, active, block = self._info_pair, self._all_active, self._blocks[0]
+            self._single_args = tuple((0, 1, active, self.kernel, pair[k], pair[1 - k], block) for k in (0, 1))
+            self._single_step = step_module.compiled_entry(step_module.task_step, self._single_args[0])
 
     def _check_stability(self) -> None:
         """Refuse an RK4 substep too coarse for this vehicle's fastest mode (it would blow up)."""
@@ -392,24 +405,16 @@ class DepthTask:
         action (a float32 or float64 array of shape (act_dim,)) on a short path that allocates nothing:
         its values written into the bound action buffer, the two info arrays swapped, the compiled step
         called once. Any other action takes :meth:`check_action`'s path (the same checks and messages)."""
-        if (
-            type(action) is np.ndarray
-            and action.dtype.kind == "f"
-            and action.shape == (self.act_dim,)
-            and action.dtype.itemsize in (4, 8)
-            and self._single
-        ):
+        if type(action) is np.ndarray and action.shape == self._act_shape and action.dtype in _STEP_DTYPES:
             vals = action.tolist()
-            flat = self._action_flat
-            for j, v in enumerate(vals):
-                if not math.isfinite(v):
-                    raise ValueError(f"action must be finite, got {vals}")
-                flat[j] = v
-            prev, self.info = self.info, self._new_info()  # the other of the two arrays
-            step_module.task_step(0, 1, self._all_active, self.kernel, self.info, prev, self._blocks[0])
-            if self.noise_idx.item(0) >= NOISE_BLOCK:
-                self._draw_noise(0)
-            return
+            if math.isfinite(sum(vals)):  # every value finite (else check_action's path says which is not)
+                self._action_flat[:] = vals
+                k = self._info_k = 1 - self._info_k  # write the other of the two info arrays
+                self.info = self._info_pair[k]
+                self._single_step(*self._single_args[k])
+                if self.noise_idx.item(0) >= NOISE_BLOCK:
+                    self._draw_noise(0)
+                return
         self.step(self.check_action(action))
 
     def info_single(self) -> dict[str, Any]:
@@ -418,7 +423,7 @@ class DepthTask:
         vals = self._info_col[self._info_k].tolist()
         code = self.term.item(0)
         vals += (code == 3, code, TERMINATION_REASONS[code]) if self.cfg.info_strings else (code == 3, code)
-        return dict(zip(self._info_keys, vals, strict=True))
+        return self._info_builder(vals)
 
     def kernel_args(self, active: np.ndarray, info_prev: np.ndarray) -> tuple[Any, ...]:
         """The arguments of :func:`task_step` after (lo, hi) and before the scratch block (KERNEL_CALL)."""
