@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from buv_gym import validation as V
 from buv_gym.envs.config import TaskConfig
-from buv_gym.envs.task import T_TOTAL, DepthTask
+from buv_gym.envs.task import DepthTask
 
 RENDER_FPS = 18
 
@@ -315,8 +315,8 @@ class BUVDepthEnv(gym.Env[np.ndarray, np.ndarray]):
             self._record()
             if self.render_mode == "human":
                 self.render()
-        obs = task.obs[0].astype(np.float32)
-        return obs, task.terms.item(0, T_TOTAL), task.term.item(0) != 0, False, task.info_single()
+        obs, reward, terminated, info = task.single_result()
+        return obs, reward, terminated, False, info
 
     def _info(self) -> dict[str, Any]:
         return self.task.info_single()

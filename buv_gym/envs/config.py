@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
-from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS, PAPER_PHYSICS
+from buv_gym.dynamics.simulator import CONTROL_DT, DEFAULT_SUBSTEPS, MAX_FIN_FREQUENCY, PAPER_PHYSICS
 from buv_gym.envs.missions import MissionSpec
 from buv_gym.envs.setpoints import MAX_POINTS
 from buv_gym.validation import flag, integer, is_real, number, number_pair
@@ -359,6 +359,13 @@ class TaskConfig:
                         f"the {self.scenario!r} schedule goes to {d} m, outside the valid setpoints [{lo}, {hi}] m "
                         f"(max_depth = {self.max_depth} m, setpoint_margin = {self.setpoint_margin} m)"
                     )
+
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Finite (low, high) float32 bounds of the observation, in the units of ``layout.OBS_NAMES``."""
+        d, lim, fmax = self.max_depth, self.integral_limit, MAX_FIN_FREQUENCY
+        low = [-1.0, -(d + 1.0), 0.0, -3.0, -math.pi / 2, -3.0, -3.0, 0.0, 0.0, -lim]
+        high = [d + 1.0, d + 1.0, d, 3.0, math.pi / 2, 3.0, 3.0, fmax, fmax, lim]
+        return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
 
     def setpoint_bounds(self) -> tuple[float, float]:
         """The valid setpoint depths (m) of this config (see :func:`setpoint_bounds`)."""

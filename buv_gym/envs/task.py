@@ -85,15 +85,9 @@ from buv_gym.envs.threads import PARALLEL_MIN_ENVS, step_threads
 
 # the action dtypes of the single env's short step (native byte order); any other takes check_action's path
 _STEP_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
-
-
-def observation_bounds(cfg: TaskConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Finite (low, high) float32 bounds of the observation, in the units of OBS_NAMES."""
-    d = cfg.max_depth
-    low = [-1.0, -(d + 1.0), 0.0, -3.0, -math.pi / 2, -3.0, -3.0, 0.0, 0.0, -cfg.integral_limit]
-    high = [d + 1.0, d + 1.0, d, 3.0, math.pi / 2, 3.0, 3.0, MAX_FIN_FREQUENCY, MAX_FIN_FREQUENCY,
-            cfg.integral_limit]  # fmt: skip
-    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+# the compiled record, its bound call, the views and the generated info builder: not pickled, rebuilt
+_REBUILT_ON_UNPICKLING = ("kernel", "_single_step", "_single_args", "_info_col", "_action_flat", "_obs_row",
+                          "_info_builder")  # fmt: skip
 
 
 class DepthTask:
@@ -119,7 +113,7 @@ class DepthTask:
             )
         self._bounds: tuple[float, float] | None = None
         self.act_dim = 2 if cfg.independent_fins else 1
-        self.obs_low, self.obs_high = observation_bounds(cfg)
+        self.obs_low, self.obs_high = cfg.observation_bounds()
         self._low64 = self.obs_low.astype(np.float64)
         self._high64 = self.obs_high.astype(np.float64)
         self.packed = np.zeros(N_CFG)
@@ -165,6 +159,11 @@ class DepthTask:
             keys = (*INFO_KEYS, "nonfinite", "termination_code")
             self._info_keys = (*keys, "termination_reason") if cfg.info_strings else keys
             self._info_builder = dict_builder(self._info_keys)
+            # the info's last values per termination code: (nonfinite, code[, reason])
+            self._info_tails = tuple(
+                (code == 3, code, reason) if cfg.info_strings else (code == 3, code)
+                for code, reason in enumerate(TERMINATION_REASONS)
+            )
         self.info = self._new_info()
         self.info[...] = 0.0
         self.vc = np.zeros((n, 4))
@@ -173,6 +172,7 @@ class DepthTask:
         self._noise_cols = [k for k, std in enumerate(stds) if std > 0.0]  # sources drawn; the others stay 0
         self.noise_idx = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, OBS_DIM))
+        self._obs_row = self.obs[0]  # vehicle 0's observation (the single env's)
         self.meas = np.zeros((n, 2))
         self.terms = np.zeros((n, len(REWARD_TERMS) + 1))  # the terms, then their sum
         self.term = np.zeros(n, dtype=np.int64)
@@ -191,7 +191,7 @@ class DepthTask:
     def __getstate__(self) -> dict[str, Any]:
         # the compiled record and the views are rebuilt on unpickling (a pickled view is a copy)
         state = self.__dict__.copy()
-        for name in ("kernel", "_info_col", "_action_flat", "_single_step", "_single_args", "_info_builder"):
+        for name in _REBUILT_ON_UNPICKLING:
             state.pop(name, None)
         return state
 
@@ -201,6 +201,7 @@ class DepthTask:
         if self._single:
             self._info_col = (self._info_pair[0][:, 0], self._info_pair[1][:, 0])
             self._info_builder = dict_builder(self._info_keys)
+        self._obs_row = self.obs[0]
         self._bind_kernel_args()
 
     def _bind_kernel_args(self) -> None:
@@ -408,7 +409,9 @@ class DepthTask:
         if type(action) is np.ndarray and action.shape == self._act_shape and action.dtype in _STEP_DTYPES:
             vals = action.tolist()
             if math.isfinite(sum(vals)):  # every value finite (else check_action's path says which is not)
-                self._action_flat[:] = vals
+                flat = self._action_flat
+                for j, v in enumerate(vals):
+                    flat[j] = v
                 k = self._info_k = 1 - self._info_k  # write the other of the two info arrays
                 self.info = self._info_pair[k]
                 self._single_step(*self._single_args[k])
@@ -421,9 +424,16 @@ class DepthTask:
         """The single env's ``info``: :meth:`info_dict` of vehicle 0, built from the cached column of this
         step's info array."""
         vals = self._info_col[self._info_k].tolist()
-        code = self.term.item(0)
-        vals += (code == 3, code, TERMINATION_REASONS[code]) if self.cfg.info_strings else (code == 3, code)
+        vals += self._info_tails[self.term.item(0)]
         return self._info_builder(vals)
+
+    def single_result(self) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
+        """The single env's step result after :meth:`step_single`: the observation (float32), the
+        reward, whether the episode terminated, and :meth:`info_single`."""
+        code = self.term.item(0)
+        vals = self._info_col[self._info_k].tolist()
+        vals += self._info_tails[code]
+        return self._obs_row.astype(np.float32), self.terms.item(0, T_TOTAL), code != 0, self._info_builder(vals)
 
     def kernel_args(self, active: np.ndarray, info_prev: np.ndarray) -> tuple[Any, ...]:
         """The arguments of :func:`task_step` after (lo, hi) and before the scratch block (KERNEL_CALL)."""
