@@ -1,12 +1,14 @@
 # ppo for BUVDepth-v0: trial 53 of the study in runs/tune/ppo_cont, the best of its 4 best trials
 # by the mean objective over 3 training seeds (75.73; the study's own run 48.85; 1000000 steps, 5 evaluations a run),
 # written by: python scripts/rerank_trials.py runs/tune/ppo_cont --algo ppo --top 4 --seeds 7001 7002 --n-jobs 2 --out runs/tune/ppo_cont/rerank
-# adopted with: python scripts/adopt_hyperparams.py runs/tune/ppo_cont/rerank/hyperparams.yml --algo ppo --timesteps 1500000
+# adopted with: python scripts/adopt_hyperparams.py runs/tune/ppo_cont/rerank/hyperparams.yml --algo ppo --timesteps 1500000;
+# n_timesteps raised to 3000000 after the budget ablation (docs/ablation_budget_trial53: seed 4 trained on to 3 M steps
+# went from test IQM 0.181 to 0.592); the shipped seeds are the 1.5 M-step runs resumed to 3 M (their command.txt)
 # the study and its re-ranking: training/data/tuned/ppo_study (rerank/ holds rerank.json and rerank.md)
 # rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
 # reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
 BUVDepth-v0:
-  n_timesteps: 1500000
+  n_timesteps: 3000000
   n_envs: 32
   normalize:
     norm_obs: true

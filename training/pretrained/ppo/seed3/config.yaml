@@ -1,6 +1,6 @@
 algo: ppo
 seed: 3
-total_timesteps: 1500000
+total_timesteps: 3000000
 hyperparams:
   policy: MlpPolicy
   policy_kwargs:
