@@ -40,6 +40,7 @@ nav:
       - Targets: targets.md
       - "The oracle as upper reference": oracle.md
       - "Ablation: budget": ablation_budget/report.md
+      - "Ablation: budget (3 M steps, the shipped setting)": ablation_budget_trial53/report.md
       - "Ablation: smoothness weight": ablation_smooth/report.md
       - "Ablation: smoothness weight, 3 seeds": ablation_smooth_seeds/report.md
       - Paper reproduction: paper/metrics.md
