@@ -103,6 +103,16 @@ def run(checkout: Path) -> dict[str, float]:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def revision(checkout: Path) -> str:
+    """The checkout's commit (and whether its tree has changes), or why there is none."""
+    git = ["git", "-C", str(checkout)]
+    head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    if head.returncode != 0 or not head.stdout.strip():
+        return "not a git checkout"
+    dirty = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True)
+    return head.stdout.strip() + (" (uncommitted changes)" if dirty.stdout.strip() else "")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--before", type=Path, required=True, help="the earlier checkout (a git worktree)")
@@ -120,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
             for k, v in run(d).items():
                 rows[side].setdefault(k, []).append(v)
     med = {side: {k: statistics.median(v) for k, v in r.items()} for side, r in rows.items()}
+    print(f"before: {args.before} at {revision(args.before)}; after: {args.after} at {revision(args.after)}")
     print(f"medians over {args.rounds} rounds (steps/s; ratios measured inside each process)\n")
     print("| figure | before | after |")
     print("|---|---|---|")
