@@ -1,6 +1,6 @@
 # td3 for BUVDepth-v0: the best trial (60, objective 132.8) of the study 'td3'
-# (20 complete, 52 pruned trials; 150000 steps per trial, 5 evaluations, median pruner from step 75000 on; selection suite, 4 seed(s) per case),
-# written by: buv-gym tune --controller td3 --trials 100 --timesteps 150000 --evaluations 5 --n-jobs 1 --seed 11 (and a second worker with --seed 23) --out runs/tune/td3_s4, resumed from 24 trials and stopped at 72 (files written by the same command with --trials 72)
+# (31 complete, 71 pruned trials; 150000 steps per trial, 5 evaluations, median pruner from step 75000 on; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller td3 --trials 101 --timesteps 150000 --evaluations 5 --n-jobs 2 --seed 31 --out runs/tune/td3_101, resumed on 2026-12-20 from 72 finished trials (copied from training/data/tuned/td3_study; earlier: --seed 11 and 23, the last 48 trials on one worker); 30 new trials in 2109 s on 2 workers, no new best
 BUVDepth-v0:
   n_timesteps: 300000
   n_envs: 4
