@@ -43,4 +43,5 @@ nav:
       - "Ablation: budget (3 M steps, the shipped setting)": ablation_budget_trial53/report.md
       - "Ablation: smoothness weight": ablation_smooth/report.md
       - "Ablation: smoothness weight, 3 seeds": ablation_smooth_seeds/report.md
+      - "Ablation: smoothness weight on the shipped setting": ablation_smooth_trial53/report.md
       - Paper reproduction: paper/metrics.md
