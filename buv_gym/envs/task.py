@@ -430,10 +430,8 @@ class DepthTask:
     def single_result(self) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
         """The single env's step result after :meth:`step_single`: the observation (float32), the
         reward, whether the episode terminated, and :meth:`info_single`."""
-        code = self.term.item(0)
-        vals = self._info_col[self._info_k].tolist()
-        vals += self._info_tails[code]
-        return self._obs_row.astype(np.float32), self.terms.item(0, T_TOTAL), code != 0, self._info_builder(vals)
+        obs = self._obs_row.astype(np.float32)
+        return obs, self.terms.item(0, T_TOTAL), self.term.item(0) != 0, self.info_single()
 
     def kernel_args(self, active: np.ndarray, info_prev: np.ndarray) -> tuple[Any, ...]:
         """The arguments of :func:`task_step` after (lo, hi) and before the scratch block (KERNEL_CALL)."""
