@@ -263,17 +263,23 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
         ]
 
     @njit
-    def rhs_loop(n, S, tail, MRB, MA0, p):
+    def rhs_loop(n, lanes, S, tail, MRB, MA0, p):
         for _ in range(n):
-            K.rhs_block(S, K.LANES, 0.01, tail, MRB, MA0, p)
+            K.rhs_block(S, lanes, 0.01, tail, MRB, MA0, p)
 
-    rhs_loop(10, block, sim.tail, sim.M_RB, sim.M_A0, sim.p)
-    ns = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        rhs_loop(50_000, block, sim.tail, sim.M_RB, sim.M_A0, sim.p)
-        ns.append((time.perf_counter() - t0) / (50_000 * K.LANES) * 1e9)
-    out["one RHS evaluation per vehicle, block of 8 (ns)"] = statistics.median(ns)
+    def rhs_ns(lanes: int) -> float:
+        """ns per call of the right-hand side on a block of ``lanes`` vehicles."""
+        rhs_loop(10, lanes, block, sim.tail, sim.M_RB, sim.M_A0, sim.p)
+        ns = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            rhs_loop(50_000, lanes, block, sim.tail, sim.M_RB, sim.M_A0, sim.p)
+            ns.append((time.perf_counter() - t0) / 50_000 * 1e9)
+        return statistics.median(ns)
+
+    out["one RHS evaluation per vehicle, block of 8 (ns)"] = rhs_ns(K.LANES) / K.LANES
+    # the single env's block holds one vehicle: the loop runs one lane, unvectorised
+    out["one RHS evaluation, block of 1 (the single env's) (ns)"] = rhs_ns(1)
     out["RHS evaluations per step"] = 4 * sim.n_substeps
     return out
 
