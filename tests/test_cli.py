@@ -181,6 +181,11 @@ HYPERPARAMS = {
     "policy": (b"BUVDepth-v0:\n  policy: CnnPolicy\n", "policy must be MlpPolicy"),
     "normalize kind": (b"BUVDepth-v0:\n  normalize: yes please\n", "normalize must be a mapping"),
     "sb3's own check": (b"BUVDepth-v0:\n  n_envs: 1\n  n_steps: 1\n", "bad hyperparameter for ppo"),
+    "key given twice": (
+        b"BUVDepth-v0:\n  env_kwargs:\n    w_smooth: 0.1\n    w_smooth: 0.3\n",
+        "(line 4): the key 'w_smooth' is given twice (first on line 3)",
+    ),
+    "frame_stack 0": (b"BUVDepth-v0:\n  frame_stack: 0\n", "frame_stack must be a whole number in [1, 16]"),
 }
 
 
@@ -193,6 +198,17 @@ def test_bad_hyperparameter_file_gives_one_line_and_makes_nothing(case, tmp_path
     code, _, err = run(["train", "--hyperparams", str(f), "--timesteps", "10", "--out", str(out)], capsys)
     assert_one_line_error(code, err, fragment)
     assert not out.exists()
+
+
+def test_a_merged_key_may_be_overridden_but_not_given_twice(tmp_path):
+    from training.config import ConfigError, read_yaml
+
+    f = tmp_path / "a.yml"
+    f.write_text("base: &b {x: 1, y: 2}\nrun:\n  <<: *b\n  x: 3\n")
+    assert read_yaml(f, "file") == {"base": {"x": 1, "y": 2}, "run": {"x": 3, "y": 2}}
+    f.write_text("a: 1\nb: {c: 1, c: 2}\n")
+    with pytest.raises(ConfigError, match=r"\(line 2\): the key 'c' is given twice \(first on line 2\)"):
+        read_yaml(f, "file")
 
 
 def test_yaml_exponents_without_a_dot_are_numbers():

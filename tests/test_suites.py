@@ -84,6 +84,8 @@ def test_a_bad_suite_file_is_refused_naming_the_group_and_key(tmp_path, change, 
 def test_suite_file_that_is_not_yaml_or_missing(tmp_path):
     with pytest.raises(SuiteError, match="not a YAML file"):
         load_suite(_write(tmp_path, "groups: [unclosed"))
+    with pytest.raises(SuiteError, match="the key 'seeds' is given twice"):
+        load_suite(_write(tmp_path, "seeds: 2\nseeds: 3\ngroups: []\n"))
     with pytest.raises(SuiteError, match="not found"):
         load_suite(tmp_path / "nope.yml")
 

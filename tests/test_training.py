@@ -38,8 +38,8 @@ def test_tiny_training_run_writes_a_rerunnable_directory(tiny_run):
     assert json.loads((tiny_run / "summary.json").read_text())["num_timesteps"] >= 1024
     assert not list(tiny_run.rglob("*.partial*"))  # no half-written files left
     policy = SB3Policy(tiny_run / "final_model.zip")
-    assert policy.obs_rms is not None
-    action, _ = policy.predict(policy.obs_rms.mean.astype("float32"))
+    assert policy.input.mean is not None and policy.input.n_stack == 1
+    action, _ = policy.predict(policy.input.mean.astype("float32"))
     assert action.shape == (1,)
 
 

@@ -77,7 +77,14 @@ class SB3Policy:
     """
 
     def __init__(self, path: str | Path, act_dim: int = 1) -> None:
-        from training.models import ModelFileError, load_model, read_vecnormalize, trained_interface
+        from training.models import (
+            ModelFileError,
+            PolicyInput,
+            frame_stack,
+            load_model,
+            read_vecnormalize,
+            trained_interface,
+        )
 
         path = Path(path)
         self.model = load_model(path)
@@ -89,28 +96,20 @@ class SB3Policy:
                 f"{path}: the model takes {self.model.action_space.shape[0]} fin actions, this env {act_dim} "
                 "(trained with independent_fins?)"
             )
-        self.obs_rms = None
-        self.clip_obs = 10.0
-        self.epsilon = 1e-8
         norm = path.with_name(path.stem + "_vecnormalize.pkl")
         if not norm.is_file():
             norm = path.parent / "vecnormalize.pkl"
-        if norm.is_file():
-            vn = read_vecnormalize(norm)
-            if getattr(vn, "norm_obs", False):
-                self.obs_rms = vn.obs_rms
-                self.clip_obs = vn.clip_obs
-                self.epsilon = vn.epsilon
+        self.input = PolicyInput(read_vecnormalize(norm) if norm.is_file() else None, frame_stack(self.model))
         self.path = path
+
+    def reset(self) -> None:
+        """Before a new batch of episodes: forget the stacked observations of the last."""
+        self.input.reset()
 
     def predict(
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
     ) -> tuple[np.ndarray, Any]:
-        obs = np.asarray(observation, dtype=np.float32)
-        if self.obs_rms is not None:
-            obs = np.clip(
-                (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs, self.clip_obs
-            ).astype(np.float32)
+        obs = self.input(observation, episode_start)
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 

@@ -42,7 +42,10 @@ EVALUATIONS = 20  # evaluations over a run unless --eval-freq says otherwise
 # the packages of the train extra that the commands import (checked by buv_gym.args.missing_modules)
 TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich", "pydantic")
 # run-level keys of a hyperparameter file (the rest go to the algorithm): training.schema.RunKeys's and the policy's
-RUN_KEYS = ("n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "env_kwargs", "policy", "policy_kwargs")
+RUN_KEYS = (
+    "n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "frame_stack", "env_kwargs", "policy",
+    "policy_kwargs",
+)  # fmt: skip
 
 
 def count(name: str, value: Any, lo: int = 0, hi: int = 2**62) -> int:
@@ -109,6 +112,7 @@ class RunConfig:
     eval_episodes: int
     checkpoint_freq: int
     torch_threads: int
+    frame_stack: int = 1  # the policy sees the last frame_stack observations (SB3's VecFrameStack); 1: none
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -123,7 +127,7 @@ class RunConfig:
         run = validated(StoredRun, data, where).given(data)
         run["hyperparams"] = check_hyperparams(run["algo"], run["hyperparams"], f"{where}: hyperparams")
         run["env_kwargs"] = check_env_kwargs(run["env_kwargs"], f"{where}: env_kwargs")
-        return cls(**{f.name: run[f.name] for f in fields(cls)})
+        return cls(**{f.name: run[f.name] for f in fields(cls) if f.name in run})  # older runs: no frame_stack
 
 
 def check_seed(value: Any, name: str = "seed") -> int:
@@ -189,6 +193,7 @@ def resolve_config(
     yaml_n = section.pop("n_envs", 1)
     threads = section.pop("torch_threads", 1)
     normalize = section.pop("normalize", None)
+    frame_stack = section.pop("frame_stack", 1)
     hyperparams = section  # the algorithm's keys, policy and policy_kwargs
     total = total if total is not None else yaml_total
     if eval_freq is None:
@@ -206,6 +211,7 @@ def resolve_config(
         eval_episodes=eval_episodes,
         checkpoint_freq=checkpoint_freq,
         torch_threads=threads,
+        frame_stack=frame_stack,
     )
 
 

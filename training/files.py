@@ -6,12 +6,12 @@ Only the standard library is imported at module level; PyYAML is imported where 
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from buv_gym import ENV_ID
+from buv_gym.yaml_io import yaml_loader
 
 
 class ConfigError(ValueError):
@@ -101,20 +101,6 @@ def zoo_document(hp: Mapping[str, Any]) -> dict[str, Any]:
 
 
 # -- YAML ---------------------------------------------------------------------------------
-_FLOAT_EXPONENT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
-
-
-def yaml_loader() -> Any:
-    """PyYAML's safe loader that also reads ``3e-4`` as a number (YAML 1.2; 1.1 needs ``3.0e-4``)."""
-    import yaml
-
-    class Loader(yaml.SafeLoader):
-        pass
-
-    Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_EXPONENT, list("-+0123456789."))
-    return Loader
-
-
 def read_yaml(path: Path, what: str) -> Any:
     """Parse a YAML file; any problem (missing, binary, malformed) is a one-line ConfigError."""
     import yaml

@@ -13,8 +13,10 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from training.config import ConfigError, read_yaml
-from training.names import ALGOS
+from training.names import ALGOS, MAX_FRAME_STACK
 
 # what the SB3 zip format holds: "data" (JSON: class, spaces, hyperparameters) and the weights
 REQUIRED_MEMBERS = ("data", "policy.pth")
@@ -143,12 +145,61 @@ def load_model(path: str | Path, algo: str | None = None, env: Any = None, **kwa
         raise ModelFileError(f"{path}: the model's weights hold NaN or inf ({', '.join(bad[:3])})")
     obs_shape = getattr(model.observation_space, "shape", None)
     act_shape = getattr(model.action_space, "shape", None)
-    if obs_shape != (OBS_DIM,) or act_shape not in ((1,), (2,)):
+    stacks = {(OBS_DIM * k,) for k in range(1, MAX_FRAME_STACK + 1)}
+    if obs_shape not in stacks or act_shape not in ((1,), (2,)):
         raise ModelFileError(
             f"{path}: a model of another environment (observation {obs_shape}, action {act_shape}; "
-            f"BUVDepth-v0 has ({OBS_DIM},) and (1,) or (2,))"
+            f"BUVDepth-v0 has ({OBS_DIM},), or ({OBS_DIM} k,) for k <= {MAX_FRAME_STACK} stacked observations, "
+            "and (1,) or (2,))"
         )
     return model
+
+
+def frame_stack(model: Any) -> int:
+    """How many of the env's observations the loaded ``model`` sees at once (its training's frame_stack)."""
+    from buv_gym.envs.task import OBS_DIM
+
+    return int(model.observation_space.shape[0]) // OBS_DIM
+
+
+class PolicyInput:
+    """What a policy trained here sees, from the env's observations: each normalised with VecNormalize's
+    statistics (frozen; none: as they are), then the last ``n_stack`` side by side, oldest first, the
+    stack of a new episode (``episode_start``) filled with zeros before its first observation. This is
+    the training envs' order, SB3's ``VecFrameStack`` on top of ``VecNormalize`` (rl-zoo3's too).
+
+    It keeps the stack between calls: :meth:`reset` before a new batch of episodes."""
+
+    def __init__(self, vecnorm: Any = None, n_stack: int = 1) -> None:
+        norm = vecnorm is not None and getattr(vecnorm, "norm_obs", False)
+        self.mean = np.array(vecnorm.obs_rms.mean, dtype=np.float64) if norm else None  # a copy: frozen
+        self.std = np.sqrt(np.asarray(vecnorm.obs_rms.var, dtype=np.float64) + vecnorm.epsilon) if norm else None
+        self.clip_obs = float(vecnorm.clip_obs) if norm else 10.0
+        self.n_stack = int(n_stack)
+        self._stack: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self._stack = None
+
+    def __call__(self, observation: Any, episode_start: Any = None) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.mean is not None and self.std is not None:
+            obs = np.clip((obs - self.mean) / self.std, -self.clip_obs, self.clip_obs).astype(np.float32)
+        if self.n_stack == 1:
+            return obs
+        single = obs.ndim == 1
+        batch = obs.reshape(1, -1) if single else obs
+        n, d = batch.shape
+        stack = self._stack
+        if stack is None or stack.shape != (n, d * self.n_stack):
+            stack = np.zeros((n, d * self.n_stack), dtype=np.float32)
+        else:
+            stack = np.roll(stack, -d, axis=1)
+            if episode_start is not None:
+                stack[np.asarray(episode_start, dtype=bool).reshape(n)] = 0.0
+        stack[:, -d:] = batch
+        self._stack = stack
+        return stack[0].copy() if single else stack.copy()
 
 
 def read_vecnormalize(path: str | Path) -> Any:

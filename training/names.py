@@ -11,3 +11,4 @@ MAX_TIMESTEPS = 10**10  # 10 billion env steps: days of training on this project
 MAX_N_ENVS = 65_536
 MAX_SEED = 2**32 - 1 - MAX_N_ENVS  # NumPy's legacy seeding takes < 2**32; sub-env i gets seed + i
 MAX_TORCH_THREADS = 256
+MAX_FRAME_STACK = 16  # observations a policy sees at once (frame_stack): 16 x 10 values

@@ -18,6 +18,7 @@ from buv_gym.schema import Flag, Model, choice, either, fail, real, whole
 from training.names import (
     ACTIVATIONS,
     ALGOS,
+    MAX_FRAME_STACK,
     MAX_N_ENVS,
     MAX_SEED,
     MAX_TIMESTEPS,
@@ -216,6 +217,7 @@ NormalizeField = Annotated[Normalize | None, BeforeValidator(_normalize)]
 Timesteps = whole(1, MAX_TIMESTEPS)
 NEnvs = whole(1, MAX_N_ENVS)
 Threads = whole(1, MAX_TORCH_THREADS)
+FrameStack = whole(1, MAX_FRAME_STACK)
 
 
 class RunKeys(Model):
@@ -226,6 +228,7 @@ class RunKeys(Model):
     vec_env: choice(*VEC_KINDS) = UNSET
     torch_threads: Threads = UNSET
     normalize: NormalizeField = UNSET
+    frame_stack: FrameStack = UNSET
     env_kwargs: Annotated[dict[str, Any] | None, Field(description="BUVDepth-v0's arguments")] = UNSET
 
 
@@ -260,3 +263,4 @@ class StoredRun(Model):
     eval_episodes: whole(1, 100_000)
     checkpoint_freq: Timesteps
     torch_threads: Threads
+    frame_stack: FrameStack = 1  # absent from the runs made before it existed

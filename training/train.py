@@ -20,7 +20,6 @@ recorded configuration.
 
 from __future__ import annotations
 
-import copy
 import io
 import json
 import math
@@ -42,7 +41,7 @@ from training.config import (
     rollout_size,
     steps_to_train,
 )
-from training.models import ModelFileError, algo_class, load_model, load_vecnormalize
+from training.models import ModelFileError, PolicyInput, algo_class, frame_stack, load_model, load_vecnormalize
 from training.rundir import (  # noqa: F401  (a run directory's files; the CLI and tests reach them here)
     atomic_write_bytes,
     atomic_write_text,
@@ -200,16 +199,14 @@ class LivePolicy:
 
     def __init__(self, model: Any, vecnorm: Any) -> None:
         self.model = model
-        self.obs_rms = copy.deepcopy(vecnorm.obs_rms) if vecnorm is not None and vecnorm.norm_obs else None
-        self.clip_obs = vecnorm.clip_obs if vecnorm is not None else 10.0
-        self.epsilon = vecnorm.epsilon if vecnorm is not None else 1e-8
+        self.input = PolicyInput(vecnorm, frame_stack(model))
+
+    def reset(self) -> None:
+        self.input.reset()
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> Any:  # fmt: skip
-        obs = np.asarray(observation, dtype=np.float32)
-        if self.obs_rms is not None:
-            obs = np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs,
-                          self.clip_obs).astype(np.float32)  # fmt: skip
+        obs = self.input(observation, episode_start)
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
@@ -303,7 +300,17 @@ def _build_envs(cfg: RunConfig, seed: int | None = None) -> tuple[Any, Any, Any]
     vecnorm = None
     if cfg.normalize is not None:
         venv = vecnorm = VecNormalize(venv, **cfg.normalize)
-    return venv, selection_suite(cfg.env_kwargs, cfg.eval_episodes), vecnorm
+    return stacked(cfg, venv), selection_suite(cfg.env_kwargs, cfg.eval_episodes), vecnorm
+
+
+def stacked(cfg: RunConfig, venv: Any) -> Any:
+    """``venv`` under SB3's VecFrameStack when the run stacks observations (``frame_stack`` > 1), on top of
+    VecNormalize as rl-zoo3 builds it: each observation is normalised alone, then stacked."""
+    if cfg.frame_stack == 1:
+        return venv
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    return VecFrameStack(venv, cfg.frame_stack)
 
 
 def _new_model(cfg: RunConfig, venv: Any, run_dir: Path) -> Any:
@@ -356,7 +363,8 @@ def train(
             if vecnorm is not None:
                 if not norm_path.is_file():
                     raise ModelFileError(f"{norm_path} is missing: the checkpoint's normalisation cannot be restored")
-                venv = vecnorm = load_vecnormalize(norm_path, venv.venv)
+                vecnorm = load_vecnormalize(norm_path, vecnorm.venv)
+                venv = stacked(cfg, vecnorm)
             model = load_model(ckpt, algo=cfg.algo, env=venv, tensorboard_log=str(run_dir / "tb"))
             done = int(model.num_timesteps)
             if cfg.total_timesteps <= done:

@@ -158,11 +158,13 @@ def load_suite(path: str | Path, preset: str = "full", n_seeds: int | None = Non
     reset options) so that a bad value fails here, naming the group, not halfway through a benchmark."""
     import yaml
 
+    from buv_gym.yaml_io import yaml_loader
+
     path = Path(path)
     if not path.is_file():
         raise SuiteError(f"suite file not found: {path}")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.load(path.read_text(), Loader=yaml_loader())
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         raise SuiteError(f"{path}: not a YAML file: {str(exc).splitlines()[0]}") from None
     from buv_gym.evaluation.suite_schema import Group, SuiteFile

@@ -1,0 +1,103 @@
+"""Stacked observations (``frame_stack``): what a saved policy is fed equals what it was trained on."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+
+from buv_gym.cli import main
+from buv_gym.envs.task import OBS_DIM
+from training.benchmark import SB3Policy
+from training.config import ConfigError, RunConfig, resolve_config
+from training.models import PolicyInput
+from training.vec_env import NativeVecEnv
+
+
+@pytest.mark.parametrize("n_stack", [1, 2, 4])
+def test_policy_input_feeds_what_vecframestack_on_vecnormalize_gave_in_training(n_stack):
+    """Short episodes end at different steps (terminations and the time limit): PolicyInput, given the raw
+    observations and the episode starts SB3 hands ``predict``, rebuilds the training envs' stacked and
+    normalised observations exactly, through every reset."""
+    norm = VecNormalize(NativeVecEnv(3, seed=5, max_episode_steps=7, scenario="random_steps", init_noise=0.05))
+    venv = VecFrameStack(norm, n_stack) if n_stack > 1 else norm
+    rng = np.random.default_rng(0)
+    seen = venv.reset()
+    for _ in range(5):  # let the statistics move first
+        seen, *_ = venv.step(rng.uniform(-1, 1, (3, 1)).astype(np.float32))
+    norm.training = False  # frozen from here, as for a saved policy
+    feed = PolicyInput(norm, n_stack)
+    # the first call of an evaluation starts every episode: rebuild from a fresh reset
+    seen = venv.reset()
+    starts = np.ones(3, dtype=bool)
+    ends = 0
+    for _ in range(30):
+        got = feed(norm.get_original_obs(), starts)
+        np.testing.assert_array_equal(got, seen)
+        seen, _, dones, _ = venv.step(rng.uniform(-1, 1, (3, 1)).astype(np.float32))
+        starts = dones
+        ends += int(dones.sum())
+    assert ends >= 6
+    venv.close()
+
+
+def test_policy_input_single_observation_and_reset():
+    feed = PolicyInput(None, 3)
+    a, b = np.arange(OBS_DIM, dtype=np.float32), np.ones(OBS_DIM, dtype=np.float32)
+    np.testing.assert_array_equal(feed(a), np.concatenate([np.zeros(2 * OBS_DIM), a]))
+    np.testing.assert_array_equal(feed(b), np.concatenate([np.zeros(OBS_DIM), a, b]))
+    feed.reset()
+    np.testing.assert_array_equal(feed(b), np.concatenate([np.zeros(2 * OBS_DIM), b]))
+
+
+def test_frame_stack_is_read_checked_and_stored(tmp_path):
+    hp = tmp_path / "hp.yml"
+    hp.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\n  frame_stack: 3\n")
+    cfg = resolve_config("ppo", 0, None, hp, {})
+    assert cfg.frame_stack == 3
+    assert RunConfig.from_dict(cfg.to_dict(), "x").frame_stack == 3
+    old = cfg.to_dict()
+    del old["frame_stack"]  # a run directory written before the key existed
+    assert RunConfig.from_dict(old, "x").frame_stack == 1
+    for value, fragment in [("0", "frame_stack must be a whole number in [1, 16]"), ("2.5", "frame_stack"),
+                            ("17", "frame_stack must be a whole number in [1, 16]")]:  # fmt: skip
+        hp.write_text(f"BUVDepth-v0:\n  n_timesteps: 1000\n  frame_stack: {value}\n")
+        with pytest.raises(ConfigError) as info:
+            resolve_config("ppo", 0, None, hp, {})
+        assert fragment in str(info.value)
+
+
+def test_a_stacked_run_trains_resumes_and_evaluates(tmp_path):
+    """A run with frame_stack 2: the model sees 2 x 10 values; its best model, loaded for the benchmark,
+    scores on the selection suite what the run recorded for it; resume keeps the stack."""
+    hp = tmp_path / "hp.yml"
+    data = yaml.safe_load(Path("training/hyperparams/ppo.yml").read_text())
+    data["BUVDepth-v0"].update(frame_stack=2, n_steps=128, batch_size=256, n_envs=4)
+    data["BUVDepth-v0"]["policy_kwargs"] = "dict(net_arch=[16])"
+    hp.write_text(yaml.safe_dump(data))
+    run = tmp_path / "run"
+    args = ["--algo", "ppo", "--hyperparams", str(hp), "--eval-freq", "512", "--eval-episodes", "1",
+            "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
+    assert main(["train", *args, "--timesteps", "1024", "--out", str(run)]) == 0
+    assert yaml.safe_load((run / "config.yaml").read_text())["frame_stack"] == 2
+    policy = SB3Policy(run / "best" / "best_model.zip")
+    assert policy.model.observation_space.shape == (2 * OBS_DIM,) and policy.input.n_stack == 2
+
+    from training.benchmark import evaluate
+    from training.config import load_run_config
+    from training.objective import score
+    from training.train import selection_suite
+
+    cfg = load_run_config(run)
+    suite = selection_suite(cfg.env_kwargs, cfg.eval_episodes)
+    rows, _ = evaluate({"p": lambda: policy}, suite.scenarios, suite.seeds, progress=False)
+    assert score(rows) == json.loads((run / "best" / "best.json").read_text())["objective"]
+    assert main(["train", "--resume", str(run), "--timesteps", "2048", "--no-progress"]) == 0
+    assert SB3Policy(run / "final_model.zip").input.n_stack == 2
