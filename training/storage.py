@@ -101,3 +101,26 @@ def storage_for(
                 f"{first[0] if first else type(exc).__name__}"
             ) from None
     raise AssertionError("unreachable")
+
+
+class _NoInterruptTraceback:
+    """A logging filter: Optuna's warning that a trial failed keeps its line but drops the traceback when
+    the failure was an interrupt (Ctrl-C or SIGTERM), which is no error in the objective."""
+
+    def filter(self, record: Any) -> bool:
+        if record.exc_info and record.exc_info[0] is KeyboardInterrupt:
+            record.exc_info = None
+            record.exc_text = None
+        return True
+
+
+def quiet_interrupts() -> None:
+    """Install :class:`_NoInterruptTraceback` on Optuna's log handlers (once a process)."""
+    import logging
+
+    import optuna
+
+    optuna.logging.get_logger("optuna")  # makes sure Optuna's default handler exists
+    for handler in logging.getLogger("optuna").handlers:
+        if not any(isinstance(f, _NoInterruptTraceback) for f in handler.filters):
+            handler.addFilter(_NoInterruptTraceback())

@@ -11,7 +11,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from training.storage import DEFAULT_STORAGE_TIMEOUT, storage_for
+from buv_gym.errors import interrupted_worker, join_workers
+from training.storage import DEFAULT_STORAGE_TIMEOUT, quiet_interrupts, storage_for
 
 STALE_AFTER = 1800.0  # s: a sweep point's run directory unwritten this long is a dead worker's
 
@@ -38,6 +39,7 @@ def sweep_worker(
 
     torch.set_num_threads(1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    quiet_interrupts()
     storage = storage_for(storage_url, Path(journal), heartbeat, grace, timeout)
     study = optuna.create_study(
         study_name=study_name, storage=storage, direction="minimize", load_if_exists=True,
@@ -102,11 +104,10 @@ def sweep(
         sweep_worker(*args)
     else:
         ctx = multiprocessing.get_context("spawn")
-        procs = [ctx.Process(target=sweep_worker, args=args) for _ in range(n_jobs)]
+        procs = [ctx.Process(target=interrupted_worker, args=(sweep_worker, *args)) for _ in range(n_jobs)]
         for p in procs:
             p.start()
-        for p in procs:
-            p.join()
+        join_workers(procs)  # interrupted: each worker checkpoints its run and stops
     study = optuna.load_study(
         study_name=study_name, storage=storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
     )

@@ -27,6 +27,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from buv_gym.errors import interrupted_worker, join_workers
 from buv_gym.provenance import provenance
 from training.names import ALGOS  # ppo, sac, td3, ppo_lstm
 from training.objective import OBJECTIVE, OBJECTIVE_TEXT, score  # noqa: F401  (re-exported)
@@ -35,6 +36,7 @@ from training.storage import (  # noqa: F401  (re-exported)
     StorageError,
     check_storage_url,
     mask_url,
+    quiet_interrupts,
     storage_for,
 )
 from training.sweep import STALE_AFTER, last_write, sweep, sweep_models, sweep_worker  # noqa: F401  (re-exported)
@@ -200,6 +202,7 @@ def run_worker(
     from optuna.trial import TrialState
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    quiet_interrupts()
     if rl is not None:
         import torch
 
@@ -298,11 +301,11 @@ def tune(
         run_worker(*args, seed, *rest)
     else:
         ctx = multiprocessing.get_context("spawn")
-        procs = [ctx.Process(target=run_worker, args=(*args, seed + i, *rest)) for i in range(n_jobs)]
+        procs = [ctx.Process(target=interrupted_worker, args=(run_worker, *args, seed + i, *rest))
+                 for i in range(n_jobs)]  # fmt: skip
         for p in procs:
             p.start()
-        for p in procs:
-            p.join()
+        join_workers(procs)  # interrupted: each worker ends its trial (failed, in the study) and stops
         if any(p.exitcode != 0 for p in procs):
             raise RuntimeError(f"tune: a worker failed (exit codes {[p.exitcode for p in procs]})")
     study = optuna.load_study(study_name=study_name, storage=storage)

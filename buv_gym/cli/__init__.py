@@ -14,7 +14,7 @@ import time
 from collections.abc import Sequence
 
 from buv_gym.args import MAX_SEED, Parser, check_out_dir, output_dir, whole_number
-from buv_gym.errors import UserError
+from buv_gym.errors import UserError, stop_on_signals
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -82,7 +82,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.argv = argv  # what was asked, recorded by `train` so a run can be repeated
     try:
-        return int(args.func(args))
+        with stop_on_signals():  # SIGTERM stops a command as Ctrl-C does: its clean-up runs
+            return int(args.func(args))
     except UserError as exc:
         message = " ".join(str(exc).split())  # one line, whatever the message holds
         print(f"buv-gym {args.command}: error: {message}", file=sys.stderr)

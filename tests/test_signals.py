@@ -1,0 +1,118 @@
+"""SIGTERM (a scheduler's kill, a CI timeout) stops a command the way Ctrl-C does, and loses nothing."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from buv_gym.errors import stop_on_signals
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_sigterm_raises_keyboardinterrupt_once_and_the_handlers_come_back():
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(KeyboardInterrupt), stop_on_signals():
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises at once
+    assert signal.getsignal(signal.SIGTERM) is before
+    with stop_on_signals():
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            # the clean-up of the first interrupt is not interrupted by a second signal
+            assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+            os.kill(os.getpid(), signal.SIGTERM)
+            os.kill(os.getpid(), signal.SIGINT)
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
+def _start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-m", "buv_gym.cli", *args], cwd=cwd, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env={**os.environ, "PYTHONPATH": str(REPO)})  # fmt: skip
+
+
+def _wait_for(cond, proc: subprocess.Popen[str], timeout: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not cond():
+        if proc.poll() is not None:
+            raise AssertionError(f"the command ended first: {proc.communicate()}")
+        if time.monotonic() > deadline:
+            proc.kill()
+            raise AssertionError("timed out waiting for the command")
+        time.sleep(0.2)
+
+
+def _terminate(proc: subprocess.Popen[str], within: float = 60.0) -> tuple[str, str]:
+    proc.send_signal(signal.SIGTERM)
+    try:
+        out, err = proc.communicate(timeout=within)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise AssertionError("the command did not stop on SIGTERM") from None
+    assert proc.returncode == 130, (out, err)
+    return out, err
+
+
+def test_sigterm_on_train_saves_a_checkpoint_that_resumes(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    run = tmp_path / "run"
+    proc = _start(["train", "--algo", "ppo", "--n-envs", "4", "--timesteps", "10000000", "--eval-freq", "10000000",
+                   "--checkpoint-freq", "10000000", "--no-progress", "--out", str(run)], tmp_path)  # fmt: skip
+    _wait_for(lambda: (run / "tb").is_dir() and any((run / "tb").rglob("events*")), proc)
+    time.sleep(2.0)
+    out, err = _terminate(proc)
+    assert "interrupted: last checkpoint saved" in out and "Traceback" not in err
+    assert (run / "checkpoints" / "latest.zip").is_file() and not list(run.rglob("*.partial*"))
+
+
+def test_sigterm_on_benchmark_leaves_no_half_written_folder(tmp_path):
+    out_dir = tmp_path / "bench"
+    proc = _start(["benchmark", "--no-tuned", "--no-pretrained", "--no-progress", "--out", str(out_dir)], tmp_path)
+    time.sleep(8.0)  # imports, compilation and the first episodes
+    assert proc.poll() is None
+    _, err = _terminate(proc)
+    assert err.strip().splitlines()[-1] == "buv-gym benchmark: interrupted"
+    assert not out_dir.exists()
+
+
+def test_sigterm_on_a_two_worker_study_fails_the_running_trials_and_it_resumes(tmp_path):
+    optuna = pytest.importorskip("optuna")
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+    from optuna.trial import TrialState
+
+    out = tmp_path / "tune"
+    journal = out / "pid.journal"
+
+    def study():
+        return optuna.load_study(study_name="pid", storage=JournalStorage(JournalFileBackend(str(journal))))
+
+    def complete() -> int:
+        if not journal.is_file():
+            return 0
+        try:
+            return sum(t.state == TrialState.COMPLETE for t in study().trials)
+        except (KeyError, ValueError):  # the study is being created
+            return 0
+
+    proc = _start(["tune", "--controller", "pid", "--trials", "1000", "--n-jobs", "2", "--out", str(out)], tmp_path)
+    _wait_for(lambda: complete() >= 2, proc)
+    _, err = _terminate(proc)
+    assert err.strip().splitlines()[-1] == "buv-gym tune: interrupted" and "Traceback" not in err
+    states = [t.state for t in study().trials]
+    assert TrialState.RUNNING not in states  # nothing left for a heartbeat to find: the study resumes cleanly
+    n = sum(s == TrialState.COMPLETE for s in states)
+    done = subprocess.run([sys.executable, "-m", "buv_gym.cli", "tune", "--controller", "pid", "--trials", str(n + 2),
+                           "--n-jobs", "2", "--out", str(out)], cwd=tmp_path, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(REPO)}, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert (out / "best.json").is_file()
