@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import buv_gym
-from buv_gym.envs.config import TASKS, TaskConfig
+from buv_gym.envs.config import REWARD_ARGS, TASKS, TaskConfig
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -90,6 +90,9 @@ def test_the_shipped_hyperparameter_files_train_on_the_registered_task(algo):
     yaml = pytest.importorskip("yaml")
     doc = yaml.safe_load((ROOT / "training" / "hyperparams" / f"{algo}.yml").read_text())
     env_kwargs = doc[buv_gym.ENV_ID]["env_kwargs"]
-    assert TaskConfig.from_kwargs(**env_kwargs) == TaskConfig.from_kwargs(task="train")
+    # the task's physics, distribution and observation, whatever the recipe's reward weights (REWARD_ARGS)
+    recipe = {k: v for k, v in env_kwargs.items() if k in REWARD_ARGS}
+    assert TaskConfig.from_kwargs(**env_kwargs) == TaskConfig.from_kwargs(task="train", **recipe)
+    assert TaskConfig.from_kwargs(**env_kwargs) != TaskConfig.from_kwargs(task="train", **recipe, depth_noise_std=0.0)
     # and they name every argument the task sets, so that a run does not depend on the registry
     assert set(env_kwargs) == set(TASKS["train"])

@@ -93,6 +93,13 @@ def class_defaults(kwargs: Mapping[str, Any]) -> dict[str, Any]:
 POLICY_INTERFACE = ("integral_band", "integral_limit", "independent_fins", "dt")
 
 
+# The reward's arguments: a training recipe's choice (one algorithm may weigh the fins' smoothness more
+# than another), not the task's. The benchmark scores episodes by their metrics, never by their return,
+# so two recipes that differ only in these train for the same task.
+REWARD_ARGS = ("w_track", "w_hold", "hold_error_scale", "depth_error_scale", "w_effort", "w_smooth",
+               "termination_penalty")  # fmt: skip
+
+
 def policy_interface(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """The :data:`POLICY_INTERFACE` arguments of a (training) configuration's env kwargs."""
     return {k: env_kwargs[k] for k in POLICY_INTERFACE if k in env_kwargs}

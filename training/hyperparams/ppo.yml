@@ -3,7 +3,9 @@
 # written by: python scripts/rerank_trials.py runs/tune/ppo_cont --algo ppo --top 4 --seeds 7001 7002 --n-jobs 2 --out runs/tune/ppo_cont/rerank
 # adopted with: python scripts/adopt_hyperparams.py runs/tune/ppo_cont/rerank/hyperparams.yml --algo ppo --timesteps 1500000;
 # n_timesteps raised to 3000000 after the budget ablation (docs/ablation_budget_trial53: seed 4 trained on to 3 M steps
-# went from test IQM 0.181 to 0.592); the shipped seeds are the 1.5 M-step runs resumed to 3 M (their command.txt)
+# went from test IQM 0.181 to 0.592); w_smooth raised 0.1 -> 0.3 after the smoothness ablation at 3 M steps
+# (docs/ablation_smooth_trial53_3M; the five seeds' selection objectives below those at 0.1 on every seed);
+# the shipped seeds are these settings' runs (their command.txt)
 # the study and its re-ranking: training/data/tuned/ppo_study (rerank/ holds rerank.json and rerank.md)
 # rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
 # reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
@@ -61,7 +63,7 @@ BUVDepth-v0:
     w_hold: 1.0
     hold_error_scale: 0.05
     depth_error_scale: 10.0
-    w_smooth: 0.1
+    w_smooth: 0.3
   policy: MlpPolicy
   policy_kwargs: dict(net_arch=[256, 256], activation_fn=nn.Tanh, log_std_init=0.0)
   n_steps: 256

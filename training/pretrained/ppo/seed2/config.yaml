@@ -64,7 +64,7 @@ env_kwargs:
   w_hold: 1.0
   hold_error_scale: 0.05
   depth_error_scale: 10.0
-  w_smooth: 0.1
+  w_smooth: 0.3
 n_envs: 32
 vec_env: native
 normalize:
@@ -72,7 +72,7 @@ normalize:
   norm_reward: true
   clip_obs: 10.0
   gamma: 0.995
-eval_freq: 75000
+eval_freq: 150000
 eval_episodes: 4
 checkpoint_freq: 50000
 torch_threads: 1
