@@ -125,6 +125,9 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
     from buv_gym.errors import UserError
 
     require_extra("benchmark", "train", TRAIN_MODULES)
+    import torch
+
+    torch.set_num_threads(args.torch_threads)
     from training.benchmark import SCHEDULES, SB3Policy, model_run_name, run_benchmark
     from training.models import ModelFileError
 
@@ -389,5 +392,10 @@ def register_cli(sub: Any, helps: dict[str, str]) -> None:
         help="physics preset of the env: 'full' (BUVDepth-v0's default model) or 'paper' (the paper's "
         "assumptions: instant fin frequency, quasi-steady thrust, no lift or waterplane) (default: full)",
     )
+    b.add_argument(
+        "--torch-threads", type=whole_number(1, 256), default=1,
+        help="torch threads for the learned policies' forward passes (default: 1: the results do not depend on "
+        "the machine's cores, and two benchmarks side by side on 2 cores do not oversubscribe them)",
+    )  # fmt: skip
     b.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
     b.set_defaults(func=_cmd_benchmark)

@@ -4,7 +4,8 @@
 # adopted with: python scripts/adopt_hyperparams.py runs/tune/ppo_cont/rerank/hyperparams.yml --algo ppo --timesteps 1500000;
 # n_timesteps raised to 3000000 after the budget ablation (docs/ablation_budget_trial53: seed 4 trained on to 3 M steps
 # went from test IQM 0.181 to 0.592); w_smooth raised 0.1 -> 0.3 after the smoothness ablation at 3 M steps
-# (docs/ablation_smooth_trial53_3M; the five seeds' selection objectives below those at 0.1 on every seed);
+# (docs/ablation_smooth_trial53_3M; selection objectives 47.64 / 48.18 / 48.36 / 48.12 / 49.93 against 48.39 / 50.23 /
+# 48.97 / 48.63 / 48.40 at 0.1: lower on seeds 0-3, mean 48.45 against 48.92);
 # the shipped seeds are these settings' runs (their command.txt)
 # the study and its re-ranking: training/data/tuned/ppo_study (rerank/ holds rerank.json and rerank.md)
 # rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
