@@ -95,6 +95,7 @@ def test_train_offers_only_algorithms_with_a_hyperparameter_file():
         (["train", "--seed", "1.5"], "argument --seed"),
         (["reproduce", "--seed", "-1"], "argument --seed: must be a whole number in [0, 4294967295], got -1"),
         (["benchmark", "--seeds", "0"], "argument --seeds"),
+        (["benchmark", "--torch-threads", "0"], "argument --torch-threads: must be a whole number in [1, 256], got 0"),
         (["bench", "--repeats", "0"], "argument --repeats"),
         (["train", "--algo", "a2c"], "argument --algo: invalid choice: 'a2c'"),
         (["train", "--vec-env", "threads"], "argument --vec-env: invalid choice"),
