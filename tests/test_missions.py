@@ -208,9 +208,11 @@ def test_the_selection_suite_is_fixed_held_out_and_covers_every_kind():
 
 
 def test_the_shipped_hyperparameter_files_train_on_one_distribution():
+    from buv_gym.envs.config import REWARD_ARGS
     from training.config import load_hyperparams
     from training.names import ALGOS
 
-    envs = [load_hyperparams(a)["env_kwargs"] for a in ALGOS]
+    # one distribution; the reward's weights are each recipe's own (PPO's smoothness weight is 0.3)
+    envs = [{k: v for k, v in load_hyperparams(a)["env_kwargs"].items() if k not in REWARD_ARGS} for a in ALGOS]
     assert all(e == envs[0] for e in envs)
     assert envs[0]["scenario"] == "mission"

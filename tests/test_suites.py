@@ -14,6 +14,7 @@ import yaml
 from baselines import PID, SMC, Hover, Oracle
 from baselines.oracle import hover_frequency
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
+from buv_gym.envs.config import REWARD_ARGS
 from buv_gym.evaluation import episode_metrics, run_episodes
 from buv_gym.evaluation import report as R
 from buv_gym.evaluation.suites import SuiteError, load_suite, suite_by_name, train_suite
@@ -32,7 +33,10 @@ def test_the_test_suite_is_held_out_from_the_training_distribution():
     for algo, rec in read_index()["algos"].items():
         for seed in rec["seeds"]:
             train_cfg = yaml.safe_load((PRETRAINED_DIR / algo / f"seed{seed}" / "config.yaml").read_text())
-            assert train_cfg["env_kwargs"] == training_env_kwargs()  # every shipped policy: one distribution
+            # every shipped policy trained on its file's env kwargs, and all of them on one distribution
+            assert train_cfg["env_kwargs"] == training_env_kwargs(algo)
+            task = {k: v for k, v in train_cfg["env_kwargs"].items() if k not in REWARD_ARGS}
+            assert task == {k: v for k, v in training_env_kwargs().items() if k not in REWARD_ARGS}
     kw = training_env_kwargs()
     lo_b, hi_b = kw["buoyancy_margin_range"]
     by = {sc.name: sc for sc in suite.scenarios}

@@ -246,6 +246,52 @@ def test_sweep_runs_each_grid_point_once_and_benchmark_groups_its_seeds(tmp_path
     assert "twice" in capsys.readouterr().err
 
 
+def test_an_interrupted_sweep_point_is_queued_again_and_resumes_from_its_checkpoint(tmp_path):
+    """Ctrl-C or SIGTERM fails a sweep point's trial (Optuna), which the GridSampler then counts as
+    visited: resuming the sweep queues it again, and it goes on from its checkpoint, recorded as a resume."""
+    from optuna.trial import TrialState
+
+    from training.config import resolve_config
+    from training.sweep import requeue_failed, sweep
+    from training.train import train
+    from training.tune import storage_for
+
+    hp = tmp_path / "hp.yml"
+    hp.write_text("BUVDepth-v0:\n  n_timesteps: 1024\n  n_envs: 4\n  n_steps: 128\n  batch_size: 256\n"
+                  "  policy_kwargs: dict(net_arch=[16])\n")  # fmt: skip
+    out = tmp_path / "sweep"
+    run_dir = out / "ppo_seed0"
+    cfg = resolve_config("ppo", 0, None, hp, {})
+
+    def interrupt(step: int, value: float) -> bool:
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):  # the point's run, stopped at its first evaluation
+        train(cfg, run_dir, argv=["train"], progress_bar=False, on_evaluation=interrupt)
+    stopped = json.loads((run_dir / "checkpoints" / "latest.json").read_text())["num_timesteps"]
+    assert 0 < stopped < 1024
+    grid = {"algo": ["ppo"], "seed": [0]}
+    study = optuna.create_study(study_name="sweep", storage=storage_for(None, out / "sweep.journal", 10, 30),
+                                direction="minimize", sampler=optuna.samplers.GridSampler(grid, seed=0))  # fmt: skip
+    trial = study.ask()
+    trial.suggest_categorical("algo", grid["algo"])
+    trial.suggest_categorical("seed", grid["seed"])
+    # what Optuna records for the interrupted objective (told through a plain sampler: the GridSampler's
+    # after_trial may only run inside optimize)
+    plain = optuna.load_study(study_name="sweep", storage=storage_for(None, out / "sweep.journal", 10, 30),
+                              sampler=optuna.samplers.RandomSampler())  # fmt: skip
+    plain.tell(trial.number, state=TrialState.FAIL)
+    assert sweep(["ppo"], [0], None, out, hyperparams=str(hp), progress=False)
+    states = [t.state for t in study.get_trials(deepcopy=False)]
+    assert states == [TrialState.FAIL, TrialState.COMPLETE]
+    record = json.loads((run_dir / "args.json").read_text())
+    assert [r["event"] for r in record["resumes"]] == ["resume"] and record["resumes"][0]["from_step"] == stopped
+    assert json.loads((run_dir / "summary.json").read_text())["num_timesteps"] >= 1024  # whole rollouts
+    assert requeue_failed(study) == []  # done: nothing to queue when the sweep is resumed again
+    assert sweep(["ppo"], [0], None, out, hyperparams=str(hp), progress=False)
+    assert len(study.get_trials(deepcopy=False)) == 2
+
+
 @pytest.mark.parametrize("stale", [False, True])
 def test_a_sweep_worker_leaves_a_running_point_to_its_worker_and_restarts_a_stale_one(tmp_path, monkeypatch, stale):
     """Optuna's GridSampler hands a running point to a second worker once the grid has started. A point whose
@@ -273,7 +319,7 @@ def test_a_sweep_worker_leaves_a_running_point_to_its_worker_and_restarts_a_stal
             os.utime(p, (old, old))
     trained = []
 
-    def fake_train(cfg, rd, argv=None, progress_bar=False):
+    def fake_train(cfg, rd, argv=None, progress_bar=False, resume=False):
         trained.append(Path(rd))
         (Path(rd) / "best").mkdir(parents=True, exist_ok=True)
         (Path(rd) / "best" / "best.json").write_text(json.dumps({"objective": 12.5}))

@@ -56,6 +56,9 @@ def sweep_worker(
         # a dead worker's point is not lost. A point another worker is training now (its run directory
         # written within STALE_AFTER s) is left to it: training it twice in one directory would clobber
         # the run. A stale one (its worker killed) starts over, its directory cleared.
+        if any(t.state == TrialState.COMPLETE and t.params == trial.params for t in study.get_trials(deepcopy=False)):
+            # handed out again once the whole grid has finished (a race with another worker): never retrain
+            raise optuna.TrialPruned(f"{algo} seed {seed} is trained already")
         others = [
             t for t in study.get_trials(deepcopy=False)
             if t.number != trial.number and t.params == trial.params and t.state == TrialState.RUNNING
@@ -71,14 +74,58 @@ def sweep_worker(
             argv[1:1] = ["--hyperparams", str(hyperparams)]
         if timesteps is not None:
             argv[1:1] = ["--timesteps", str(timesteps)]
-        summary = train(cfg, run_dir, argv=argv, progress_bar=False)
+        # an interrupted point (its trial failed, queued again by requeue_failed) goes on from its
+        # checkpoint when that was made with this very configuration; otherwise it trains from the start
+        resume = resumable(run_dir, cfg)
+        if resume:
+            argv = ["train", "--resume", str(run_dir), "--no-progress"]
+        summary = train(cfg, run_dir, argv=argv, progress_bar=False, resume=resume)
         best = json.loads((run_dir / "best" / "best.json").read_text())["objective"] if (
             run_dir / "best" / "best.json").is_file() else math.inf  # fmt: skip
         if progress:
             print(f"{algo} seed {seed}: {summary['num_timesteps']} steps, best objective {best:.4g}", flush=True)
         return float(best)
 
-    study.optimize(objective, n_trials=None, gc_after_trial=False)
+    # queued points first, one at a time: the GridSampler stops a worker's loop once no grid point is
+    # unvisited, and a failed point counts as visited, so a plain loop would leave all but one of them
+    while any(t.state == TrialState.WAITING for t in study.get_trials(deepcopy=False)):
+        study.optimize(objective, n_trials=1, gc_after_trial=False)
+    grid_sampler: Any = study.sampler
+    if not grid_sampler.is_exhausted(study):  # every point finished: nothing to hand out
+        study.optimize(objective, n_trials=None, gc_after_trial=False)
+
+
+def resumable(run_dir: Path, cfg: Any) -> bool:
+    """Whether ``run_dir`` holds a checkpoint short of ``cfg``'s total, made by a run of exactly ``cfg``."""
+    from training.config import ConfigError, load_run_config
+    from training.rundir import checkpoint_steps
+
+    done = checkpoint_steps(run_dir)
+    if done is None or done < 0 or done >= cfg.total_timesteps:
+        return False
+    try:
+        return bool(load_run_config(run_dir) == cfg)
+    except ConfigError:
+        return False
+
+
+def requeue_failed(study: Any) -> list[dict[str, Any]]:
+    """Queue again the grid points whose trials all failed (a run interrupted by Ctrl-C or SIGTERM, or one
+    that crashed) and that no trial holds now (running or waiting): Optuna's GridSampler counts a failed
+    point as visited, so without this a resumed sweep would never train it. Returns the points queued."""
+    from optuna.trial import TrialState
+
+    def point(t: Any) -> tuple[Any, Any]:
+        params = t.params or t.system_attrs.get("fixed_params", {})
+        return params.get("algo"), params.get("seed")
+
+    trials = study.get_trials(deepcopy=False)
+    held = {point(t) for t in trials if t.state in (TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING)}
+    failed = {point(t) for t in trials if t.state == TrialState.FAIL} - held
+    queued = [{"algo": a, "seed": sd} for a, sd in sorted(failed, key=str) if a is not None]
+    for params in queued:
+        study.enqueue_trial(params)
+    return queued
 
 
 def sweep(
@@ -91,7 +138,7 @@ def sweep(
     import optuna
     from optuna.trial import TrialState
 
-    grid = {"algo": list(algos), "seed": [int(s) for s in seeds]}
+    grid: dict[str, list[Any]] = {"algo": list(algos), "seed": [int(s) for s in seeds]}
     journal = out / f"{study_name}.journal"
     args: tuple[Any, ...] = (
         storage_url, str(journal), study_name, grid, timesteps, str(out), hyperparams, heartbeat, grace, progress,
@@ -100,6 +147,14 @@ def sweep(
     if storage_url is not None:  # a bad database fails here, before any folder or worker
         storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
     out.mkdir(parents=True, exist_ok=True)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    resumed = optuna.create_study(
+        study_name=study_name, storage=storage_for(storage_url, journal, heartbeat, grace, storage_timeout),
+        direction="minimize", load_if_exists=True, sampler=optuna.samplers.GridSampler(grid, seed=0),
+    )  # fmt: skip
+    for params in requeue_failed(resumed):
+        if progress:
+            print(f"{params['algo']} seed {params['seed']}: interrupted or failed before, queued again", flush=True)
     if n_jobs <= 1:
         sweep_worker(*args)
     else:
