@@ -22,6 +22,7 @@ def test_sigterm_raises_keyboardinterrupt_once_and_the_handlers_come_back():
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(5)  # the handler raises at once
     assert signal.getsignal(signal.SIGTERM) is before
+    cleaned_up = False
     with stop_on_signals():
         try:
             os.kill(os.getpid(), signal.SIGTERM)
@@ -31,6 +32,9 @@ def test_sigterm_raises_keyboardinterrupt_once_and_the_handlers_come_back():
             assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
             os.kill(os.getpid(), signal.SIGTERM)
             os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.2)
+            cleaned_up = True
+    assert cleaned_up
     assert signal.getsignal(signal.SIGTERM) is before
 
 
