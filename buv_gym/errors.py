@@ -43,6 +43,32 @@ def stop_on_signals() -> Iterator[None]:
             signal.signal(sig, handler)
 
 
+@contextlib.contextmanager
+def deferred_signals() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block ends: a write that must not be cut in half (a study's
+    journal line and its lock) finishes, and a signal that arrived meanwhile is raised again as the
+    block ends, to whatever handler was in place before it. Outside the main thread, where Python takes
+    no handler, the block runs unprotected.
+
+    The signals are recorded by a Python handler rather than masked: a process-directed signal goes to
+    any thread that does not mask it (numba's and torch's threads among them), so a mask on the main
+    thread alone does not hold it, while Python runs every handler in the main thread."""
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    if threading.current_thread() is not threading.main_thread() or None in before.values():
+        yield  # (None: a handler set outside Python, which could not be put back)
+        return
+    held: list[int] = []
+    for sig in before:
+        signal.signal(sig, lambda signum, frame: held.append(signum))
+    try:
+        yield
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)
+        for signum in dict.fromkeys(held):
+            signal.raise_signal(signum)
+
+
 def interrupted_worker(target: Callable[..., Any], *args: Any) -> None:
     """A worker process's entry: ``target(*args)`` under :func:`stop_on_signals`; an interrupt (its own, or
     the SIGTERM its parent forwards) ends it with status 130 and no traceback, after ``target`` has

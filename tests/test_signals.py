@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from buv_gym.errors import stop_on_signals
+from buv_gym.errors import deferred_signals, stop_on_signals
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -36,6 +36,50 @@ def test_sigterm_raises_keyboardinterrupt_once_and_the_handlers_come_back():
             cleaned_up = True
     assert cleaned_up
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_a_signal_inside_deferred_signals_arrives_as_the_block_ends():
+    finished = False
+    with pytest.raises(KeyboardInterrupt), stop_on_signals():
+        with deferred_signals():
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.2)  # without the mask the handler would have raised here
+            finished = True
+        time.sleep(5)  # not reached: the held signal is delivered on leaving the block
+    assert finished
+
+
+def _self_signalling_lock(path: Path):
+    """Optuna's file lock, which sends this process SIGTERM as it starts to release: the worst moment."""
+    from optuna.storages.journal import JournalFileOpenLock
+
+    class Lock(JournalFileOpenLock):
+        def release(self) -> None:
+            os.kill(os.getpid(), signal.SIGTERM)
+            super().release()
+
+    return Lock(str(path))
+
+
+def test_an_interrupted_journal_write_finishes_and_releases_its_lock(tmp_path):
+    optuna = pytest.importorskip("optuna")
+    from optuna.storages.journal import JournalFileBackend
+
+    from training.storage import journal_storage
+
+    journal = tmp_path / "s.journal"
+    lock_file = Path(str(journal) + ".lock")
+    with pytest.raises(KeyboardInterrupt), stop_on_signals():
+        journal_storage(journal, lock=_self_signalling_lock(journal)).create_new_study(
+            [optuna.study.StudyDirection.MINIMIZE], "s"
+        )
+    assert not lock_file.exists()  # the next worker does not wait on a stale lock
+    assert optuna.get_all_study_names(journal_storage(journal)) == ["s"]
+    # Optuna's own backend, interrupted at the same moment, keeps the lock: what the wrapper is for
+    plain = tmp_path / "p.journal"
+    with pytest.raises(KeyboardInterrupt), stop_on_signals():
+        JournalFileBackend(str(plain), lock_obj=_self_signalling_lock(plain)).append_logs([{"op_code": 0}])
+    assert Path(str(plain) + ".lock").exists()
 
 
 def _start(args: list[str], cwd: Path) -> subprocess.Popen[str]:

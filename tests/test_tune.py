@@ -187,6 +187,68 @@ def test_rl_tuning_reports_evaluations_to_the_pruner(tmp_path):
     # each trial's value is the best (lowest) objective its evaluations reported
     for t in trials:
         assert t.value == pytest.approx(min(t.intermediate_values.values()))
+    # the study keeps its recipe; resuming it under another one is refused, in one line, before any trial
+    assert study.user_attrs["recipe"]["env_kwargs"]["w_smooth"] == _shipped_w_smooth()
+    assert main(["tune", "--controller", "ppo", "--trials", "3", "--timesteps", "16384", "--evaluations", "2",
+                 "--seeds", "2", "--out", str(tmp_path), "--no-progress"]) == 2  # fmt: skip
+    assert len(optuna.load_study(study_name="ppo", storage=storage).trials) == 2
+
+
+def _shipped_w_smooth() -> float:
+    from training.config import load_hyperparams
+
+    return float(load_hyperparams("ppo", None)["env_kwargs"]["w_smooth"])
+
+
+def _ppo_file(tmp_path, **changes):
+    import yaml
+
+    from training.config import HYPERPARAMS_DIR
+
+    doc = yaml.safe_load((HYPERPARAMS_DIR / "ppo.yml").read_text())
+    section = doc["BUVDepth-v0"]
+    for key, value in changes.items():
+        target = section["env_kwargs"] if key in section["env_kwargs"] else section
+        target[key] = value
+    path = tmp_path / f"ppo_{'_'.join(changes)}.yml"
+    path.write_text(yaml.safe_dump(doc))
+    return str(path)
+
+
+def test_a_study_recipe_holds_what_no_trial_samples(tmp_path):
+    from training.tune import SUGGESTED, RecipeError, check_recipe, differences, study_recipe, suggest_rl
+
+    for algo in SUGGESTED:  # the keys a trial samples are the ones left out of the recipe
+        trial = optuna.create_study().ask()
+        assert set(suggest_rl(trial, algo)) == set(SUGGESTED[algo]), algo
+    base = study_recipe("ppo", 4, timesteps=1000, evaluations=2)
+    assert (
+        study_recipe(
+            "ppo", 4, timesteps=1000, evaluations=2, hyperparams=_ppo_file(tmp_path, learning_rate=0.5, n_epochs=3)
+        )
+        == base
+    )
+    ws = _shipped_w_smooth()
+    smooth = study_recipe("ppo", 4, timesteps=1000, evaluations=2, hyperparams=_ppo_file(tmp_path, w_smooth=ws + 1))
+    assert differences(base, smooth) == [f"env_kwargs.w_smooth: {ws!r} in the study, {ws + 1!r} now"]
+    g = base["fixed_hyperparams"]["max_grad_norm"]
+    grad = study_recipe("ppo", 4, timesteps=1000, evaluations=2, hyperparams=_ppo_file(tmp_path, max_grad_norm=g * 2))
+    assert differences(base, grad) == [f"fixed_hyperparams.max_grad_norm: {g!r} in the study, {g * 2!r} now"]
+    assert differences(base, study_recipe("ppo", 4, timesteps=2000, evaluations=2)) == [
+        "timesteps: 1000 in the study, 2000 now"
+    ]
+    pid = study_recipe("pid", 1, "train", ["surface_to_1m"])
+    assert pid == {"suite": "train", "seeds": 1, "schedules": ["surface_to_1m"]}
+
+    study = optuna.create_study()
+    assert check_recipe(study, pid, "mem") is None and study.user_attrs["recipe"] == pid
+    assert check_recipe(study, pid, "mem") is None
+    with pytest.raises(RecipeError, match=r"seeds: 1 in the study, 2 now.*--seeds"):
+        check_recipe(study, study_recipe("pid", 2, "train", ["surface_to_1m"]), "mem")
+    legacy = optuna.create_study()
+    legacy.enqueue_trial({"kp": 1.0})
+    note = check_recipe(legacy, pid, "mem")
+    assert note is not None and "predates" in note and legacy.user_attrs["recipe"] == pid
 
 
 def test_a_pruned_trial_stops_its_training_run(tmp_path):
@@ -379,6 +441,8 @@ def test_rerank_trains_the_best_trials_on_more_seeds_and_resumes(tmp_path, capsy
         rerank(tmp_path, "ppo", 2, [5], out)
     with pytest.raises(RerankError, match="the study tuned 'ppo', not 'sac'"):
         rerank(study_dir, "sac", 2, [5], out)
+    with pytest.raises(RerankError, match=r"another recipe: env_kwargs\.w_smooth: "):
+        rerank(study_dir, "ppo", 2, [5], out, hyperparams=_ppo_file(tmp_path, w_smooth=_shipped_w_smooth() + 1))
     record = rerank(study_dir, "ppo", 2, [101], out, log=lambda line: None)
     assert json.loads((out / "rerank.json").read_text()) == json.loads(json.dumps(record))
     rows = record["ranking"]

@@ -20,7 +20,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from training.tune import trial_hyperparams
+from training.storage import journal_storage
+from training.tune import differences, study_recipe, trial_hyperparams
 
 
 class RerankError(ValueError):
@@ -54,18 +55,29 @@ def study_budget(study_dir: Path, algo: str | None = None) -> tuple[int, int, in
     return steps, evaluations, seeds
 
 
-def top_trials(study_dir: Path, top: int) -> list[Any]:
-    """The ``top`` complete trials of the study in ``study_dir``, best first."""
+def _study(study_dir: Path) -> Any:
     import optuna
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
-    from optuna.trial import TrialState
 
-    storage = JournalStorage(JournalFileBackend(str(_journal(study_dir))))
+    storage = journal_storage(_journal(study_dir))
     names = optuna.get_all_study_names(storage)
     if len(names) != 1:
         raise RerankError(f"{study_dir}: expected one study in the journal, found {names}")
-    study = optuna.load_study(study_name=names[0], storage=storage)
+    return optuna.load_study(study_name=names[0], storage=storage)
+
+
+def top_trials(study_dir: Path, top: int, recipe: dict[str, Any] | None = None) -> list[Any]:
+    """The ``top`` complete trials of the study in ``study_dir``, best first. With ``recipe``
+    (:func:`training.tune.study_recipe`), the study's recorded recipe must match it but for the budget
+    of steps, which a re-ranking may change."""
+    from optuna.trial import TrialState
+
+    study = _study(study_dir)
+    stored = study.user_attrs.get("recipe")
+    if recipe is not None and stored is not None:
+        diffs = differences({**stored, "timesteps": None}, {**recipe, "timesteps": None})
+        if diffs:
+            raise RerankError(f"{study_dir}: the study ran with another recipe: {'; '.join(diffs[:3])}; give the "
+                              "--hyperparams file it was run with")  # fmt: skip
     complete = [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
     if not complete:
         raise RerankError(f"{study_dir}: the study has no complete trial")
@@ -119,7 +131,8 @@ def rerank(
         raise RerankError(f"timesteps must be at least 1, got {timesteps}")
     own_counts = timesteps is None or timesteps == steps  # the study's run is comparable with the new ones
     steps = steps if timesteps is None else timesteps
-    trials = top_trials(study_dir, top)
+    trials = top_trials(study_dir, top, study_recipe(algo, episodes, timesteps=steps, evaluations=evaluations,
+                                                     hyperparams=hyperparams))  # fmt: skip
     for t in trials:
         if t.user_attrs.get("seed") in seeds:
             raise RerankError(f"seed {t.user_attrs['seed']} is trial {t.number}'s own; give others")

@@ -49,6 +49,27 @@ def check_storage_url(url: str) -> Any:
     return parsed
 
 
+def journal_storage(journal: Path, lock: Any = None) -> Any:
+    """Optuna's journal-file storage, whose writes are not cut by Ctrl-C or SIGTERM.
+
+    Optuna's file lock cannot be interrupted safely: a KeyboardInterrupt raised between its rename and
+    unlink makes its own clean-up fail with FileNotFoundError, which replaces the interrupt, fails the
+    trial with a traceback and can leave the lock file behind for the next worker to wait on. Each append
+    here runs with the two signals held (:func:`buv_gym.errors.deferred_signals`), so the interrupt arrives
+    once the line is written and the lock released. ``lock`` is passed on to the backend (tests)."""
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    from buv_gym.errors import deferred_signals
+
+    class _SignalSafeJournal(JournalFileBackend):
+        def append_logs(self, logs: list[dict[str, Any]]) -> None:
+            with deferred_signals():
+                super().append_logs(logs)
+
+    return JournalStorage(_SignalSafeJournal(str(journal), lock_obj=lock))
+
+
 def storage_for(
     url: str | None, journal: Path, heartbeat: int = 10, grace: int = 30, timeout: float = DEFAULT_STORAGE_TIMEOUT
 ) -> Any:
@@ -58,12 +79,10 @@ def storage_for(
     timeout of ``timeout`` s (the driver's ``connect_timeout``, PostgreSQL and MySQL); a database that
     does not answer within it, or refuses, raises StorageError naming the URL (password masked)."""
     import optuna
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
 
     if url is None:
         journal.parent.mkdir(parents=True, exist_ok=True)
-        return JournalStorage(JournalFileBackend(str(journal)))
+        return journal_storage(journal)
     import random
     import warnings
 

@@ -97,6 +97,70 @@ def suggest_rl(trial: Any, algo: str) -> dict[str, Any]:
     return hp
 
 
+# the SB3 keyword arguments suggest_rl sets: a trial's own, not the study's recipe
+SUGGESTED = {
+    "ppo": ("gamma", "learning_rate", "n_steps", "batch_size", "n_epochs", "gae_lambda", "clip_range", "ent_coef",
+            "policy_kwargs"),
+    "sac": ("gamma", "learning_rate", "batch_size", "tau", "policy_kwargs"),
+    "td3": ("gamma", "learning_rate", "batch_size", "tau", "policy_kwargs"),
+}  # fmt: skip
+SUGGESTED["ppo_lstm"] = SUGGESTED["ppo"]
+
+
+class RecipeError(ValueError):
+    """A study resumed with settings other than those its trials were run with."""
+
+
+def study_recipe(
+    controller: str, seeds: int, suite_name: str = "selection", schedules: Sequence[str] | None = None,
+    timesteps: int = 0, evaluations: int = 0, hyperparams: str | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """What a study's objective depends on besides the sampled parameters, so that every trial of a study
+    answers the same question: for PID and SMC the suite, its seeds and schedules; for an RL algorithm
+    the training budget, the evaluations and the base file's settings that no trial samples (the task's
+    env_kwargs, the vector env, the normalisation, the fixed SB3 keywords). JSON-plain, as stored."""
+    if controller in ALGOS:
+        cfg = trial_config(controller, {}, 0, timesteps, evaluations, hyperparams, seeds)
+        recipe: dict[str, Any] = {
+            "timesteps": timesteps, "evaluations": evaluations, "eval_seeds": seeds, "n_envs": cfg.n_envs,
+            "vec_env": cfg.vec_env, "normalize": cfg.normalize, "frame_stack": cfg.frame_stack,
+            "env_kwargs": cfg.env_kwargs,
+            "fixed_hyperparams": {k: v for k, v in cfg.hyperparams.items() if k not in SUGGESTED[controller]},
+        }  # fmt: skip
+    else:
+        recipe = {"suite": suite_name, "seeds": seeds, "schedules": sorted(schedules) if schedules else None}
+    return json.loads(json.dumps(recipe, default=str))
+
+
+def differences(stored: Any, now: Any, path: str = "") -> list[str]:
+    if isinstance(stored, dict) and isinstance(now, dict):
+        return [d for k in sorted(set(stored) | set(now), key=str)
+                for d in differences(stored.get(k, "(absent)"), now.get(k, "(absent)"), f"{path}{k}.")]  # fmt: skip
+    return [] if stored == now else [f"{path.rstrip('.')}: {stored!r} in the study, {now!r} now"]
+
+
+def check_recipe(study: Any, recipe: dict[str, Any], where: str) -> str | None:
+    """Record ``recipe`` in a new study; in a resumed one, raise RecipeError naming what differs from the
+    recipe it was started with. A study from before recipes were recorded takes this one, and the
+    returned note says that its earlier trials could not be checked."""
+    stored = study.user_attrs.get("recipe")
+    if stored is None:
+        study.set_user_attr("recipe", recipe)
+        if study.get_trials(deepcopy=False):
+            return (f"the study {study.study_name!r} in {where} holds no recipe (it predates them): its earlier "
+                    "trials are taken to have run with this one, which is recorded now")  # fmt: skip
+        return None
+    diffs = differences(stored, recipe)
+    if diffs:
+        more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""
+        raise RecipeError(
+            f"the study {study.study_name!r} in {where} was run with another recipe: {'; '.join(diffs[:3])}{more}; "
+            "resume it with the settings it was started with (--hyperparams, --timesteps, --evaluations, "
+            "--seeds, --suite, --schedules) or start another study (--out or --study)"
+        )
+    return None
+
+
 def trial_hyperparams(trial: Any) -> dict[str, Any]:
     """The SB3 keyword arguments an RL trial ran with (logged by :func:`suggest_rl` as ``hp_*`` user attrs)."""
     return {k[3:]: v for k, v in trial.user_attrs.items() if k.startswith("hp_")}
@@ -289,6 +353,10 @@ def tune(
     journal = out / f"{study_name}.journal"
     storage = storage_for(storage_url, journal, heartbeat, grace, storage_timeout)
     study = _create(study_name, storage, seed, controller, timesteps if rl else 0)
+    recipe = study_recipe(controller, seeds, suite_name, schedules, timesteps, evaluations, hyperparams)
+    note = check_recipe(study, recipe, mask_url(storage_url) if storage_url else str(journal))
+    if note:
+        print(f"note: {note}", file=sys.stderr)
     if not rl and not study.get_trials(deepcopy=False):
         study.enqueue_trial(PAPER[controller], user_attrs={"paper_gains": True}, skip_if_exists=True)
         _one_paper_trial(study)

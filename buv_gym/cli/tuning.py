@@ -43,7 +43,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if args.controller in ALGOS:
         require_extra("tune", "train", TRAIN_MODULES)
     from buv_gym.evaluation.suites import SCHEDULES, SELECTION_SEEDS
-    from training.tune import StorageError, tune
+    from training.tune import RecipeError, StorageError, tune
 
     out = check_out_dir(args.out)
     if args.schedules is not None and args.suite != "train":
@@ -61,7 +61,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             progress=not args.no_progress, argv=args.argv, timesteps=args.timesteps, evaluations=args.evaluations,
             hyperparams=args.hyperparams, storage_timeout=args.storage_timeout, suite_name=args.suite,
         )  # fmt: skip
-    except StorageError as exc:
+    except (StorageError, RecipeError) as exc:
         raise UserError(str(exc)) from None
     except ImportError as exc:  # a database URL whose driver is missing
         raise UserError(
