@@ -245,6 +245,12 @@ def test_a_study_recipe_holds_what_no_trial_samples(tmp_path):
     assert check_recipe(study, pid, "mem") is None
     with pytest.raises(RecipeError, match=r"seeds: 1 in the study, 2 now.*--seeds"):
         check_recipe(study, study_recipe("pid", 2, "train", ["surface_to_1m"]), "mem")
+    # a study recorded before setpoint_rate was part of the recipe had it off
+    older = optuna.create_study()
+    older.set_user_attr("recipe", {k: v for k, v in base.items() if k != "setpoint_rate"})
+    assert check_recipe(older, base, "mem") is None
+    with pytest.raises(RecipeError, match="setpoint_rate: False in the study, True now"):
+        check_recipe(older, {**base, "setpoint_rate": True}, "mem")
     legacy = optuna.create_study()
     legacy.enqueue_trial({"kp": 1.0})
     note = check_recipe(legacy, pid, "mem")

@@ -81,8 +81,10 @@ class SB3Policy:
             ModelFileError,
             PolicyInput,
             frame_stack,
+            input_dim,
             load_model,
             read_vecnormalize,
+            setpoint_rate,
             trained_interface,
         )
 
@@ -99,7 +101,11 @@ class SB3Policy:
         norm = path.with_name(path.stem + "_vecnormalize.pkl")
         if not norm.is_file():
             norm = path.parent / "vecnormalize.pkl"
-        self.input = PolicyInput(read_vecnormalize(norm) if norm.is_file() else None, frame_stack(self.model))
+        rate = setpoint_rate(self.model)
+        self.input = PolicyInput(read_vecnormalize(norm) if norm.is_file() else None, frame_stack(self.model), rate)
+        width, wanted = self.input.width, input_dim(rate)
+        if width is not None and width != wanted:
+            raise ModelFileError(f"{norm}: VecNormalize statistics of {width} values, the model takes {wanted}")
         self.path = path
 
     def reset(self) -> None:

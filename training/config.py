@@ -43,8 +43,8 @@ EVALUATIONS = 20  # evaluations over a run unless --eval-freq says otherwise
 TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich", "pydantic")
 # run-level keys of a hyperparameter file (the rest go to the algorithm): training.schema.RunKeys's and the policy's
 RUN_KEYS = (
-    "n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "frame_stack", "env_kwargs", "policy",
-    "policy_kwargs",
+    "n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "frame_stack", "setpoint_rate", "env_kwargs",
+    "policy", "policy_kwargs",
 )  # fmt: skip
 
 
@@ -113,6 +113,7 @@ class RunConfig:
     checkpoint_freq: int
     torch_threads: int
     frame_stack: int = 1  # the policy sees the last frame_stack observations (SB3's VecFrameStack); 1: none
+    setpoint_rate: bool = False  # each observation with the setpoint's rate appended (training.models.SetpointRate)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -194,6 +195,7 @@ def resolve_config(
     threads = section.pop("torch_threads", 1)
     normalize = section.pop("normalize", None)
     frame_stack = section.pop("frame_stack", 1)
+    rate = section.pop("setpoint_rate", False)
     hyperparams = section  # the algorithm's keys, policy and policy_kwargs
     total = total if total is not None else yaml_total
     if eval_freq is None:
@@ -212,6 +214,7 @@ def resolve_config(
         checkpoint_freq=checkpoint_freq,
         torch_threads=threads,
         frame_stack=frame_stack,
+        setpoint_rate=rate,
     )
 
 

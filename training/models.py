@@ -145,44 +145,115 @@ def load_model(path: str | Path, algo: str | None = None, env: Any = None, **kwa
         raise ModelFileError(f"{path}: the model's weights hold NaN or inf ({', '.join(bad[:3])})")
     obs_shape = getattr(model.observation_space, "shape", None)
     act_shape = getattr(model.action_space, "shape", None)
-    stacks = {(OBS_DIM * k,) for k in range(1, MAX_FRAME_STACK + 1)}
+    d = input_dim(setpoint_rate(model))
+    stacks = {(d * k,) for k in range(1, MAX_FRAME_STACK + 1)}
     if obs_shape not in stacks or act_shape not in ((1,), (2,)):
+        rate = " with the setpoint rate" if d > OBS_DIM else ""
         raise ModelFileError(
             f"{path}: a model of another environment (observation {obs_shape}, action {act_shape}; "
-            f"BUVDepth-v0 has ({OBS_DIM},), or ({OBS_DIM} k,) for k <= {MAX_FRAME_STACK} stacked observations, "
+            f"BUVDepth-v0 has ({d},){rate}, or ({d} k,) for k <= {MAX_FRAME_STACK} stacked observations, "
             "and (1,) or (2,))"
         )
     return model
 
 
-def frame_stack(model: Any) -> int:
-    """How many of the env's observations the loaded ``model`` sees at once (its training's frame_stack)."""
+POLICY_INPUTS = "buv_gym_policy_inputs"  # the model attribute (saved in its file) naming the inputs it was trained on
+# m/s: a ramp's rate passes whole (the training missions' are at most 0.4 m/s); a step shows as one period at it
+SETPOINT_RATE_BOUND = 1.0
+
+
+def setpoint_rate(model: Any) -> bool:
+    """Whether the loaded ``model`` was trained with the setpoint-rate input (its run's ``setpoint_rate``)."""
+    return bool((getattr(model, POLICY_INPUTS, None) or {}).get("setpoint_rate", False))
+
+
+def input_dim(rate: bool) -> int:
+    """One observation's length as a policy sees it: the env's, and the setpoint rate if it takes it."""
     from buv_gym.envs.task import OBS_DIM
 
-    return int(model.observation_space.shape[0]) // OBS_DIM
+    return OBS_DIM + int(rate)
+
+
+def frame_stack(model: Any) -> int:
+    """How many of the env's observations the loaded ``model`` sees at once (its training's frame_stack)."""
+    return int(model.observation_space.shape[0]) // input_dim(setpoint_rate(model))
+
+
+class SetpointRate:
+    """The setpoint's rate over the last control period, ``(s_k - s_(k-1)) / dt`` in m/s, clipped to
+    +-:data:`SETPOINT_RATE_BOUND` and 0 on an episode's first observation, appended to each observation.
+
+    It is the setpoint's part of the error difference ``e_k - e_(k-1)`` that PID's derivative and SMC's
+    sliding variable are built from: the classical controllers take it from their memory of the last
+    error, a memoryless policy from this input. Keeps the last setpoints between calls: :meth:`reset`
+    before a new batch of episodes. The training envs' wrapper (``training.train.setpoint_rate_env``)
+    and the evaluation (:class:`PolicyInput`) both compute it here."""
+
+    def __init__(self) -> None:
+        self._last: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self._last = None
+
+    def __call__(self, observation: Any, episode_start: Any = None) -> np.ndarray:
+        from buv_gym.dynamics.simulator import CONTROL_DT
+        from buv_gym.envs.layout import OBS_NAMES
+
+        obs = np.asarray(observation, dtype=np.float32)
+        batch = obs.reshape(1, -1) if obs.ndim == 1 else obs
+        sp = batch[:, OBS_NAMES.index("setpoint")].astype(np.float64)
+        if self._last is None or self._last.shape != sp.shape:
+            rate = np.zeros_like(sp)
+        else:
+            rate = np.clip((sp - self._last) / CONTROL_DT, -SETPOINT_RATE_BOUND, SETPOINT_RATE_BOUND)
+            if episode_start is not None:
+                rate[np.asarray(episode_start, dtype=bool).reshape(sp.shape)] = 0.0
+        self._last = sp
+        out = np.concatenate([batch, rate.astype(np.float32)[:, None]], axis=1)
+        return out[0] if obs.ndim == 1 else out
+
+    def terminal(self, observation: Any, e: int) -> np.ndarray:
+        """The last observation of episode ``e`` (SB3's ``terminal_observation``) with its rate, against
+        the setpoint before it; the kept setpoints do not change."""
+        from buv_gym.dynamics.simulator import CONTROL_DT
+        from buv_gym.envs.layout import OBS_NAMES
+
+        obs = np.asarray(observation, dtype=np.float32)
+        rate = 0.0
+        if self._last is not None:
+            diff = (float(obs[OBS_NAMES.index("setpoint")]) - self._last[e]) / CONTROL_DT
+            rate = min(max(diff, -SETPOINT_RATE_BOUND), SETPOINT_RATE_BOUND)
+        return np.append(obs, np.float32(rate))
 
 
 class PolicyInput:
-    """What a policy trained here sees, from the env's observations: each normalised with VecNormalize's
+    """What a policy trained here sees, from the env's observations: each with the setpoint rate appended
+    (``rate``, :class:`SetpointRate`), normalised with VecNormalize's
     statistics (frozen; none: as they are), then the last ``n_stack`` side by side, oldest first, the
     stack of a new episode (``episode_start``) filled with zeros before its first observation. This is
     the training envs' order, SB3's ``VecFrameStack`` on top of ``VecNormalize`` (rl-zoo3's too).
 
     It keeps the stack between calls: :meth:`reset` before a new batch of episodes."""
 
-    def __init__(self, vecnorm: Any = None, n_stack: int = 1) -> None:
+    def __init__(self, vecnorm: Any = None, n_stack: int = 1, rate: bool = False) -> None:
         norm = vecnorm is not None and getattr(vecnorm, "norm_obs", False)
         self.mean = np.array(vecnorm.obs_rms.mean, dtype=np.float64) if norm else None  # a copy: frozen
         self.std = np.sqrt(np.asarray(vecnorm.obs_rms.var, dtype=np.float64) + vecnorm.epsilon) if norm else None
         self.clip_obs = float(vecnorm.clip_obs) if norm else 10.0
+        self.width = None if self.mean is None else int(self.mean.shape[0])  # values normalised, if any
         self.n_stack = int(n_stack)
+        self.rate = SetpointRate() if rate else None
         self._stack: np.ndarray | None = None
 
     def reset(self) -> None:
         self._stack = None
+        if self.rate is not None:
+            self.rate.reset()
 
     def __call__(self, observation: Any, episode_start: Any = None) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)
+        if self.rate is not None:
+            obs = self.rate(obs, episode_start)
         if self.mean is not None and self.std is not None:
             obs = np.clip((obs - self.mean) / self.std, -self.clip_obs, self.clip_obs).astype(np.float32)
         if self.n_stack == 1:
@@ -220,7 +291,7 @@ def read_vecnormalize(path: str | Path) -> Any:
         raise ModelFileError(f"{path} is not a VecNormalize file (it holds a {type(obj).__name__})")
     rms = getattr(obj, "obs_rms", None)
     mean, var = getattr(rms, "mean", None), getattr(rms, "var", None)
-    if getattr(obj, "norm_obs", False) and getattr(mean, "shape", None) != (OBS_DIM,):
+    if getattr(obj, "norm_obs", False) and getattr(mean, "shape", None) not in ((OBS_DIM,), (OBS_DIM + 1,)):
         raise ModelFileError(
             f"{path}: VecNormalize statistics of another environment (shape {getattr(mean, 'shape', None)})"
         )

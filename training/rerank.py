@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from training.storage import journal_storage
-from training.tune import differences, study_recipe, trial_hyperparams
+from training.tune import RECIPE_SINCE, differences, study_recipe, trial_hyperparams
 
 
 class RerankError(ValueError):
@@ -74,7 +74,7 @@ def top_trials(study_dir: Path, top: int, recipe: dict[str, Any] | None = None) 
     study = _study(study_dir)
     stored = study.user_attrs.get("recipe")
     if recipe is not None and stored is not None:
-        diffs = differences({**stored, "timesteps": None}, {**recipe, "timesteps": None})
+        diffs = differences({**RECIPE_SINCE, **stored, "timesteps": None}, {**recipe, "timesteps": None})
         if diffs:
             raise RerankError(f"{study_dir}: the study ran with another recipe: {'; '.join(diffs[:3])}; give the "
                               "--hyperparams file it was run with")  # fmt: skip

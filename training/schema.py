@@ -229,6 +229,7 @@ class RunKeys(Model):
     torch_threads: Threads = UNSET
     normalize: NormalizeField = UNSET
     frame_stack: FrameStack = UNSET
+    setpoint_rate: Flag = UNSET
     env_kwargs: Annotated[dict[str, Any] | None, Field(description="BUVDepth-v0's arguments")] = UNSET
 
 
@@ -238,6 +239,7 @@ class RunSection(Model):
 
     vec_env: Any = UNSET
     torch_threads: Any = UNSET
+    setpoint_rate: Any = UNSET
 
 
 # a file's BUVDepth-v0 section: the run-level keys and one algorithm's
@@ -264,3 +266,4 @@ class StoredRun(Model):
     checkpoint_freq: Timesteps
     torch_threads: Threads
     frame_stack: FrameStack = 1  # absent from the runs made before it existed
+    setpoint_rate: Flag = False  # the same

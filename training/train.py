@@ -41,7 +41,18 @@ from training.config import (
     rollout_size,
     steps_to_train,
 )
-from training.models import ModelFileError, PolicyInput, algo_class, frame_stack, load_model, load_vecnormalize
+from training.models import (
+    POLICY_INPUTS,
+    SETPOINT_RATE_BOUND,
+    ModelFileError,
+    PolicyInput,
+    SetpointRate,
+    algo_class,
+    frame_stack,
+    load_model,
+    load_vecnormalize,
+    setpoint_rate,
+)
 from training.rundir import (  # noqa: F401  (a run directory's files; the CLI and tests reach them here)
     atomic_write_bytes,
     atomic_write_text,
@@ -199,7 +210,7 @@ class LivePolicy:
 
     def __init__(self, model: Any, vecnorm: Any) -> None:
         self.model = model
-        self.input = PolicyInput(vecnorm, frame_stack(model))
+        self.input = PolicyInput(vecnorm, frame_stack(model), setpoint_rate(model))
 
     def reset(self) -> None:
         self.input.reset()
@@ -297,10 +308,42 @@ def _build_envs(cfg: RunConfig, seed: int | None = None) -> tuple[Any, Any, Any]
         venv = make_vec_env(cfg.vec_env, cfg.n_envs, cfg.seed if seed is None else seed, cfg.env_kwargs)
     except ValueError as exc:  # the kwargs are checked already: what is left is memory and the like
         raise TrainingError(f"cannot build the training envs: {exc}") from None
+    if cfg.setpoint_rate:
+        venv = setpoint_rate_env(venv)
     vecnorm = None
     if cfg.normalize is not None:
         venv = vecnorm = VecNormalize(venv, **cfg.normalize)
     return stacked(cfg, venv), selection_suite(cfg.env_kwargs, cfg.eval_episodes), vecnorm
+
+
+def setpoint_rate_env(venv: Any) -> Any:
+    """``venv`` with the setpoint rate appended to its observations (:class:`training.models.SetpointRate`),
+    a terminal observation's against the setpoint before it; under VecNormalize, which normalises it with
+    the rest."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class _SetpointRate(VecEnvWrapper):
+        def __init__(self, venv: Any) -> None:
+            space = venv.observation_space
+            low = np.append(space.low, -SETPOINT_RATE_BOUND).astype(np.float32)
+            high = np.append(space.high, SETPOINT_RATE_BOUND).astype(np.float32)
+            super().__init__(venv, observation_space=gym.spaces.Box(low, high, dtype=np.float32))
+            self.rate = SetpointRate()
+
+        def reset(self) -> Any:
+            self.rate.reset()
+            return self.rate(self.venv.reset())
+
+        def step_wait(self) -> Any:
+            obs, rewards, dones, infos = self.venv.step_wait()
+            for i in np.flatnonzero(dones):
+                last = infos[i].get("terminal_observation")
+                if last is not None:
+                    infos[i]["terminal_observation"] = self.rate.terminal(last, int(i))
+            return self.rate(obs, dones), rewards, dones, infos
+
+    return _SetpointRate(venv)
 
 
 def stacked(cfg: RunConfig, venv: Any) -> Any:
@@ -328,10 +371,13 @@ def _new_model(cfg: RunConfig, venv: Any, run_dir: Path) -> Any:
         dim = venv.action_space.shape[0]
         hp["action_noise"] = NormalActionNoise(np.zeros(dim), std * np.ones(dim))
     try:
-        return cls(policy, venv, seed=cfg.seed, policy_kwargs=policy_kwargs, tensorboard_log=str(run_dir / "tb"),
-                   verbose=0, device="cpu", **hp)  # fmt: skip
+        model = cls(policy, venv, seed=cfg.seed, policy_kwargs=policy_kwargs, tensorboard_log=str(run_dir / "tb"),
+                    verbose=0, device="cpu", **hp)  # fmt: skip
     except (TypeError, ValueError, AssertionError) as exc:
         raise TrainingError(f"bad hyperparameter for {cfg.algo}: {exc}") from None
+    # saved in the model's file with its other attributes: what load_model's users feed it
+    setattr(model, POLICY_INPUTS, {"setpoint_rate": bool(cfg.setpoint_rate)})
+    return model
 
 
 def train(

@@ -107,6 +107,10 @@ SUGGESTED = {
 SUGGESTED["ppo_lstm"] = SUGGESTED["ppo"]
 
 
+# recipe keys added after studies were recorded, with the value every study before them had
+RECIPE_SINCE = {"setpoint_rate": False}
+
+
 class RecipeError(ValueError):
     """A study resumed with settings other than those its trials were run with."""
 
@@ -124,7 +128,7 @@ def study_recipe(
         recipe: dict[str, Any] = {
             "timesteps": timesteps, "evaluations": evaluations, "eval_seeds": seeds, "n_envs": cfg.n_envs,
             "vec_env": cfg.vec_env, "normalize": cfg.normalize, "frame_stack": cfg.frame_stack,
-            "env_kwargs": cfg.env_kwargs,
+            "setpoint_rate": cfg.setpoint_rate, "env_kwargs": cfg.env_kwargs,
             "fixed_hyperparams": {k: v for k, v in cfg.hyperparams.items() if k not in SUGGESTED[controller]},
         }  # fmt: skip
     else:
@@ -150,6 +154,8 @@ def check_recipe(study: Any, recipe: dict[str, Any], where: str) -> str | None:
             return (f"the study {study.study_name!r} in {where} holds no recipe (it predates them): its earlier "
                     "trials are taken to have run with this one, which is recorded now")  # fmt: skip
         return None
+    if any(k in recipe for k in ("timesteps", "evaluations")):  # an RL study's
+        stored = {**RECIPE_SINCE, **stored}
     diffs = differences(stored, recipe)
     if diffs:
         more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""
