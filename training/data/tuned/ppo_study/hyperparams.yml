@@ -1,8 +1,8 @@
 # ppo for BUVDepth-v0: the best trial (51, objective 48.59) of the study 'ppo'
-# (36 complete, 41 pruned trials; 1000000 steps per trial, 5 evaluations, median pruner from step 500000 on; selection suite, 4 seed(s) per case),
-# written by: buv-gym tune --controller ppo --trials 101 --timesteps 1000000 --evaluations 5 --n-jobs 2 --out runs/tune/ppo100, resumed from 62 trials (copied from training/data/tuned/ppo_study) on 2026-12-20 and stopped at 81 trials after 3331 s of new trials (2 in-flight trials failed: the CPU went to the 3 M-step PPO runs), files written by the same command with --trials 77
+# (43 complete, 59 pruned trials; 1000000 steps per trial, 5 evaluations, median pruner from step 500000 on; selection suite, 4 seed(s) per case),
+# written by: buv-gym tune --controller ppo --trials 101 --timesteps 1000000 --evaluations 5 --n-jobs 2 --hyperparams training/data/tuned/ppo_study/base.yml --out runs/tune/ppo, resumed from 81 trials (copied from training/data/tuned/ppo_study) on 2026-12-22 to 106 (102 counted: 43 complete, 59 pruned; 4 failed on 2026-12-20), 4826 s of new trials on 2 workers beside other runs; the best stays trial 51
 BUVDepth-v0:
-  n_timesteps: 1500000
+  n_timesteps: 3000000
   n_envs: 32
   normalize:
     norm_obs: true
