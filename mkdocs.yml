@@ -46,4 +46,5 @@ nav:
       - "Ablation: smoothness weight on the shipped setting": ablation_smooth_trial53/report.md
       - "Ablation: smoothness weight at 3 M steps": ablation_smooth_trial53_3M/report.md
       - "Ablation: observation history (frame_stack 4)": ablation_frame_stack/report.md
+      - "Ablation: the setpoint rate as an input (5 seeds)": ablation_setpoint_rate/report.md
       - Paper reproduction: paper/metrics.md
