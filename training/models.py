@@ -195,17 +195,26 @@ class SetpointRate:
     def reset(self) -> None:
         self._last = None
 
-    def __call__(self, observation: Any, episode_start: Any = None) -> np.ndarray:
-        from buv_gym.dynamics.simulator import CONTROL_DT
+    @staticmethod
+    def _setpoints(batch: np.ndarray) -> np.ndarray:
         from buv_gym.envs.layout import OBS_NAMES
 
+        return batch[:, OBS_NAMES.index("setpoint")].astype(np.float64)
+
+    @staticmethod
+    def _rate(sp: np.ndarray, last: np.ndarray) -> np.ndarray:
+        from buv_gym.dynamics.simulator import CONTROL_DT
+
+        return np.clip((sp - last) / CONTROL_DT, -SETPOINT_RATE_BOUND, SETPOINT_RATE_BOUND)
+
+    def __call__(self, observation: Any, episode_start: Any = None) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)
         batch = obs.reshape(1, -1) if obs.ndim == 1 else obs
-        sp = batch[:, OBS_NAMES.index("setpoint")].astype(np.float64)
+        sp = self._setpoints(batch)
         if self._last is None or self._last.shape != sp.shape:
             rate = np.zeros_like(sp)
         else:
-            rate = np.clip((sp - self._last) / CONTROL_DT, -SETPOINT_RATE_BOUND, SETPOINT_RATE_BOUND)
+            rate = self._rate(sp, self._last)
             if episode_start is not None:
                 rate[np.asarray(episode_start, dtype=bool).reshape(sp.shape)] = 0.0
         self._last = sp
@@ -215,14 +224,12 @@ class SetpointRate:
     def terminal(self, observation: Any, e: int) -> np.ndarray:
         """The last observation of episode ``e`` (SB3's ``terminal_observation``) with its rate, against
         the setpoint before it; the kept setpoints do not change."""
-        from buv_gym.dynamics.simulator import CONTROL_DT
-        from buv_gym.envs.layout import OBS_NAMES
-
         obs = np.asarray(observation, dtype=np.float32)
-        rate = 0.0
-        if self._last is not None:
-            diff = (float(obs[OBS_NAMES.index("setpoint")]) - self._last[e]) / CONTROL_DT
-            rate = min(max(diff, -SETPOINT_RATE_BOUND), SETPOINT_RATE_BOUND)
+        rate = (
+            0.0
+            if self._last is None
+            else float(self._rate(self._setpoints(obs.reshape(1, -1)), self._last[e : e + 1])[0])
+        )
         return np.append(obs, np.float32(rate))
 
 
