@@ -17,7 +17,7 @@ from buv_gym.cli import main
 from buv_gym.envs.task import OBS_DIM
 from training.benchmark import SB3Policy
 from training.config import ConfigError, RunConfig, resolve_config
-from training.models import PolicyInput
+from training.models import PolicyInput, input_dim
 from training.vec_env import NativeVecEnv
 
 
@@ -75,8 +75,9 @@ def test_frame_stack_is_read_checked_and_stored(tmp_path):
 
 
 def test_a_stacked_run_trains_resumes_and_evaluates(tmp_path):
-    """A run with frame_stack 2: the model sees 2 x 10 values; its best model, loaded for the benchmark,
-    scores on the selection suite what the run recorded for it; resume keeps the stack."""
+    """A run with frame_stack 2 on the shipped PPO file: the model sees 2 x its observation (the env's 10
+    values and the setpoint rate the file asks for); its best model, loaded for the benchmark, scores on
+    the selection suite what the run recorded for it; resume keeps the stack."""
     hp = tmp_path / "hp.yml"
     data = yaml.safe_load(Path("training/hyperparams/ppo.yml").read_text())
     data["BUVDepth-v0"].update(frame_stack=2, n_steps=128, batch_size=256, n_envs=4)
@@ -88,7 +89,8 @@ def test_a_stacked_run_trains_resumes_and_evaluates(tmp_path):
     assert main(["train", *args, "--timesteps", "1024", "--out", str(run)]) == 0
     assert yaml.safe_load((run / "config.yaml").read_text())["frame_stack"] == 2
     policy = SB3Policy(run / "best" / "best_model.zip")
-    assert policy.model.observation_space.shape == (2 * OBS_DIM,) and policy.input.n_stack == 2
+    rate = bool(data["buv-gym"].get("setpoint_rate", False))
+    assert policy.model.observation_space.shape == (2 * input_dim(rate),) and policy.input.n_stack == 2
 
     from training.benchmark import evaluate
     from training.config import load_run_config

@@ -248,7 +248,7 @@ def test_a_study_recipe_holds_what_no_trial_samples(tmp_path):
     # a study recorded before setpoint_rate was part of the recipe had it off
     older = optuna.create_study()
     older.set_user_attr("recipe", {k: v for k, v in base.items() if k != "setpoint_rate"})
-    assert check_recipe(older, base, "mem") is None
+    assert check_recipe(older, {**base, "setpoint_rate": False}, "mem") is None
     with pytest.raises(RecipeError, match="setpoint_rate: False in the study, True now"):
         check_recipe(older, {**base, "setpoint_rate": True}, "mem")
     legacy = optuna.create_study()

@@ -109,7 +109,7 @@ class SB3Policy:
         self.path = path
 
     def reset(self) -> None:
-        """Before a new batch of episodes: forget the stacked observations of the last."""
+        """Before a new batch of episodes: forget the last episode's stacked observations and setpoint."""
         self.input.reset()
 
     def predict(

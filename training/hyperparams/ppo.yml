@@ -6,7 +6,10 @@
 # went from test IQM 0.181 to 0.592); w_smooth raised 0.1 -> 0.3 after the smoothness ablation at 3 M steps
 # (docs/ablation_smooth_trial53_3M; selection objectives 47.64 / 48.18 / 48.36 / 48.12 / 49.93 against 48.39 / 50.23 /
 # 48.97 / 48.63 / 48.40 at 0.1: lower on seeds 0-3, mean 48.45 against 48.92);
-# the shipped seeds are these settings' runs (their command.txt)
+# setpoint_rate: true after the setpoint-rate ablation at 3 M steps (docs/ablation_setpoint_rate; selection objectives
+# 47.60 / 47.17 / 46.87 / 47.58 / 47.12 against 47.64 / 48.18 / 48.36 / 48.12 / 49.93 without: lower on all five seeds);
+# the shipped seeds are these settings' runs (their command.txt: training/ablations/setpoint_rate/ppo_rate.yml,
+# this file with the key set)
 # the study and its re-ranking: training/data/tuned/ppo_study (rerank/ holds rerank.json and rerank.md)
 # rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
 # reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
@@ -78,4 +81,5 @@ BUVDepth-v0:
   max_grad_norm: 0.5
 buv-gym:
   vec_env: native
+  setpoint_rate: true
   torch_threads: 1

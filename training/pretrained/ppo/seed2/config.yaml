@@ -76,3 +76,5 @@ eval_freq: 150000
 eval_episodes: 4
 checkpoint_freq: 50000
 torch_threads: 1
+frame_stack: 1
+setpoint_rate: true

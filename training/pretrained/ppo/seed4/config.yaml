@@ -77,3 +77,4 @@ eval_episodes: 4
 checkpoint_freq: 50000
 torch_threads: 1
 frame_stack: 1
+setpoint_rate: true
