@@ -47,4 +47,5 @@ nav:
       - "Ablation: smoothness weight at 3 M steps": ablation_smooth_trial53_3M/report.md
       - "Ablation: observation history (frame_stack 4)": ablation_frame_stack/report.md
       - "Ablation: the setpoint rate as an input (5 seeds)": ablation_setpoint_rate/report.md
+      - "Ablation: smoothness weight with the setpoint rate": ablation_rate_smooth/report.md
       - Paper reproduction: paper/metrics.md

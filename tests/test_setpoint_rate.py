@@ -135,5 +135,7 @@ def test_a_run_with_the_rate_trains_resumes_and_evaluates(tmp_path):
     assert score(rows) == json.loads((run / "best" / "best.json").read_text())["objective"]
     assert main(["train", "--resume", str(run), "--timesteps", "2048", "--no-progress"]) == 0
     assert SB3Policy(run / "final_model.zip").input.rate is not None
-    # a model without the input is fed none (every shipped model of before)
-    assert SB3Policy(Path("training/pretrained/ppo/seed0/best_model.zip")).input.rate is None
+    # a model without the input is fed none (a model saved before the input existed: the PPO shipped
+    # before it, kept as the ablation's other arm); the shipped PPO, trained with it, is fed it
+    assert SB3Policy(Path("training/ablations/setpoint_rate/without_rate/seed0/best_model.zip")).input.rate is None
+    assert SB3Policy(Path("training/pretrained/ppo/seed0/best_model.zip")).input.rate is not None
