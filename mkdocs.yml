@@ -48,4 +48,6 @@ nav:
       - "Ablation: observation history (frame_stack 4)": ablation_frame_stack/report.md
       - "Ablation: the setpoint rate as an input (5 seeds)": ablation_setpoint_rate/report.md
       - "Ablation: smoothness weight with the setpoint rate": ablation_rate_smooth/report.md
+      - "Ablation: smoothness weight with the setpoint rate, train suite": ablation_rate_smooth_train/report.md
+      - "Diagnostic: what drives the fins' dither at a hold": diag_hold_dither/report.md
       - Paper reproduction: paper/metrics.md
