@@ -47,6 +47,7 @@ nav:
       - "Ablation: smoothness weight at 3 M steps": ablation_smooth_trial53_3M/report.md
       - "Ablation: observation history (frame_stack 4)": ablation_frame_stack/report.md
       - "Ablation: the setpoint rate as an input (5 seeds)": ablation_setpoint_rate/report.md
+      - "Ablation: the setpoint rate for SAC, TD3 and RecurrentPPO": ablation_setpoint_rate_others/report.md
       - "Ablation: smoothness weight with the setpoint rate": ablation_rate_smooth/report.md
       - "Ablation: smoothness weight with the setpoint rate, train suite": ablation_rate_smooth_train/report.md
       - "Diagnostic: what drives the fins' dither at a hold": diag_hold_dither/report.md
