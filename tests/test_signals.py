@@ -124,8 +124,12 @@ def test_sigterm_on_train_saves_a_checkpoint_that_resumes(tmp_path):
 
 def test_sigterm_on_benchmark_leaves_no_half_written_folder(tmp_path):
     out_dir = tmp_path / "bench"
-    proc = _start(["benchmark", "--no-tuned", "--no-pretrained", "--no-progress", "--out", str(out_dir)], tmp_path)
-    time.sleep(8.0)  # imports, compilation and the first episodes
+    # 200 seeds a case (3,800 episodes a controller): minutes of work on any machine, so that the signal
+    # comes while the episodes run (at the suite's 5 seeds a fast machine finished within 8 s)
+    args = ["benchmark", "--no-tuned", "--no-pretrained", "--no-progress", "--seeds", "200", "--out", str(out_dir)]
+    proc = _start(args, tmp_path)
+    _wait_for(out_dir.is_dir, proc)  # the folder is made when the episodes start
+    time.sleep(1.0)
     assert proc.poll() is None
     _, err = _terminate(proc)
     assert err.strip().splitlines()[-1] == "buv-gym benchmark: interrupted"

@@ -13,6 +13,7 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 from buv_gym.cli import main
+from buv_gym.envs.task import OBS_DIM
 from training.benchmark import SB3Policy, run_benchmark
 
 TINY = ["--algo", "ppo", "--n-envs", "4", "--eval-freq", "512", "--eval-episodes", "2",
@@ -39,7 +40,8 @@ def test_tiny_training_run_writes_a_rerunnable_directory(tiny_run):
     assert not list(tiny_run.rglob("*.partial*"))  # no half-written files left
     policy = SB3Policy(tiny_run / "final_model.zip")
     assert policy.input.mean is not None and policy.input.n_stack == 1
-    action, _ = policy.predict(policy.input.mean.astype("float32"))
+    # an env observation (the mean's first OBS_DIM values: the policy's input appends the setpoint rate)
+    action, _ = policy.predict(policy.input.mean[:OBS_DIM].astype("float32"))
     assert action.shape == (1,)
 
 
