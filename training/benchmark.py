@@ -86,6 +86,7 @@ class SB3Policy:
             read_vecnormalize,
             setpoint_rate,
             trained_interface,
+            velocity_lowpass,
         )
 
         path = Path(path)
@@ -102,7 +103,8 @@ class SB3Policy:
         if not norm.is_file():
             norm = path.parent / "vecnormalize.pkl"
         rate = setpoint_rate(self.model)
-        self.input = PolicyInput(read_vecnormalize(norm) if norm.is_file() else None, frame_stack(self.model), rate)
+        vecnorm = read_vecnormalize(norm) if norm.is_file() else None
+        self.input = PolicyInput(vecnorm, frame_stack(self.model), rate, velocity_lowpass(self.model))
         width, wanted = self.input.width, input_dim(rate)
         if width is not None and width != wanted:
             raise ModelFileError(f"{norm}: VecNormalize statistics of {width} values, the model takes {wanted}")

@@ -43,7 +43,8 @@ EVALUATIONS = 20  # evaluations over a run unless --eval-freq says otherwise
 TRAIN_MODULES = ("yaml", "torch", "stable_baselines3", "tqdm", "rich", "pydantic")
 # run-level keys of a hyperparameter file (the rest go to the algorithm): training.schema.RunKeys's and the policy's
 RUN_KEYS = (
-    "n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "frame_stack", "setpoint_rate", "env_kwargs",
+    "n_timesteps", "n_envs", "vec_env", "torch_threads", "normalize", "frame_stack", "setpoint_rate",
+    "velocity_lowpass", "env_kwargs",
     "policy", "policy_kwargs",
 )  # fmt: skip
 
@@ -114,6 +115,7 @@ class RunConfig:
     torch_threads: int
     frame_stack: int = 1  # the policy sees the last frame_stack observations (SB3's VecFrameStack); 1: none
     setpoint_rate: bool = False  # each observation with the setpoint's rate appended (training.models.SetpointRate)
+    velocity_lowpass: float = 0.0  # s: the velocity inputs low-passed (training.models.VelocityLowpass); 0: not
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -196,6 +198,7 @@ def resolve_config(
     normalize = section.pop("normalize", None)
     frame_stack = section.pop("frame_stack", 1)
     rate = section.pop("setpoint_rate", False)
+    lowpass = float(section.pop("velocity_lowpass", 0.0))
     hyperparams = section  # the algorithm's keys, policy and policy_kwargs
     total = total if total is not None else yaml_total
     if eval_freq is None:
@@ -215,6 +218,7 @@ def resolve_config(
         torch_threads=threads,
         frame_stack=frame_stack,
         setpoint_rate=rate,
+        velocity_lowpass=lowpass,
     )
 
 

@@ -23,7 +23,7 @@ class ConfigError(ValueError):
 # "dict(net_arch=[64, 64], activation_fn=nn.Tanh)"; TD3's exploration as noise_type/noise_std), and
 # buv-gym's own run settings sit in a top-level section of their own, which rl-zoo3 does not read.
 RUN_SECTION = "buv-gym"
-RUN_SECTION_KEYS = ("vec_env", "torch_threads", "setpoint_rate")
+RUN_SECTION_KEYS = ("vec_env", "torch_threads", "setpoint_rate", "velocity_lowpass")
 ZOO_ACTIVATIONS = {"nn.Tanh": "tanh", "nn.ReLU": "relu", "nn.ELU": "elu", "nn.LeakyReLU": "leaky_relu"}
 ZOO_NOISE = "normal"  # rl-zoo3's noise_type for NormalActionNoise, the one buv-gym trains with
 

@@ -8,6 +8,7 @@ another environment; a VecNormalize file may be any pickle. Each case raises
 from __future__ import annotations
 
 import json
+import math
 import pickle
 import zipfile
 from pathlib import Path
@@ -167,6 +168,12 @@ def setpoint_rate(model: Any) -> bool:
     return bool((getattr(model, POLICY_INPUTS, None) or {}).get("setpoint_rate", False))
 
 
+def velocity_lowpass(model: Any) -> float:
+    """The time constant (s) of the low-pass the loaded ``model``'s velocity inputs went through in its
+    training (its run's ``velocity_lowpass``); 0: none (every model saved before the key existed)."""
+    return float((getattr(model, POLICY_INPUTS, None) or {}).get("velocity_lowpass", 0.0))
+
+
 def input_dim(rate: bool) -> int:
     """One observation's length as a policy sees it: the env's, and the setpoint rate if it takes it."""
     from buv_gym.envs.task import OBS_DIM
@@ -233,16 +240,73 @@ class SetpointRate:
         return np.append(obs, np.float32(rate))
 
 
+# the observation's entries the fins' thrust ripple (at twice the fin frequency) shakes most
+LOWPASS_INPUTS = ("depth_rate", "pitch_rate", "surge_speed")
+
+
+class VelocityLowpass:
+    """A first-order low-pass of the velocity inputs (:data:`LOWPASS_INPUTS`), which replace the raw ones:
+    ``y_k = y_(k-1) + a (x_k - y_(k-1))``, ``a = dt / (tau + dt)`` with ``dt`` the control period, and
+    ``y`` set to the episode's first observation. The fins' thrust ripple (at twice the fin frequency,
+    about 4 Hz at hover, sampled at 18 Hz) shakes these entries, and a policy that answers it dithers its
+    fins (docs/diag_hold_dither); at ``tau`` = 0.15 s the filter passes a 0.2 Hz manoeuvre with 0.15 s
+    of lag and a 4 Hz ripple at a quarter of its size. Like a PID's derivative filter, it is part of the
+    controller: the training envs' wrapper (``training.train.velocity_lowpass_env``) and the evaluation
+    (:class:`PolicyInput`) both filter here. Keeps the filter's state between calls: :meth:`reset` before
+    a new batch of episodes."""
+
+    def __init__(self, tau: float) -> None:
+        from buv_gym.dynamics.simulator import CONTROL_DT
+        from buv_gym.envs.layout import OBS_NAMES
+
+        if not (math.isfinite(tau) and tau > 0.0):
+            raise ValueError(f"velocity_lowpass must be a time constant above 0 s, got {tau!r}")
+        self.tau = float(tau)
+        self.alpha = CONTROL_DT / (self.tau + CONTROL_DT)
+        self.index = [OBS_NAMES.index(n) for n in LOWPASS_INPUTS]
+        self._y: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self._y = None
+
+    def _step(self, y: np.ndarray, x: np.ndarray) -> np.ndarray:
+        return y + self.alpha * (x - y)
+
+    def __call__(self, observation: Any, episode_start: Any = None) -> np.ndarray:
+        obs = np.array(observation, dtype=np.float32)  # a copy: the caller's array stays as it was
+        batch = obs.reshape(1, -1) if obs.ndim == 1 else obs
+        x = batch[:, self.index].astype(np.float64)
+        if self._y is None or self._y.shape != x.shape:
+            y = x
+        else:
+            y = self._step(self._y, x)
+            if episode_start is not None:
+                start = np.asarray(episode_start, dtype=bool).reshape(x.shape[0])
+                y[start] = x[start]
+        self._y = y
+        batch[:, self.index] = y.astype(np.float32)
+        return obs
+
+    def terminal(self, observation: Any, e: int) -> np.ndarray:
+        """The last observation of episode ``e`` (SB3's ``terminal_observation``), filtered on from the
+        state before it; the kept state does not change."""
+        obs = np.array(observation, dtype=np.float32)
+        if self._y is not None:
+            obs[self.index] = self._step(self._y[e], obs[self.index].astype(np.float64)).astype(np.float32)
+        return obs
+
+
 class PolicyInput:
-    """What a policy trained here sees, from the env's observations: each with the setpoint rate appended
-    (``rate``, :class:`SetpointRate`), normalised with VecNormalize's
+    """What a policy trained here sees, from the env's observations: each with its velocity entries
+    low-passed (``lowpass``, the time constant in s, :class:`VelocityLowpass`; 0: not) and the setpoint
+    rate appended (``rate``, :class:`SetpointRate`), normalised with VecNormalize's
     statistics (frozen; none: as they are), then the last ``n_stack`` side by side, oldest first, the
     stack of a new episode (``episode_start``) filled with zeros before its first observation. This is
     the training envs' order, SB3's ``VecFrameStack`` on top of ``VecNormalize`` (rl-zoo3's too).
 
     It keeps the stack between calls: :meth:`reset` before a new batch of episodes."""
 
-    def __init__(self, vecnorm: Any = None, n_stack: int = 1, rate: bool = False) -> None:
+    def __init__(self, vecnorm: Any = None, n_stack: int = 1, rate: bool = False, lowpass: float = 0.0) -> None:
         norm = vecnorm is not None and getattr(vecnorm, "norm_obs", False)
         self.mean = np.array(vecnorm.obs_rms.mean, dtype=np.float64) if norm else None  # a copy: frozen
         self.std = np.sqrt(np.asarray(vecnorm.obs_rms.var, dtype=np.float64) + vecnorm.epsilon) if norm else None
@@ -250,15 +314,20 @@ class PolicyInput:
         self.width = None if self.mean is None else int(self.mean.shape[0])  # values normalised, if any
         self.n_stack = int(n_stack)
         self.rate = SetpointRate() if rate else None
+        self.lowpass = VelocityLowpass(lowpass) if lowpass else None
         self._stack: np.ndarray | None = None
 
     def reset(self) -> None:
         self._stack = None
         if self.rate is not None:
             self.rate.reset()
+        if self.lowpass is not None:
+            self.lowpass.reset()
 
     def __call__(self, observation: Any, episode_start: Any = None) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)
+        if self.lowpass is not None:
+            obs = self.lowpass(obs, episode_start)
         if self.rate is not None:
             obs = self.rate(obs, episode_start)
         if self.mean is not None and self.std is not None:

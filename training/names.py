@@ -12,3 +12,4 @@ MAX_N_ENVS = 65_536
 MAX_SEED = 2**32 - 1 - MAX_N_ENVS  # NumPy's legacy seeding takes < 2**32; sub-env i gets seed + i
 MAX_TORCH_THREADS = 256
 MAX_FRAME_STACK = 16  # observations a policy sees at once (frame_stack): 16 x 10 values
+MAX_VELOCITY_LOWPASS = 5.0  # s: the velocity inputs' low-pass time constant (velocity_lowpass; 0 is none)

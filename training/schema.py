@@ -23,6 +23,7 @@ from training.names import (
     MAX_SEED,
     MAX_TIMESTEPS,
     MAX_TORCH_THREADS,
+    MAX_VELOCITY_LOWPASS,
     POLICIES,
     VEC_KINDS,
 )
@@ -218,6 +219,7 @@ Timesteps = whole(1, MAX_TIMESTEPS)
 NEnvs = whole(1, MAX_N_ENVS)
 Threads = whole(1, MAX_TORCH_THREADS)
 FrameStack = whole(1, MAX_FRAME_STACK)
+Lowpass = real(0.0, MAX_VELOCITY_LOWPASS)  # s; 0: none
 
 
 class RunKeys(Model):
@@ -230,6 +232,7 @@ class RunKeys(Model):
     normalize: NormalizeField = UNSET
     frame_stack: FrameStack = UNSET
     setpoint_rate: Flag = UNSET
+    velocity_lowpass: Lowpass = UNSET
     env_kwargs: Annotated[dict[str, Any] | None, Field(description="BUVDepth-v0's arguments")] = UNSET
 
 
@@ -240,6 +243,7 @@ class RunSection(Model):
     vec_env: Any = UNSET
     torch_threads: Any = UNSET
     setpoint_rate: Any = UNSET
+    velocity_lowpass: Any = UNSET
 
 
 # a file's BUVDepth-v0 section: the run-level keys and one algorithm's
@@ -267,3 +271,4 @@ class StoredRun(Model):
     torch_threads: Threads
     frame_stack: FrameStack = 1  # absent from the runs made before it existed
     setpoint_rate: Flag = False  # the same
+    velocity_lowpass: Lowpass = 0.0  # the same

@@ -47,11 +47,13 @@ from training.models import (
     ModelFileError,
     PolicyInput,
     SetpointRate,
+    VelocityLowpass,
     algo_class,
     frame_stack,
     load_model,
     load_vecnormalize,
     setpoint_rate,
+    velocity_lowpass,
 )
 from training.rundir import (  # noqa: F401  (a run directory's files; the CLI and tests reach them here)
     atomic_write_bytes,
@@ -210,7 +212,7 @@ class LivePolicy:
 
     def __init__(self, model: Any, vecnorm: Any) -> None:
         self.model = model
-        self.input = PolicyInput(vecnorm, frame_stack(model), setpoint_rate(model))
+        self.input = PolicyInput(vecnorm, frame_stack(model), setpoint_rate(model), velocity_lowpass(model))
 
     def reset(self) -> None:
         self.input.reset()
@@ -308,12 +310,40 @@ def _build_envs(cfg: RunConfig, seed: int | None = None) -> tuple[Any, Any, Any]
         venv = make_vec_env(cfg.vec_env, cfg.n_envs, cfg.seed if seed is None else seed, cfg.env_kwargs)
     except ValueError as exc:  # the kwargs are checked already: what is left is memory and the like
         raise TrainingError(f"cannot build the training envs: {exc}") from None
+    if cfg.velocity_lowpass:
+        venv = velocity_lowpass_env(venv, cfg.velocity_lowpass)
     if cfg.setpoint_rate:
         venv = setpoint_rate_env(venv)
     vecnorm = None
     if cfg.normalize is not None:
         venv = vecnorm = VecNormalize(venv, **cfg.normalize)
     return stacked(cfg, venv), selection_suite(cfg.env_kwargs, cfg.eval_episodes), vecnorm
+
+
+def velocity_lowpass_env(venv: Any, tau: float) -> Any:
+    """``venv`` with its velocity inputs low-passed (:class:`training.models.VelocityLowpass`, time constant
+    ``tau`` s), a terminal observation's filtered on from the state before it; below the setpoint rate and
+    VecNormalize."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class _VelocityLowpass(VecEnvWrapper):
+        def __init__(self, venv: Any) -> None:
+            super().__init__(venv)
+            self.lowpass = VelocityLowpass(tau)
+
+        def reset(self) -> Any:
+            self.lowpass.reset()
+            return self.lowpass(self.venv.reset())
+
+        def step_wait(self) -> Any:
+            obs, rewards, dones, infos = self.venv.step_wait()
+            for i in np.flatnonzero(dones):
+                last = infos[i].get("terminal_observation")
+                if last is not None:
+                    infos[i]["terminal_observation"] = self.lowpass.terminal(last, int(i))
+            return self.lowpass(obs, dones), rewards, dones, infos
+
+    return _VelocityLowpass(venv)
 
 
 def setpoint_rate_env(venv: Any) -> Any:
@@ -376,7 +406,8 @@ def _new_model(cfg: RunConfig, venv: Any, run_dir: Path) -> Any:
     except (TypeError, ValueError, AssertionError) as exc:
         raise TrainingError(f"bad hyperparameter for {cfg.algo}: {exc}") from None
     # saved in the model's file with its other attributes: what load_model's users feed it
-    setattr(model, POLICY_INPUTS, {"setpoint_rate": bool(cfg.setpoint_rate)})
+    inputs = {"setpoint_rate": bool(cfg.setpoint_rate), "velocity_lowpass": float(cfg.velocity_lowpass)}
+    setattr(model, POLICY_INPUTS, inputs)
     return model
 
 

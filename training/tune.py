@@ -108,7 +108,7 @@ SUGGESTED["ppo_lstm"] = SUGGESTED["ppo"]
 
 
 # recipe keys added after studies were recorded, with the value every study before them had
-RECIPE_SINCE = {"setpoint_rate": False}
+RECIPE_SINCE = {"setpoint_rate": False, "velocity_lowpass": 0.0}
 
 
 class RecipeError(ValueError):
@@ -128,7 +128,7 @@ def study_recipe(
         recipe: dict[str, Any] = {
             "timesteps": timesteps, "evaluations": evaluations, "eval_seeds": seeds, "n_envs": cfg.n_envs,
             "vec_env": cfg.vec_env, "normalize": cfg.normalize, "frame_stack": cfg.frame_stack,
-            "setpoint_rate": cfg.setpoint_rate, "env_kwargs": cfg.env_kwargs,
+            "setpoint_rate": cfg.setpoint_rate, "velocity_lowpass": cfg.velocity_lowpass, "env_kwargs": cfg.env_kwargs,
             "fixed_hyperparams": {k: v for k, v in cfg.hyperparams.items() if k not in SUGGESTED[controller]},
         }  # fmt: skip
     else:
