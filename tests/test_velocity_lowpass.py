@@ -150,4 +150,6 @@ def test_a_run_with_the_low_pass_trains_resumes_and_evaluates(tmp_path):
     assert score(rows) == json.loads((run / "best" / "best.json").read_text())["objective"]
     assert main(["train", "--resume", str(run), "--timesteps", "2048", "--no-progress"]) == 0
     assert SB3Policy(run / "final_model.zip").input.lowpass is not None
-    assert SB3Policy(Path("training/pretrained/ppo/seed0/best_model.zip")).input.lowpass is None
+    # a model saved before the key existed is fed no filter; the shipped PPO, trained with it, is
+    assert SB3Policy(Path("training/ablations/setpoint_rate/with_rate/seed0/best_model.zip")).input.lowpass is None
+    assert SB3Policy(Path("training/pretrained/ppo/seed0/best_model.zip")).input.lowpass is not None

@@ -111,7 +111,7 @@ class SB3Policy:
         self.path = path
 
     def reset(self) -> None:
-        """Before a new batch of episodes: forget the last episode's stacked observations and setpoint."""
+        """Before a new batch of episodes: forget the last episode's stacked observations, setpoint and filter."""
         self.input.reset()
 
     def predict(

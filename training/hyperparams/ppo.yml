@@ -8,8 +8,11 @@
 # 48.97 / 48.63 / 48.40 at 0.1: lower on seeds 0-3, mean 48.45 against 48.92);
 # setpoint_rate: true after the setpoint-rate ablation at 3 M steps (docs/ablation_setpoint_rate; selection objectives
 # 47.60 / 47.17 / 46.87 / 47.58 / 47.12 against 47.64 / 48.18 / 48.36 / 48.12 / 49.93 without: lower on all five seeds);
-# the shipped seeds are these settings' runs (their command.txt: training/ablations/setpoint_rate/ppo_rate.yml,
-# this file with the key set)
+# velocity_lowpass: 0.15 after the velocity low-pass ablation (docs/ablation_velocity_lowpass_train; selection
+# objectives 46.63 / 47.21 / 48.30 / 47.10 / 46.98, mean 47.24, against 47.27 without; train-suite fin total variation
+# 76 Hz against 131, IAE 26.06 against 25.91 m s: the rule written before the runs ended);
+# the shipped seeds are these settings' runs (their command.txt: training/ablations/velocity_lowpass/ppo_rate_lp015.yml,
+# this file with both keys set)
 # the study and its re-ranking: training/data/tuned/ppo_study (rerank/ holds rerank.json and rerank.md)
 # rl-baselines3-zoo's format: python -m rl_zoo3.train --algo ALGO --env BUVDepth-v0 --gym-packages buv_gym --conf-file THIS
 # reads it as it is; the buv-gym section holds buv-gym's own run settings (rl-zoo3 does not read it).
@@ -82,4 +85,5 @@ BUVDepth-v0:
 buv-gym:
   vec_env: native
   setpoint_rate: true
+  velocity_lowpass: 0.15
   torch_threads: 1

@@ -78,3 +78,4 @@ checkpoint_freq: 50000
 torch_threads: 1
 frame_stack: 1
 setpoint_rate: true
+velocity_lowpass: 0.15
