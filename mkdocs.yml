@@ -51,4 +51,6 @@ nav:
       - "Ablation: smoothness weight with the setpoint rate": ablation_rate_smooth/report.md
       - "Ablation: smoothness weight with the setpoint rate, train suite": ablation_rate_smooth_train/report.md
       - "Diagnostic: what drives the fins' dither at a hold": diag_hold_dither/report.md
+      - "Ablation: the velocity low-pass (5 seeds)": ablation_velocity_lowpass/report.md
+      - "Ablation: the velocity low-pass, train suite": ablation_velocity_lowpass_train/report.md
       - Paper reproduction: paper/metrics.md

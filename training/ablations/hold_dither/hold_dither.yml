@@ -1,5 +1,5 @@
 # A diagnostic suite (not one of the benchmark's: it has no stored oracle references, so its report gives metrics, not scores):
-# buv-gym benchmark --suite training/ablations/hold_dither/hold_dither.yml --no-pretrained --model "PPO (5 seeds)=..."
+# buv-gym benchmark --suite training/ablations/hold_dither/hold_dither.yml --no-pretrained --model "NAME=MODELS" ...
 #   --out docs/diag_hold_dither (the whole command is in its report)
 suite: hold_dither
 description: >-
