@@ -95,10 +95,10 @@ def test_policy_input_feeds_what_the_training_envs_gave_through_resets():
     for _ in range(100):
         np.testing.assert_array_equal(feed(base.obs, starts), seen)
         differ += int(np.count_nonzero(np.abs(norm.get_original_obs()[:, IDX] - base.obs[:, IDX]) > 1e-4))
-        state = lowpassed.lowpass._y.copy()
+        state = lowpassed.transform._y.copy()
         seen, _, dones, infos = norm.step(rng.uniform(-1, 1, (3, 1)).astype(np.float32))
         for i, raw_last in base.terminal.items():
-            filtered = state[i] + lowpassed.lowpass.alpha * (raw_last[IDX].astype(np.float64) - state[i])
+            filtered = state[i] + lowpassed.transform.alpha * (raw_last[IDX].astype(np.float64) - state[i])
             last = norm.unnormalize_obs(infos[i]["terminal_observation"])  # VecNormalize normalised it
             np.testing.assert_allclose(last[IDX], filtered, rtol=1e-4, atol=1e-5)
         starts = dones

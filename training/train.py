@@ -320,30 +320,38 @@ def _build_envs(cfg: RunConfig, seed: int | None = None) -> tuple[Any, Any, Any]
     return stacked(cfg, venv), selection_suite(cfg.env_kwargs, cfg.eval_episodes), vecnorm
 
 
-def velocity_lowpass_env(venv: Any, tau: float) -> Any:
-    """``venv`` with its velocity inputs low-passed (:class:`training.models.VelocityLowpass`, time constant
-    ``tau`` s), a terminal observation's filtered on from the state before it; below the setpoint rate and
-    VecNormalize."""
+def input_env(venv: Any, transform: Any, observation_space: Any = None) -> Any:
+    """``venv`` with ``transform`` (a policy input of :mod:`training.models`: ``reset()``,
+    ``transform(obs, episode_start)`` and ``terminal(obs, e)``) applied to its observations, each terminal
+    observation by ``terminal`` against the state before it; ``observation_space``: the transformed
+    observations' space, where it changes."""
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
-    class _VelocityLowpass(VecEnvWrapper):
+    class _Input(VecEnvWrapper):
         def __init__(self, venv: Any) -> None:
-            super().__init__(venv)
-            self.lowpass = VelocityLowpass(tau)
+            super().__init__(venv, observation_space=observation_space)
+            self.transform = transform
 
         def reset(self) -> Any:
-            self.lowpass.reset()
-            return self.lowpass(self.venv.reset())
+            self.transform.reset()
+            return self.transform(self.venv.reset())
 
         def step_wait(self) -> Any:
             obs, rewards, dones, infos = self.venv.step_wait()
             for i in np.flatnonzero(dones):
                 last = infos[i].get("terminal_observation")
                 if last is not None:
-                    infos[i]["terminal_observation"] = self.lowpass.terminal(last, int(i))
-            return self.lowpass(obs, dones), rewards, dones, infos
+                    infos[i]["terminal_observation"] = self.transform.terminal(last, int(i))
+            return self.transform(obs, dones), rewards, dones, infos
 
-    return _VelocityLowpass(venv)
+    return _Input(venv)
+
+
+def velocity_lowpass_env(venv: Any, tau: float) -> Any:
+    """``venv`` with its velocity inputs low-passed (:class:`training.models.VelocityLowpass`, time constant
+    ``tau`` s), a terminal observation's filtered on from the state before it; below the setpoint rate and
+    VecNormalize."""
+    return input_env(venv, VelocityLowpass(tau))
 
 
 def setpoint_rate_env(venv: Any) -> Any:
@@ -351,29 +359,11 @@ def setpoint_rate_env(venv: Any) -> Any:
     a terminal observation's against the setpoint before it; under VecNormalize, which normalises it with
     the rest."""
     import gymnasium as gym
-    from stable_baselines3.common.vec_env import VecEnvWrapper
 
-    class _SetpointRate(VecEnvWrapper):
-        def __init__(self, venv: Any) -> None:
-            space = venv.observation_space
-            low = np.append(space.low, -SETPOINT_RATE_BOUND).astype(np.float32)
-            high = np.append(space.high, SETPOINT_RATE_BOUND).astype(np.float32)
-            super().__init__(venv, observation_space=gym.spaces.Box(low, high, dtype=np.float32))
-            self.rate = SetpointRate()
-
-        def reset(self) -> Any:
-            self.rate.reset()
-            return self.rate(self.venv.reset())
-
-        def step_wait(self) -> Any:
-            obs, rewards, dones, infos = self.venv.step_wait()
-            for i in np.flatnonzero(dones):
-                last = infos[i].get("terminal_observation")
-                if last is not None:
-                    infos[i]["terminal_observation"] = self.rate.terminal(last, int(i))
-            return self.rate(obs, dones), rewards, dones, infos
-
-    return _SetpointRate(venv)
+    space = venv.observation_space
+    low = np.append(space.low, -SETPOINT_RATE_BOUND).astype(np.float32)
+    high = np.append(space.high, SETPOINT_RATE_BOUND).astype(np.float32)
+    return input_env(venv, SetpointRate(), gym.spaces.Box(low, high, dtype=np.float32))
 
 
 def stacked(cfg: RunConfig, venv: Any) -> Any:
