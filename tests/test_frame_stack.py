@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +10,7 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from policy_runs import selection_objective, tiny_ppo_file
 from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
 from buv_gym.cli import main
@@ -78,11 +78,8 @@ def test_a_stacked_run_trains_resumes_and_evaluates(tmp_path):
     """A run with frame_stack 2 on the shipped PPO file: the model sees 2 x its observation (the env's 10
     values and the setpoint rate the file asks for); its best model, loaded for the benchmark, scores on
     the selection suite what the run recorded for it; resume keeps the stack."""
-    hp = tmp_path / "hp.yml"
-    data = yaml.safe_load(Path("training/hyperparams/ppo.yml").read_text())
-    data["BUVDepth-v0"].update(frame_stack=2, n_steps=128, batch_size=256, n_envs=4)
-    data["BUVDepth-v0"]["policy_kwargs"] = "dict(net_arch=[16])"
-    hp.write_text(yaml.safe_dump(data))
+    hp = tiny_ppo_file(tmp_path, frame_stack=2)
+    data = yaml.safe_load(hp.read_text())
     run = tmp_path / "run"
     args = ["--algo", "ppo", "--hyperparams", str(hp), "--eval-freq", "512", "--eval-episodes", "1",
             "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
@@ -92,14 +89,6 @@ def test_a_stacked_run_trains_resumes_and_evaluates(tmp_path):
     rate = bool(data["buv-gym"].get("setpoint_rate", False))
     assert policy.model.observation_space.shape == (2 * input_dim(rate),) and policy.input.n_stack == 2
 
-    from training.benchmark import evaluate
-    from training.config import load_run_config
-    from training.objective import score
-    from training.train import selection_suite
-
-    cfg = load_run_config(run)
-    suite = selection_suite(cfg.env_kwargs, cfg.eval_episodes)
-    rows, _ = evaluate({"p": lambda: policy}, suite.scenarios, suite.seeds, progress=False)
-    assert score(rows) == json.loads((run / "best" / "best.json").read_text())["objective"]
+    assert selection_objective(run, policy) == json.loads((run / "best" / "best.json").read_text())["objective"]
     assert main(["train", "--resume", str(run), "--timesteps", "2048", "--no-progress"]) == 0
     assert SB3Policy(run / "final_model.zip").input.n_stack == 2

@@ -12,6 +12,7 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from policy_runs import selection_objective, tiny_ppo_file
 from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
 from buv_gym.cli import main
@@ -109,12 +110,7 @@ def test_setpoint_rate_is_read_checked_and_stored(tmp_path):
 def test_a_run_with_the_rate_trains_resumes_and_evaluates(tmp_path):
     """The model sees 11 values and says so in its file; loaded for the benchmark it scores on the
     selection suite what the run recorded for its best model; resume keeps the input."""
-    hp = tmp_path / "hp.yml"
-    data = yaml.safe_load(Path("training/hyperparams/ppo.yml").read_text())
-    data["BUVDepth-v0"].update(n_steps=128, batch_size=256, n_envs=4)
-    data["BUVDepth-v0"]["policy_kwargs"] = "dict(net_arch=[16])"
-    data.setdefault("buv-gym", {})["setpoint_rate"] = True
-    hp.write_text(yaml.safe_dump(data))
+    hp = tiny_ppo_file(tmp_path, {"setpoint_rate": True})
     run = tmp_path / "run"
     args = ["--algo", "ppo", "--hyperparams", str(hp), "--eval-freq", "512", "--eval-episodes", "1",
             "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
@@ -124,15 +120,7 @@ def test_a_run_with_the_rate_trains_resumes_and_evaluates(tmp_path):
     assert policy.model.observation_space.shape == (OBS_DIM + 1,) and setpoint_rate(policy.model)
     assert policy.input.rate is not None
 
-    from training.benchmark import evaluate
-    from training.config import load_run_config
-    from training.objective import score
-    from training.train import selection_suite
-
-    cfg = load_run_config(run)
-    suite = selection_suite(cfg.env_kwargs, cfg.eval_episodes)
-    rows, _ = evaluate({"p": lambda: policy}, suite.scenarios, suite.seeds, progress=False)
-    assert score(rows) == json.loads((run / "best" / "best.json").read_text())["objective"]
+    assert selection_objective(run, policy) == json.loads((run / "best" / "best.json").read_text())["objective"]
     assert main(["train", "--resume", str(run), "--timesteps", "2048", "--no-progress"]) == 0
     assert SB3Policy(run / "final_model.zip").input.rate is not None
     # a model without the input is fed none (a model saved before the input existed: the PPO shipped

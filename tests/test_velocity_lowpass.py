@@ -13,6 +13,7 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from policy_runs import selection_objective, tiny_ppo_file
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
 
 from buv_gym.cli import main
@@ -125,12 +126,7 @@ def test_velocity_lowpass_is_read_checked_and_stored(tmp_path):
 def test_a_run_with_the_low_pass_trains_resumes_and_evaluates(tmp_path):
     """The model file records the filter; loaded for the benchmark it is fed through it and scores on the
     selection suite what the run recorded for its best model; resume keeps it; older models get none."""
-    hp = tmp_path / "hp.yml"
-    data = yaml.safe_load(Path("training/hyperparams/ppo.yml").read_text())
-    data["BUVDepth-v0"].update(n_steps=128, batch_size=256, n_envs=4)
-    data["BUVDepth-v0"]["policy_kwargs"] = "dict(net_arch=[16])"
-    data.setdefault("buv-gym", {})["velocity_lowpass"] = 0.2
-    hp.write_text(yaml.safe_dump(data))
+    hp = tiny_ppo_file(tmp_path, {"velocity_lowpass": 0.2})
     run = tmp_path / "run"
     args = ["--algo", "ppo", "--hyperparams", str(hp), "--eval-freq", "512", "--eval-episodes", "1",
             "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
@@ -139,15 +135,7 @@ def test_a_run_with_the_low_pass_trains_resumes_and_evaluates(tmp_path):
     policy = SB3Policy(run / "best" / "best_model.zip")
     assert velocity_lowpass(policy.model) == 0.2 and policy.input.lowpass is not None
 
-    from training.benchmark import evaluate
-    from training.config import load_run_config
-    from training.objective import score
-    from training.train import selection_suite
-
-    cfg = load_run_config(run)
-    suite = selection_suite(cfg.env_kwargs, cfg.eval_episodes)
-    rows, _ = evaluate({"p": lambda: policy}, suite.scenarios, suite.seeds, progress=False)
-    assert score(rows) == json.loads((run / "best" / "best.json").read_text())["objective"]
+    assert selection_objective(run, policy) == json.loads((run / "best" / "best.json").read_text())["objective"]
     assert main(["train", "--resume", str(run), "--timesteps", "2048", "--no-progress"]) == 0
     assert SB3Policy(run / "final_model.zip").input.lowpass is not None
     # a model saved before the key existed is fed no filter; the shipped PPO, trained with it, is
