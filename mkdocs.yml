@@ -53,4 +53,6 @@ nav:
       - "Diagnostic: what drives the fins' dither at a hold": diag_hold_dither/report.md
       - "Ablation: the velocity low-pass (5 seeds)": ablation_velocity_lowpass/report.md
       - "Ablation: the velocity low-pass, train suite": ablation_velocity_lowpass_train/report.md
+      - "Ablation: the low-pass time constant, 0.08 s against 0.15 s (2 seeds)": ablation_lowpass_tau/report.md
+      - "Ablation: the low-pass time constant, train suite": ablation_lowpass_tau_train/report.md
       - Paper reproduction: paper/metrics.md
