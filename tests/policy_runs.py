@@ -32,3 +32,34 @@ def selection_objective(run: Path, policy: Any) -> float:
     suite = selection_suite(cfg.env_kwargs, cfg.eval_episodes)
     rows, _ = evaluate({"p": lambda: policy}, suite.scenarios, suite.seeds, progress=False)
     return float(score(rows))
+
+
+def assert_run_key_stored(tmp_path: Path, file_text: str, key: str, value: Any, default: Any) -> Path:
+    """A hyperparameter file ``file_text`` resolves ``key`` to ``value`` (same type), which a run's
+    config.yaml keeps; a config.yaml written before the key existed reads ``default``. Returns the file's
+    path, for the caller's checks of bad values."""
+    from training.config import RunConfig, resolve_config
+
+    def same(got: Any, want: Any) -> bool:
+        return type(got) is type(want) and got == want
+
+    hp = tmp_path / "hp.yml"
+    hp.write_text(file_text)
+    cfg = resolve_config("ppo", 0, None, hp, {})
+    assert same(getattr(cfg, key), value)
+    assert same(getattr(RunConfig.from_dict(cfg.to_dict(), "x"), key), value)
+    old = cfg.to_dict()
+    del old[key]  # a run directory written before the key existed
+    assert same(getattr(RunConfig.from_dict(old, "x"), key), default)
+    return hp
+
+
+def train_tiny(hp: Path, run: Path, timesteps: int = 1024) -> Path:
+    """``buv-gym train`` of PPO on ``hp`` into ``run``: an evaluation and a checkpoint every 512 steps,
+    one episode a selection case; checked to succeed."""
+    from buv_gym.cli import main
+
+    args = ["--algo", "ppo", "--hyperparams", str(hp), "--eval-freq", "512", "--eval-episodes", "1",
+            "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
+    assert main(["train", *args, "--timesteps", str(timesteps), "--out", str(run)]) == 0
+    return run

@@ -10,13 +10,13 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from policy_runs import selection_objective, tiny_ppo_file
+from policy_runs import assert_run_key_stored, selection_objective, tiny_ppo_file, train_tiny
 from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
 from buv_gym.cli import main
 from buv_gym.envs.task import OBS_DIM
 from training.benchmark import SB3Policy
-from training.config import ConfigError, RunConfig, resolve_config
+from training.config import ConfigError, resolve_config
 from training.models import PolicyInput, input_dim
 from training.vec_env import NativeVecEnv
 
@@ -58,14 +58,8 @@ def test_policy_input_single_observation_and_reset():
 
 
 def test_frame_stack_is_read_checked_and_stored(tmp_path):
-    hp = tmp_path / "hp.yml"
-    hp.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\n  frame_stack: 3\n")
-    cfg = resolve_config("ppo", 0, None, hp, {})
-    assert cfg.frame_stack == 3
-    assert RunConfig.from_dict(cfg.to_dict(), "x").frame_stack == 3
-    old = cfg.to_dict()
-    del old["frame_stack"]  # a run directory written before the key existed
-    assert RunConfig.from_dict(old, "x").frame_stack == 1
+    text = "BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\n  frame_stack: 3\n"
+    hp = assert_run_key_stored(tmp_path, text, "frame_stack", 3, 1)
     for value, fragment in [("0", "frame_stack must be a whole number in [1, 16]"), ("2.5", "frame_stack"),
                             ("17", "frame_stack must be a whole number in [1, 16]")]:  # fmt: skip
         hp.write_text(f"BUVDepth-v0:\n  n_timesteps: 1000\n  frame_stack: {value}\n")
@@ -80,10 +74,7 @@ def test_a_stacked_run_trains_resumes_and_evaluates(tmp_path):
     the selection suite what the run recorded for it; resume keeps the stack."""
     hp = tiny_ppo_file(tmp_path, frame_stack=2)
     data = yaml.safe_load(hp.read_text())
-    run = tmp_path / "run"
-    args = ["--algo", "ppo", "--hyperparams", str(hp), "--eval-freq", "512", "--eval-episodes", "1",
-            "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
-    assert main(["train", *args, "--timesteps", "1024", "--out", str(run)]) == 0
+    run = train_tiny(hp, tmp_path / "run")
     assert yaml.safe_load((run / "config.yaml").read_text())["frame_stack"] == 2
     policy = SB3Policy(run / "best" / "best_model.zip")
     rate = bool(data["buv-gym"].get("setpoint_rate", False))

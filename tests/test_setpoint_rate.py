@@ -12,7 +12,7 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from policy_runs import selection_objective, tiny_ppo_file
+from policy_runs import assert_run_key_stored, selection_objective, tiny_ppo_file, train_tiny
 from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
 from buv_gym.cli import main
@@ -20,7 +20,7 @@ from buv_gym.dynamics.simulator import CONTROL_DT
 from buv_gym.envs.layout import OBS_NAMES
 from buv_gym.envs.task import OBS_DIM
 from training.benchmark import SB3Policy
-from training.config import ConfigError, RunConfig, resolve_config
+from training.config import ConfigError, resolve_config
 from training.models import SETPOINT_RATE_BOUND, PolicyInput, SetpointRate, setpoint_rate
 from training.train import setpoint_rate_env
 from training.vec_env import NativeVecEnv
@@ -94,14 +94,8 @@ def test_a_ramp_shows_its_rate():
 
 
 def test_setpoint_rate_is_read_checked_and_stored(tmp_path):
-    hp = tmp_path / "hp.yml"
-    hp.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\nbuv-gym:\n  setpoint_rate: true\n")
-    cfg = resolve_config("ppo", 0, None, hp, {})
-    assert cfg.setpoint_rate is True
-    assert RunConfig.from_dict(cfg.to_dict(), "x").setpoint_rate is True
-    old = cfg.to_dict()
-    del old["setpoint_rate"]  # a run directory written before the key existed
-    assert RunConfig.from_dict(old, "x").setpoint_rate is False
+    text = "BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\nbuv-gym:\n  setpoint_rate: true\n"
+    hp = assert_run_key_stored(tmp_path, text, "setpoint_rate", True, False)
     hp.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  setpoint_rate: 2\n")
     with pytest.raises(ConfigError, match="setpoint_rate"):
         resolve_config("ppo", 0, None, hp, {})
@@ -111,10 +105,7 @@ def test_a_run_with_the_rate_trains_resumes_and_evaluates(tmp_path):
     """The model sees 11 values and says so in its file; loaded for the benchmark it scores on the
     selection suite what the run recorded for its best model; resume keeps the input."""
     hp = tiny_ppo_file(tmp_path, {"setpoint_rate": True})
-    run = tmp_path / "run"
-    args = ["--algo", "ppo", "--hyperparams", str(hp), "--eval-freq", "512", "--eval-episodes", "1",
-            "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
-    assert main(["train", *args, "--timesteps", "1024", "--out", str(run)]) == 0
+    run = train_tiny(hp, tmp_path / "run")
     assert yaml.safe_load((run / "config.yaml").read_text())["setpoint_rate"] is True
     policy = SB3Policy(run / "best" / "best_model.zip")
     assert policy.model.observation_space.shape == (OBS_DIM + 1,) and setpoint_rate(policy.model)

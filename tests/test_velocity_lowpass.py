@@ -13,7 +13,7 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from policy_runs import selection_objective, tiny_ppo_file
+from policy_runs import assert_run_key_stored, selection_objective, tiny_ppo_file, train_tiny
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
 
 from buv_gym.cli import main
@@ -21,7 +21,7 @@ from buv_gym.dynamics.simulator import CONTROL_DT
 from buv_gym.envs.layout import OBS_NAMES
 from buv_gym.envs.task import OBS_DIM
 from training.benchmark import SB3Policy
-from training.config import ConfigError, RunConfig, resolve_config
+from training.config import ConfigError, resolve_config
 from training.models import LOWPASS_INPUTS, PolicyInput, VelocityLowpass, velocity_lowpass
 from training.train import setpoint_rate_env, velocity_lowpass_env
 from training.vec_env import NativeVecEnv
@@ -109,14 +109,8 @@ def test_policy_input_feeds_what_the_training_envs_gave_through_resets():
 
 
 def test_velocity_lowpass_is_read_checked_and_stored(tmp_path):
-    hp = tmp_path / "hp.yml"
-    hp.write_text("BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\nbuv-gym:\n  velocity_lowpass: 0.15\n")
-    cfg = resolve_config("ppo", 0, None, hp, {})
-    assert cfg.velocity_lowpass == 0.15
-    assert RunConfig.from_dict(cfg.to_dict(), "x").velocity_lowpass == 0.15
-    old = cfg.to_dict()
-    del old["velocity_lowpass"]  # a run directory written before the key existed
-    assert RunConfig.from_dict(old, "x").velocity_lowpass == 0.0
+    text = "BUVDepth-v0:\n  n_timesteps: 1000\n  n_envs: 2\nbuv-gym:\n  velocity_lowpass: 0.15\n"
+    hp = assert_run_key_stored(tmp_path, text, "velocity_lowpass", 0.15, 0.0)
     for value, fragment in [("-0.1", "in [0, 5]"), ("6", "in [0, 5]"), ("fast", "a number"), ("true", "a number")]:
         hp.write_text(f"BUVDepth-v0:\n  n_timesteps: 1000\nbuv-gym:\n  velocity_lowpass: {value}\n")
         with pytest.raises(ConfigError, match=re.escape(f"velocity_lowpass must be {fragment}")):
@@ -127,10 +121,7 @@ def test_a_run_with_the_low_pass_trains_resumes_and_evaluates(tmp_path):
     """The model file records the filter; loaded for the benchmark it is fed through it and scores on the
     selection suite what the run recorded for its best model; resume keeps it; older models get none."""
     hp = tiny_ppo_file(tmp_path, {"velocity_lowpass": 0.2})
-    run = tmp_path / "run"
-    args = ["--algo", "ppo", "--hyperparams", str(hp), "--eval-freq", "512", "--eval-episodes", "1",
-            "--checkpoint-freq", "512", "--no-progress"]  # fmt: skip
-    assert main(["train", *args, "--timesteps", "1024", "--out", str(run)]) == 0
+    run = train_tiny(hp, tmp_path / "run")
     assert yaml.safe_load((run / "config.yaml").read_text())["velocity_lowpass"] == 0.2
     policy = SB3Policy(run / "best" / "best_model.zip")
     assert velocity_lowpass(policy.model) == 0.2 and policy.input.lowpass is not None
