@@ -417,31 +417,47 @@ def test_packed_layouts_tile_their_tables():
         K.layout((("a", 1, "m"), ("a", 2, "m")))
 
 
-def test_kernel_tables_are_task_steps_signature_and_its_records():
+def test_kernel_tables_are_task_steps_signature_and_its_table():
     from numba import njit
 
+    from buv_gym.envs import boundary as B
     from buv_gym.envs import step as S
 
     params = list(inspect.signature(S.task_step.py_func).parameters)
     assert params == [name for name, *_ in S.KERNEL_CALL]
-    assert list(S.KERNEL_RECORDS) == ["state", "schedule", "vehicle", "shared", "outputs"]
-    env = gym.make("BUVDepth-v0", task=None)
-    env.reset(seed=0)
-    task = env.unwrapped.task
-    args = task.kernel_args(task._all_active, task.info)
-    assert len(args) == len(params) - 3  # all but (lo, hi) and the scratch block
-    assert args[1] is task.kernel and args[2] is task.info
+    assert list(S.KERNEL_RECORDS) == ["state", "schedule", "vehicle", "shared", "outputs", "call"]
+    venv = gym.make_vec("BUVDepth-v0", num_envs=5, vectorization_mode="vector_entry_point", task=None)
+    venv.reset(seed=0)
+    venv.step(np.zeros((5, 1), dtype=np.float32))
+    task = venv.unwrapped.task
+    # the table describes the task's own arrays (the same memory), field by field
+    arrays = {"state": task.sim.state, "freq": task.sim.freq, "cfg": task.packed, "sp_times": task.sp_times,
+              "envp": task.sim.envp, "obs": task.obs, "info": task.info, "noise": task.noise}  # fmt: skip
+    addresses = task.kernel.addresses()
+    for name, a in arrays.items():
+        assert addresses[name] == a.ctypes.data, name
 
-    # the record holds the task's own arrays (the same memory), field by field of the tables
+    # and the kernel rebuilds them as they are: shape, strides (the info array's rows are padded), values
     @njit
-    def addresses(k):
-        return (k.state.state.ctypes.data, k.state.freq.ctypes.data, k.shared.cfg.ctypes.data,
-                k.schedule.sp_times.ctypes.data, k.vehicle.envp.ctypes.data, k.outputs.obs.ctypes.data)  # fmt: skip
+    def seen(table):
+        info, state, noise = B.field(table, "info"), B.field(table, "state"), B.field(table, "noise")
+        return (info.shape, info.strides, state.shape, state[3, 4], noise.shape, noise[4, 2, 1],
+                B.field(table, "dt"), B.field(table, "n_sub"))  # fmt: skip
 
-    arrays = (task.sim.state, task.sim.freq, task.packed, task.sp_times, task.sim.envp, task.obs)
-    assert addresses(task.kernel) == tuple(a.ctypes.data for a in arrays)
+    info_shape, info_strides, state_shape, x34, noise_shape, n421, dt, n_sub = seen(task.kernel.row())
+    assert info_shape == task.info.shape and info_strides == task.info.strides
+    assert not task.info.flags.c_contiguous  # the padded rows are what is tested here
+    assert state_shape == (5, 12) and x34 == task.sim.state[3, 4]
+    assert noise_shape == task.noise.shape and n421 == task.noise[4, 2, 1]
+    assert (dt, n_sub) == (task.sim.dt, task.sim.n_substeps)
+
+    sources = task.kernel.sources()
     with pytest.raises(ValueError, match="missing fields"):
-        S.bind({"state": task.sim.state})
+        B.KernelTable({"state": task.sim.state})
+    with pytest.raises(ValueError, match="field 'state' takes a float64 array of 2 dimensions, got float32"):
+        B.KernelTable({**sources, "state": task.sim.state.astype(np.float32)})
+    with pytest.raises(ValueError, match="field 'obs' takes a C-contiguous array"):
+        B.KernelTable({**sources, "obs": np.zeros((12, 5)).T})
 
 
 def test_branch_free_exponential_matches_libm():

@@ -40,9 +40,9 @@ def test_an_error_on_a_worker_thread_reaches_the_caller(monkeypatch):
             raise RuntimeError("worker failed")
 
     monkeypatch.setattr(step_module, "task_step", failing_step)
-    blocks = [np.empty(1) for _ in range(2)]
+    tables = [np.empty(1, dtype=np.int64) for _ in range(2)]
     with pytest.raises(RuntimeError, match="worker failed"):
-        threads_module.pool().run(64, (), blocks)
+        threads_module.pool().run(64, tables)
     assert sorted(calls) == [0, 32]
 
 

@@ -238,13 +238,14 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
         "info dict": per_step(lambda: task.info_single()),
     }
     from buv_gym.envs import step as step_module
+    from buv_gym.envs.boundary import KernelTable
     from buv_gym.envs.threads import step_chunk
 
     sim = task.sim
-    none_active = task.kernel_args(np.zeros(1, dtype=np.bool_), task.info)
     # a compiled step of no vehicle: numba's dispatch of the arguments alone, and the bound overload's call
-    out["compiled step call, no vehicle (dispatch)"] = per_step(lambda: step_chunk(0, 0, none_active, sim.block))
-    args = (0, 0, *none_active, sim.block)
+    none = KernelTable({**task.kernel.sources(), "active": np.zeros(1, dtype=np.bool_)}).row()
+    out["compiled step call, no vehicle (dispatch)"] = per_step(lambda: step_chunk(0, 0, none))
+    args = (0, 0, none)
     entry = step_module.compiled_entry(step_module.task_step, args)
     out["compiled step call, no vehicle (bound overload)"] = per_step(lambda: entry(*args))
     block = np.zeros(K.BLOCK_SIZE)
@@ -293,15 +294,17 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
     """
     from buv_gym.dynamics import kernel as K
     from buv_gym.envs import threads
+    from buv_gym.envs.boundary import KernelTable
 
     venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
     venv.reset(seed=0)
     venv.action_space.seed(0)
     actions = [venv.action_space.sample() for _ in range(64)]
     task = venv.unwrapped.task  # type: ignore[attr-defined]
-    args = task.kernel_args(np.ones(n, dtype=np.bool_), task.info)
     n_threads_max = max(2, threads.step_threads())
-    blocks = [np.zeros(K.BLOCK_SIZE) for _ in range(n_threads_max)]
+    table = KernelTable({**task.kernel.sources(), "active": np.ones(n, dtype=np.bool_)}, rows=n_threads_max)
+    for r in range(n_threads_max):
+        table.point("block", np.zeros(K.BLOCK_SIZE), row=r)
 
     def per_step(f: Callable[[int], Any]) -> float:
         for k in range(5):
@@ -317,9 +320,9 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
     def kernel(k: int, n_threads: int) -> None:
         task.noise_idx[:] = 0  # the kernel alone does not refill the noise blocks
         if n_threads > 1:
-            threads.pool().run(n, args, blocks[:n_threads])
+            threads.pool().run(n, [table.row(r) for r in range(n_threads)])
         else:
-            threads.step_chunk(0, n, args, blocks[0])
+            threads.step_chunk(0, n, table.row(0))
 
     out = {"vector env step": per_step(lambda k: venv.step(actions[k % len(actions)]))}
     out[f"kernel on {n_threads_max} threads"] = per_step(lambda k: kernel(k, n_threads_max))

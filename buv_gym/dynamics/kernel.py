@@ -338,22 +338,52 @@ def rhs_block(
         # nu_dot = M^-1 (...), written out (an inner loop would stop the vectorisation)
         m = R_MI * LANES + l
         S[(R_DX + 6) * LANES + l] = (
-            S[m] * f0 + S[m + 8] * f1 + S[m + 16] * f2 + S[m + 24] * f3 + S[m + 32] * f4 + S[m + 40] * f5
+            S[m] * f0
+            + S[m + 1 * LANES] * f1
+            + S[m + 2 * LANES] * f2
+            + S[m + 3 * LANES] * f3
+            + S[m + 4 * LANES] * f4
+            + S[m + 5 * LANES] * f5
         )
         S[(R_DX + 7) * LANES + l] = (
-            S[m + 48] * f0 + S[m + 56] * f1 + S[m + 64] * f2 + S[m + 72] * f3 + S[m + 80] * f4 + S[m + 88] * f5
+            S[m + 6 * LANES] * f0
+            + S[m + 7 * LANES] * f1
+            + S[m + 8 * LANES] * f2
+            + S[m + 9 * LANES] * f3
+            + S[m + 10 * LANES] * f4
+            + S[m + 11 * LANES] * f5
         )
         S[(R_DX + 8) * LANES + l] = (
-            S[m + 96] * f0 + S[m + 104] * f1 + S[m + 112] * f2 + S[m + 120] * f3 + S[m + 128] * f4 + S[m + 136] * f5
+            S[m + 12 * LANES] * f0
+            + S[m + 13 * LANES] * f1
+            + S[m + 14 * LANES] * f2
+            + S[m + 15 * LANES] * f3
+            + S[m + 16 * LANES] * f4
+            + S[m + 17 * LANES] * f5
         )
         S[(R_DX + 9) * LANES + l] = (
-            S[m + 144] * f0 + S[m + 152] * f1 + S[m + 160] * f2 + S[m + 168] * f3 + S[m + 176] * f4 + S[m + 184] * f5
+            S[m + 18 * LANES] * f0
+            + S[m + 19 * LANES] * f1
+            + S[m + 20 * LANES] * f2
+            + S[m + 21 * LANES] * f3
+            + S[m + 22 * LANES] * f4
+            + S[m + 23 * LANES] * f5
         )
         S[(R_DX + 10) * LANES + l] = (
-            S[m + 192] * f0 + S[m + 200] * f1 + S[m + 208] * f2 + S[m + 216] * f3 + S[m + 224] * f4 + S[m + 232] * f5
+            S[m + 24 * LANES] * f0
+            + S[m + 25 * LANES] * f1
+            + S[m + 26 * LANES] * f2
+            + S[m + 27 * LANES] * f3
+            + S[m + 28 * LANES] * f4
+            + S[m + 29 * LANES] * f5
         )
         S[(R_DX + 11) * LANES + l] = (
-            S[m + 240] * f0 + S[m + 248] * f1 + S[m + 256] * f2 + S[m + 264] * f3 + S[m + 272] * f4 + S[m + 280] * f5
+            S[m + 30 * LANES] * f0
+            + S[m + 31 * LANES] * f1
+            + S[m + 32 * LANES] * f2
+            + S[m + 33 * LANES] * f3
+            + S[m + 34 * LANES] * f4
+            + S[m + 35 * LANES] * f5
         )
         # kinematics: eta_dot = J(eta) nu
         S[R_DX * LANES + l] = R00 * u + R01 * v + R02 * w

@@ -1,19 +1,11 @@
 """The compiled control step of the depth task: commands, fin drive, physics, sensing, reward.
 
 :func:`task_step` advances vehicles lo..hi-1 of a :class:`buv_gym.envs.task.DepthTask` by one control
-period. Its boundary is one record, bound once per task (:func:`bind`), whose fields are five named
-records of the task's own arrays (``KERNEL_RECORDS``: the vehicles' state, their setpoint schedule,
-the per-vehicle constants drawn at reset, the constants they share, and the step's outputs), beside
-the per-call arguments (``KERNEL_CALL``: the vehicle range, the active mask, this step's and the last
-step's info arrays, a scratch block). The records hold references to the arrays, not copies: the task
-writes its arrays in place and the kernel sees them; a task that replaces an array (a longer setpoint
-trajectory) binds again.
-
-Why records: numba types and unboxes every argument at each call. 43 positional arrays cost 3.4-5 us
-of dispatch per call, more than the single vehicle's physics; one record of records costs 1.3-2.5 us
-(``buv-gym bench``'s "dispatch" row; ``python scripts/dispatch_forms.py`` measures the forms side by
-side). Five records passed side by side cost about as much as the 43 arrays (each record's type is
-looked up in Python), hence the one record around them.
+period. It takes the vehicle range and one table of the task's own arrays (``boundary.KERNEL_RECORDS``:
+the vehicles' state, their setpoint schedule, the per-vehicle constants drawn at reset, the constants
+they share, the step's outputs and the per-call arrays), bound once per task
+(:class:`buv_gym.envs.boundary.KernelTable`; why a table and not numba records or positional arrays:
+that module's docstring).
 """
 
 from __future__ import annotations
@@ -23,11 +15,10 @@ from typing import Any
 
 import numpy as np
 from numba import njit, typeof
-from numba.core import types
-from numba.experimental import structref
 
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.fossen import sincos
+from buv_gym.envs.boundary import KERNEL_CALL, KERNEL_RECORDS, field  # noqa: F401  (re-exported: the boundary)
 from buv_gym.envs.layout import I_TERMS, N_INFO, T_TOTAL
 
 # m/s or rad/s: a body velocity beyond this is a diverged integration ("nonfinite_state"); the
@@ -309,223 +300,48 @@ def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_t
                 info[I_TERMS + k, e] = terms[e, k]
 
 
-# --- the kernel's boundary ----------------------------------------------------------------------
-# (name, shape, unit, writer) per field; each record's fields in the order its constructor takes them.
-KERNEL_RECORDS: dict[str, tuple[tuple[str, str, str, str], ...]] = {
-    # changed by every step
-    "state": (
-        ("action", "(N, act_dim)", "-1..1, this step's commands (written by the caller)", "caller"),
-        ("state", "(N, 12)", "eta, nu: m, rad, m/s, rad/s", "physics"),
-        ("phase", "(N, 2)", "rad, fin phases", "physics"),
-        ("freq", "(N, 2)", "Hz, the fins' actual frequencies (observed)", "fin drive"),
-        ("lag", "(N, 2)", "m/s, each fin's induced inflow (its thrust's build-up)", "fin drive"),
-        ("tbar", "(N, 2)", "N, mean thrust at rest in the water over the period", "fin drive"),
-        ("f_cmd", "(N, 2)", "Hz, commanded frequencies", "actuation"),
-        ("delta", "(N, 2)", "rad, neutral angles", "actuation"),
-        ("cur", "(N, 5)", "m/s: speed, episode mean, cos dir, sin dir, vertical", "sensing (Gauss-Markov)"),
-        ("vc", "(N, 4)", "m/s, current in NED over the period; m/s^2, the water's acceleration down", "actuation"),
-        ("t", "(N,)", "s, episode time", "sensing"),
-        ("integral", "(N,)", "m s, depth-error integral", "sensing"),
-        ("meas", "(N, 2)", "m, rad: measured depth and trim", "sensing"),
-        ("noise_idx", "(N,)", "next row of the noise block", "sensing"),
-        ("sp_idx", "(N,)", "the setpoint trajectory's last point reached", "sensing"),
-    ),
-    # the setpoint trajectory, per episode (capacity: the longest in use, grown on demand)
-    "schedule": (
-        ("sp_times", "(N, capacity)", "s", "reset"),
-        ("sp_depths", "(N, capacity)", "m", "reset"),
-        ("sp_count", "(N,)", "points in use", "reset"),
-        ("sp_mode", "(N,)", "0: step, 1: linear interpolation", "reset"),
-    ),
-    # per-vehicle constants drawn at reset
-    "vehicle": (
-        ("noise", "(N, NOISE_BLOCK, N_NOISE)", "standard normals", "reset, refills"),
-        ("envp", "(N, N_ENVP)", "kernel.VEHICLE_CONSTANTS", "reset"),
-        ("M_lanes", "(ceil(N / LANES), 36 LANES)", "M^-1 in block layout", "reset"),
-    ),
-    # shared constants
-    "shared": (
-        ("cfg", "(N_CFG,)", "TASK_CONSTANTS", "init"),
-        ("low", "(OBS_DIM,)", "observation bounds", "init"),
-        ("high", "(OBS_DIM,)", "observation bounds", "init"),
-        ("tail", "(3,)", "N, -, -: tail thrust, cos beta, sin beta", "init"),
-        ("M_RB", "(6, 6)", "rigid-body mass matrix", "init"),
-        ("M_A0", "(6, 6)", "nominal added-mass matrix", "init"),
-        ("p", "(N_CONST,)", "kernel.CONSTANTS", "init"),
-        ("f_grid", "(n,)", "Hz, side-fin thrust table", "init"),
-        ("t_grid", "(n,)", "N, side-fin thrust table", "init"),
-        ("dt", "scalar", "s, control period", "init"),
-        ("n_sub", "scalar", "RK4 substeps per period", "init"),
-    ),
-    # the step's outputs
-    "outputs": (
-        ("obs", "(N, OBS_DIM)", "OBS_NAMES", "sensing"),
-        ("fin_z", "(N,)", "N, side fins' thrust Z force", "physics"),
-        ("terms", "(N, 5)", "REWARD_TERMS and their sum", "actuation, sensing"),
-        ("term", "(N,)", "TERMINATION_REASONS index", "sensing"),
-    ),
-}
-# task_step's arguments, in order: the per-call ones around the bound record
-KERNEL_CALL: tuple[tuple[str, str, str], ...] = (
-    ("lo", "int", "first vehicle of the chunk"),
-    ("hi", "int", "one past its last vehicle"),
-    ("active", "(N,) bool", "the vehicles that step"),
-    ("kernel", "KernelRecord", "the task's arrays (KERNEL_RECORDS), bound once"),
-    ("info", "(N_INFO, N)", "INFO_KEYS: this step's array (written)"),
-    ("info_prev", "(N_INFO, N)", "the last step's info (read: inactive and non-finite vehicles keep it)"),
-    ("block", "(kernel.BLOCK_SIZE,)", "zero-initialised scratch buffer, one per thread"),
-)
+@njit(cache=True, nogil=True, error_model="numpy")
+def task_step(lo, hi, table):
+    """One control step of the active vehicles lo..hi-1: commands, fin drive, physics in blocks, sensing.
 
-
-class _Record(types.StructRef):
-    """A numba record of arrays and scalars, typed by what it is built with (literals widened)."""
-
-    def preprocess_fields(self, fields):
-        return tuple((name, types.unliteral(t)) for name, t in fields)
-
-
-@structref.register
-class StateRecordType(_Record):
-    pass
-
-
-@structref.register
-class ScheduleRecordType(_Record):
-    pass
-
-
-@structref.register
-class VehicleRecordType(_Record):
-    pass
-
-
-@structref.register
-class SharedRecordType(_Record):
-    pass
-
-
-@structref.register
-class OutputsRecordType(_Record):
-    pass
-
-
-@structref.register
-class KernelRecordType(_Record):
-    pass
-
-
-class StateRecord(structref.StructRefProxy):
-    """The vehicles' state (``KERNEL_RECORDS["state"]``)."""
-
-
-class ScheduleRecord(structref.StructRefProxy):
-    """The setpoint trajectories (``KERNEL_RECORDS["schedule"]``)."""
-
-
-class VehicleRecord(structref.StructRefProxy):
-    """Per-vehicle constants drawn at reset (``KERNEL_RECORDS["vehicle"]``)."""
-
-
-class SharedRecord(structref.StructRefProxy):
-    """Constants all vehicles share (``KERNEL_RECORDS["shared"]``)."""
-
-
-class OutputsRecord(structref.StructRefProxy):
-    """The step's outputs (``KERNEL_RECORDS["outputs"]``)."""
-
-
-class KernelRecord(structref.StructRefProxy):
-    """The five records, the one argument of :func:`task_step` bound per task."""
-
-
-def _names(group: str) -> tuple[str, ...]:
-    return tuple(name for name, *_ in KERNEL_RECORDS[group])
-
-
-structref.define_proxy(StateRecord, StateRecordType, _names("state"))
-structref.define_proxy(ScheduleRecord, ScheduleRecordType, _names("schedule"))
-structref.define_proxy(VehicleRecord, VehicleRecordType, _names("vehicle"))
-structref.define_proxy(SharedRecord, SharedRecordType, _names("shared"))
-structref.define_proxy(OutputsRecord, OutputsRecordType, _names("outputs"))
-structref.define_proxy(KernelRecord, KernelRecordType, tuple(KERNEL_RECORDS))
-
-
-# the constructors, compiled once and cached (a proxy class's own constructor compiles in every process)
-@njit(cache=True)
-def _new_state(action, state, phase, freq, lag, tbar, f_cmd, delta, cur, vc, t, integral, meas, noise_idx, sp_idx):
-    return StateRecord(action, state, phase, freq, lag, tbar, f_cmd, delta, cur, vc, t, integral, meas, noise_idx,
-                       sp_idx)  # fmt: skip
-
-
-@njit(cache=True)
-def _new_schedule(sp_times, sp_depths, sp_count, sp_mode):
-    return ScheduleRecord(sp_times, sp_depths, sp_count, sp_mode)
-
-
-@njit(cache=True)
-def _new_vehicle(noise, envp, M_lanes):
-    return VehicleRecord(noise, envp, M_lanes)
-
-
-@njit(cache=True)
-def _new_shared(cfg, low, high, tail, M_RB, M_A0, p, f_grid, t_grid, dt, n_sub):
-    return SharedRecord(cfg, low, high, tail, M_RB, M_A0, p, f_grid, t_grid, dt, n_sub)
-
-
-@njit(cache=True)
-def _new_outputs(obs, fin_z, terms, term):
-    return OutputsRecord(obs, fin_z, terms, term)
-
-
-@njit(cache=True)
-def _new_kernel(state, schedule, vehicle, shared, outputs):
-    return KernelRecord(state, schedule, vehicle, shared, outputs)
-
-
-_CONSTRUCTORS: dict[str, Any] = {"state": _new_state, "schedule": _new_schedule, "vehicle": _new_vehicle,
-                                  "shared": _new_shared, "outputs": _new_outputs}  # fmt: skip
-
-
-def bind(sources: dict[str, object]) -> KernelRecord:
-    """The kernel record of a task's arrays, ``sources`` keyed by the fields' names of KERNEL_RECORDS
-    (every field given, no other: a KeyError or ValueError names the difference)."""
-    fields = [name for group in KERNEL_RECORDS for name in _names(group)]
-    missing = sorted(set(fields) - set(sources))
-    extra = sorted(set(sources) - set(fields))
-    if missing or extra:
-        raise ValueError(f"kernel record: missing fields {missing}, unknown fields {extra}")
-    records = [_CONSTRUCTORS[group](*(sources[name] for name in _names(group))) for group in KERNEL_RECORDS]
-    return _new_kernel(*records)
+    Arguments: KERNEL_CALL; ``table`` describes the arrays of KERNEL_RECORDS (:class:`boundary.KernelTable`).
+    """
+    action, state, phase = field(table, "action"), field(table, "state"), field(table, "phase")
+    freq, lag, tbar = field(table, "freq"), field(table, "lag"), field(table, "tbar")
+    f_cmd, delta, cur, vc = field(table, "f_cmd"), field(table, "delta"), field(table, "cur"), field(table, "vc")
+    t, integral, meas = field(table, "t"), field(table, "integral"), field(table, "meas")
+    noise_idx, sp_idx = field(table, "noise_idx"), field(table, "sp_idx")
+    sp_times, sp_depths = field(table, "sp_times"), field(table, "sp_depths")
+    sp_count, sp_mode = field(table, "sp_count"), field(table, "sp_mode")
+    noise, envp, M_lanes = field(table, "noise"), field(table, "envp"), field(table, "M_lanes")
+    cfg, low, high, tail = field(table, "cfg"), field(table, "low"), field(table, "high"), field(table, "tail")
+    M_RB, M_A0, p = field(table, "M_RB"), field(table, "M_A0"), field(table, "p")
+    f_grid, t_grid = field(table, "f_grid"), field(table, "t_grid")
+    dt, n_sub = field(table, "dt"), field(table, "n_sub")
+    obs, fin_z, terms, term = field(table, "obs"), field(table, "fin_z"), field(table, "terms"), field(table, "term")
+    active, info, info_prev, block = (
+        field(table, "active"), field(table, "info"), field(table, "info_prev"), field(table, "block")
+    )  # fmt: skip
+    for e in range(lo, hi):
+        if active[e]:
+            _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms)
+    K.fin_drive_batch(lo, hi, active, f_cmd, state, vc, freq, lag, tbar, envp, p, f_grid, t_grid, dt)
+    K.step_batch(lo, hi, active, state, phase, freq, tbar, delta, vc, envp, M_lanes, tail, M_RB, M_A0, p, dt, n_sub,
+                 fin_z, block)  # fmt: skip
+    _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
+                 sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev,
+                 dt)  # fmt: skip
 
 
 def compiled_entry(dispatcher: Any, args: tuple[Any, ...]) -> Any:
     """The compiled overload of the numba ``dispatcher`` for the types of ``args``, as a callable that
-    skips the dispatcher's type resolution on each call (about 1.5 us for ``task_step``'s record).
+    skips the dispatcher's type resolution on each call.
 
-    Safe only for arguments of exactly these types: the caller binds it to fixed arrays and records
-    (the single env's step), and binds it again whenever one of them is replaced."""
+    Safe only for arguments of exactly these types: the caller binds it to fixed arguments (the single
+    env's step: two ints and a kernel table)."""
     sig = tuple(typeof(a) for a in args)
     result = dispatcher.overloads.get(sig)
     if result is None:
         dispatcher.compile(sig)  # loads the cached overload if there is one
         result = dispatcher.overloads[sig]
     return result.entry_point
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def task_step(lo, hi, active, kernel, info, info_prev, block):
-    """One control step of the active vehicles lo..hi-1: commands, fin drive, physics in blocks, sensing.
-
-    Arguments: KERNEL_CALL (the fields of ``kernel``: KERNEL_RECORDS).
-    """
-    s, sc, v, c, o = kernel.state, kernel.schedule, kernel.vehicle, kernel.shared, kernel.outputs
-    for e in range(lo, hi):
-        if active[e]:
-            _actuate(e, s.action, s.state, s.f_cmd, s.delta, s.cur, s.vc, c.cfg, o.terms)
-    K.fin_drive_batch(lo, hi, active, s.f_cmd, s.state, s.vc, s.freq, s.lag, s.tbar, v.envp, c.p, c.f_grid,
-                      c.t_grid, c.dt)  # fmt: skip
-    K.step_batch(lo, hi, active, s.state, s.phase, s.freq, s.tbar, s.delta, s.vc, v.envp, v.M_lanes, c.tail,
-                 c.M_RB, c.M_A0, c.p, c.dt, c.n_sub, o.fin_z, block)  # fmt: skip
-    _sense_range(lo, hi, active, s.state, s.freq, s.f_cmd, s.tbar, s.delta, o.fin_z, s.t, sc.sp_times,
-                 sc.sp_depths, sc.sp_count, s.sp_idx, sc.sp_mode, s.integral, s.cur, s.vc, v.noise, s.noise_idx,
-                 c.cfg, o.obs, c.low, c.high, s.meas, o.terms, o.term, info, info_prev, c.dt)  # fmt: skip

@@ -25,6 +25,7 @@ from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
 from buv_gym.envs import missions, snapshot, threads
 from buv_gym.envs import step as step_module
 from buv_gym.envs.actions import check_action
+from buv_gym.envs.boundary import KernelTable
 from buv_gym.envs.config import (
     CURRENT_SPEED_BOUND,
     MAX_SETPOINTS,
@@ -80,14 +81,13 @@ from buv_gym.envs.step import (  # noqa: F401  (re-exported: the kernel's consta
     vertical_profile,
     vertical_profile_slope,
 )
-from buv_gym.envs.step import bind as bind_kernel
 from buv_gym.envs.threads import PARALLEL_MIN_ENVS, step_threads
 
 # the action dtypes of the single env's short step (native byte order); any other takes check_action's path
 _STEP_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 # the compiled record, its bound call, the views and the generated info builder: not pickled, rebuilt
-_REBUILT_ON_UNPICKLING = ("kernel", "_single_step", "_single_args", "_info_col", "_action_flat", "_obs_row",
-                          "_info_builder")  # fmt: skip
+_REBUILT_ON_UNPICKLING = ("kernel", "_single_step", "_single_args", "_single_tables", "_info_col", "_action_flat",
+                          "_obs_row", "_info_builder")  # fmt: skip
 
 
 class DepthTask:
@@ -205,10 +205,10 @@ class DepthTask:
         self._bind_kernel_args()
 
     def _bind_kernel_args(self) -> None:
-        """Bind the kernel's record (``step.KERNEL_RECORDS``) to this task's arrays: once, and again when an
-        array is replaced (a longer setpoint trajectory)."""
+        """Bind the kernel's table (``boundary.KERNEL_RECORDS``) to this task's arrays: once, and again when
+        an array is replaced (a longer setpoint trajectory)."""
         sim = self.sim
-        self.kernel = bind_kernel({
+        sources = {
             "action": self._action, "state": sim.state, "phase": sim.phase, "freq": sim.freq, "lag": sim.lag,
             "tbar": sim.tbar, "f_cmd": self.f_cmd, "delta": self.delta, "cur": self.cur, "vc": self.vc, "t": self.t,
             "integral": self.integral, "meas": self.meas, "noise_idx": self.noise_idx, "sp_idx": self.sp_idx,
@@ -218,12 +218,18 @@ class DepthTask:
             "M_RB": sim.M_RB, "M_A0": sim.M_A0, "p": sim.p, "f_grid": sim.f_grid, "t_grid": sim.t_grid,
             "dt": float(sim.dt), "n_sub": int(sim.n_substeps),
             "obs": self.obs, "fin_z": self.fin_z, "terms": self.terms, "term": self.term,
-        })  # fmt: skip
+            "active": self._all_active, "info": self.info, "info_prev": self.info, "block": self._blocks[0],
+        }  # fmt: skip
+        self.kernel = KernelTable(sources, rows=len(self._blocks))
+        for r in range(1, len(self._blocks)):
+            self.kernel.point("block", self._blocks[r], row=r)
         if self._single:
-            # the single env's step: task_step's compiled overload called directly, on arguments bound
-            # once per info array it writes (the two alternate), none of them replaced until the next bind
-            pair, active, block = self._info_pair, self._all_active, self._blocks[0]
-            self._single_args = tuple((0, 1, active, self.kernel, pair[k], pair[1 - k], block) for k in (0, 1))
+            # the single env's step: task_step's compiled overload called directly, on one table per info
+            # array it writes (the two alternate), none of them replaced until the next bind
+            pair = self._info_pair
+            self._single_tables = tuple(KernelTable({**sources, "info": pair[k], "info_prev": pair[1 - k]})
+                                        for k in (0, 1))  # fmt: skip
+            self._single_args = tuple((0, 1, tab.row()) for tab in self._single_tables)
             self._single_step = step_module.compiled_entry(step_module.task_step, self._single_args[0])
 
     def _check_stability(self) -> None:
@@ -386,14 +392,17 @@ class DepthTask:
         self._action[...] = action
         # a new info array every step: the arrays handed out for the last step stay as they were
         prev, self.info = self.info, self._new_info()
-        args = self.kernel_args(self._all_active if active is None else active, prev)
         n_threads = step_threads() if self.n >= PARALLEL_MIN_ENVS else 1
+        if n_threads > len(self._blocks):
+            self._blocks += [np.zeros(K.BLOCK_SIZE) for _ in range(n_threads - len(self._blocks))]
+            self.kernel.grow(n_threads)
+            for r in range(1, n_threads):
+                self.kernel.point("block", self._blocks[r], row=r)
+        self.bind_call(self._all_active if active is None else active, prev)
         if n_threads > 1:
-            while len(self._blocks) < n_threads:
-                self._blocks.append(np.zeros(K.BLOCK_SIZE))
-            threads.pool().run(self.n, args, self._blocks[:n_threads])
+            threads.pool().run(self.n, [self.kernel.row(r) for r in range(n_threads)])
         else:
-            threads.step_chunk(0, self.n, args, self._blocks[0])
+            threads.step_chunk(0, self.n, self.kernel.row(0))
         if self.n == 1:
             used_up = [0] if self.noise_idx[0] >= NOISE_BLOCK else []
         else:
@@ -433,9 +442,13 @@ class DepthTask:
         obs = self._obs_row.astype(np.float32)
         return obs, self.terms.item(0, T_TOTAL), self.term.item(0) != 0, self.info_single()
 
-    def kernel_args(self, active: np.ndarray, info_prev: np.ndarray) -> tuple[Any, ...]:
-        """The arguments of :func:`task_step` after (lo, hi) and before the scratch block (KERNEL_CALL)."""
-        return (active, self.kernel, self.info, info_prev)
+    def bind_call(self, active: np.ndarray, info_prev: np.ndarray) -> None:
+        """Point the kernel's per-call fields at ``active``, this step's info array and ``info_prev``."""
+        kernel = self.kernel
+        if kernel.array("active") is not active:
+            kernel.point("active", active)
+        kernel.point("info", self.info)
+        kernel.point("info_prev", info_prev)
 
     def _draw_noise(self, e: int) -> None:
         """A new block of standard normals for vehicle ``e``, for the noise sources in use."""

@@ -9,7 +9,6 @@ import queue
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
 
 import numba
 import numpy as np
@@ -20,10 +19,10 @@ from buv_gym.envs import step as step_module
 PARALLEL_MIN_ENVS = 512  # below this, one thread steps all vehicles (threads cost ~50-100 us a step)
 
 
-def step_chunk(lo: int, hi: int, args: tuple[Any, ...], block: np.ndarray) -> None:
+def step_chunk(lo: int, hi: int, table: np.ndarray) -> None:
     """``step.task_step`` on vehicles lo..hi-1 (looked up at call time, so tests can replace it)."""
     step: Callable[..., None] = step_module.task_step
-    step(lo, hi, *args, block)
+    step(lo, hi, table)
 
 
 class _StepThreads:
@@ -54,20 +53,21 @@ class _StepThreads:
     @staticmethod
     def _work(inbox: queue.SimpleQueue) -> None:
         while True:
-            lo, hi, args, block, done = inbox.get()
+            lo, hi, table, done = inbox.get()
             try:
-                step_chunk(lo, hi, args, block)
+                step_chunk(lo, hi, table)
                 done.put(time.perf_counter())
             except BaseException as exc:  # handed to the caller, which raises it
                 done.put(exc)
 
-    def run(self, n: int, args: tuple[Any, ...], blocks: list[np.ndarray]) -> None:
-        """Step vehicles 0..n-1 in ``len(blocks)`` chunks of whole blocks, one per thread.
+    def run(self, n: int, tables: list[np.ndarray]) -> None:
+        """Step vehicles 0..n-1 in ``len(tables)`` chunks of whole blocks, one per thread, each on its own
+        kernel table (the rows of a :class:`buv_gym.envs.boundary.KernelTable`: one scratch block each).
 
         Any partition gives the same numbers (each vehicle's arithmetic is independent of
         its chunk), so adapting the chunk sizes does not change results.
         """
-        n_chunks = len(blocks)
+        n_chunks = len(tables)
         self._ensure(n_chunks - 1)
         n_blocks = (n + K.LANES - 1) // K.LANES
         key = (n, n_chunks)
@@ -78,10 +78,10 @@ class _StepThreads:
         done: queue.SimpleQueue = queue.SimpleQueue()
         t0 = time.perf_counter()
         for c in range(1, n_chunks):
-            self._inboxes[c - 1].put((bounds[c], bounds[c + 1], args, blocks[c], done))
+            self._inboxes[c - 1].put((bounds[c], bounds[c + 1], tables[c], done))
         error: BaseException | None = None
         try:
-            step_chunk(bounds[0], bounds[1], args, blocks[0])
+            step_chunk(bounds[0], bounds[1], tables[0])
         except BaseException as exc:
             error = exc
         t_caller = time.perf_counter() - t0
