@@ -74,7 +74,7 @@ def reference_run(
     for k, f_k in enumerate(schedule):
         sim.state[0] = x
         K.fin_drive_batch(0, 1, sim._all, np.full((1, 2), float(f_k)), sim.state, cur_b, sim.freq, sim.lag, sim.tbar,
-                          sim.envp, sim.p, sim.f_grid, sim.t_grid, CONTROL_DT)  # fmt: skip
+                          sim.envp, sim.p, sim.f_grid, sim.t_grid, CONTROL_DT, sim.block)  # fmt: skip
         f = sim.freq[0].copy()
         tb = sim.tbar[0].copy()
         d = np.full(2, K.trim_compensated_angle(x[4], True, angle_step))

@@ -11,6 +11,7 @@ from numba import njit
 from buv_gym.dynamics.fossen import rotation_from_trig, sincos
 from buv_gym.dynamics.layout import (
     E_THRUST,
+    LANES,
     P_FDYN,
     P_IN2RS,
     P_INCAP,
@@ -114,11 +115,27 @@ def fin_inflow(t_ss: float, f: float, v: float, flow: float, dt: float, p: np.nd
     return v, total / INFLOW_SUBSTEPS
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def hull_flow(
+    phi: float, theta: float, psi: float, u: float, v: float, w: float, vcx: float, vcy: float, vcz: float
+) -> float:
+    """The hull's speed through the water, |R nu_1 - v_c| (m/s): the flow through the fins' stroke, from
+    the attitude (rad), the body velocity (m/s) and the current in NED (m/s)."""
+    sphi, cphi = sincos(phi)
+    sth, cth = sincos(theta)
+    spsi, cpsi = sincos(psi)
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
+    dn = R00 * u + R01 * v + R02 * w - vcx
+    de = R10 * u + R11 * v + R12 * w - vcy
+    dd = R20 * u + R21 * v + R22 * w - vcz
+    return math.sqrt(dn * dn + de * de + dd * dd)
+
+
 @njit(cache=True, error_model="numpy")
 def fin_drive_batch(
     lo: int, hi: int, active: np.ndarray, f_cmd: np.ndarray, state: np.ndarray, vc_n: np.ndarray,
     freq: np.ndarray, inflow: np.ndarray, tbar: np.ndarray, envp: np.ndarray, p: np.ndarray,
-    f_grid: np.ndarray, t_grid: np.ndarray, dt: float,
+    f_grid: np.ndarray, t_grid: np.ndarray, dt: float, S: np.ndarray,
 ) -> None:  # fmt: skip
     """The fin drives of the active vehicles lo..hi-1 for the coming period (``p[P_FDYN]`` = 1).
 
@@ -126,36 +143,50 @@ def fin_drive_batch(
     ``fin_slew * dt`` (held over the period); the fin's mean thrust then follows its frequency through
     the build-up of its induced inflow (:func:`fin_inflow`). Updates the actual frequencies ``freq``
     (N, 2), the induced inflows ``inflow`` (N, 2) m/s and the mean thrusts at rest in the water
-    ``tbar`` (N, 2) N. With ``p[P_FDYN]`` = 0 the command and its steady thrust act at once.
+    ``tbar`` (N, 2) N. With ``p[P_FDYN]`` = 0 the command and its steady thrust act at once. ``S`` is a
+    scratch buffer of at least 10 LANES values (the kernel's block): in a full block of LANES vehicles
+    the flow past each is computed in one loop the compiler vectorises (its sines and cosines), in a
+    partial one (the single env's vehicle) vehicle by vehicle, as the drive itself.
     """
     dynamic = p[P_FDYN] != 0.0
-    for e in range(lo, hi):
-        if not active[e]:
-            continue
-        flow = 0.0
-        if dynamic:
-            # the hull's speed through the water, |R nu_1 - v_c|: the flow through the fins' stroke
-            x = state[e]
-            sphi, cphi = sincos(x[3])
-            sth, cth = sincos(x[4])
-            spsi, cpsi = sincos(x[5])
-            R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_from_trig(cphi, sphi, cth, sth, cpsi, spsi)
-            dn = R00 * x[6] + R01 * x[7] + R02 * x[8] - vc_n[e, 0]
-            de = R10 * x[6] + R11 * x[7] + R12 * x[8] - vc_n[e, 1]
-            dd = R20 * x[6] + R21 * x[7] + R22 * x[8] - vc_n[e, 2]
-            flow = math.sqrt(dn * dn + de * de + dd * dd)
-        for k in range(2):
+    for b in range(lo, hi, LANES):
+        nb = min(b + LANES, hi) - b
+        if dynamic and nb == LANES:
+            # a full block: the flows in one loop over rows of LANES vehicles (phi, theta, psi, u, v, w
+            # and the current, transposed)
+            for i in range(6):
+                for l in range(LANES):
+                    S[i * LANES + l] = state[b + l, 3 + i]
+            for i in range(3):
+                for l in range(LANES):
+                    S[(6 + i) * LANES + l] = vc_n[b + l, i]
+            for l in range(LANES):
+                S[9 * LANES + l] = hull_flow(
+                    S[l], S[LANES + l], S[2 * LANES + l], S[3 * LANES + l], S[4 * LANES + l], S[5 * LANES + l],
+                    S[6 * LANES + l], S[7 * LANES + l], S[8 * LANES + l],
+                )  # fmt: skip
+        for l in range(nb):
+            e = b + l
+            if not active[e]:
+                continue
+            flow = 0.0
             if dynamic:
-                step = p[P_SLEW] * dt
-                f = freq[e, k] + min(max(f_cmd[e, k] - freq[e, k], -step), step)
-                t_ss = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
-                v, t = fin_inflow(t_ss, f, inflow[e, k], flow, dt, p)
-                inflow[e, k] = v
-            else:
-                f = f_cmd[e, k]
-                t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
-            freq[e, k] = f
-            tbar[e, k] = t
+                x = state[e]
+                flow = S[9 * LANES + l] if nb == LANES else hull_flow(
+                    x[3], x[4], x[5], x[6], x[7], x[8], vc_n[e, 0], vc_n[e, 1], vc_n[e, 2]
+                )  # fmt: skip
+            for k in range(2):
+                if dynamic:
+                    step = p[P_SLEW] * dt
+                    f = freq[e, k] + min(max(f_cmd[e, k] - freq[e, k], -step), step)
+                    t_ss = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
+                    v, t = fin_inflow(t_ss, f, inflow[e, k], flow, dt, p)
+                    inflow[e, k] = v
+                else:
+                    f = f_cmd[e, k]
+                    t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
+                freq[e, k] = f
+                tbar[e, k] = t
 
 
 @njit(cache=True, inline="always", error_model="numpy")

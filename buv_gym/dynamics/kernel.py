@@ -442,8 +442,13 @@ def load_block(
         for l in range(hi - lo):
             S[(R_RAD + i) * LANES + l] = envp[lo + l, E_RADH + i]
     mb = lo // LANES
-    for j in range(36 * LANES):
-        S[R_MI * LANES + j] = M_lanes[mb, j]
+    if hi - lo == LANES:
+        for j in range(36 * LANES):
+            S[R_MI * LANES + j] = M_lanes[mb, j]
+    else:  # a partial block (the single env's vehicle): its lanes only
+        for i in range(36):
+            for l in range(hi - lo):
+                S[(R_MI + i) * LANES + l] = M_lanes[mb, i * LANES + l]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -457,9 +462,9 @@ def integrate_block(
     loop around a single copy of the right-hand side (inlined, so it is optimised and
     vectorised in place): stage k reads x + c_k h k_{k-1} (c = 0, 1/2, 1/2, 1) at time
     t + c_k h and adds w_k k_k (w = 1, 2, 2, 1) to the accumulator. The stage arithmetic runs
-    over all LANES lanes (a constant trip count the compiler unrolls; lanes past ``L`` hold
-    finite leftovers of the zero-initialised buffer and are never stored), the right-hand side
-    over the ``L`` vehicles.
+    over all LANES lanes of a full block (a constant trip count the compiler vectorises) and over the
+    ``L`` lanes of each row of a partial one (the single env's one vehicle), the right-hand side over
+    the ``L`` vehicles.
     """
     h = dt / n_sub
     # the four 12-row groups as views of their own: the stage loops run over 12 LANES contiguous values
@@ -468,25 +473,42 @@ def integrate_block(
     xs = S[R_XS * LANES : (R_XS + 12) * LANES]
     dxs = S[R_DX * LANES : (R_DX + 12) * LANES]
     acc = S[R_ACC * LANES : (R_ACC + 12) * LANES]
-    for s in range(n_sub):
-        t0 = s * h
-        for j in range(12 * LANES):
+    if L == LANES:
+        for s in range(n_sub):
+            _substep(S, x, xs, dxs, acc, 1, 12 * LANES, 0, L, s * h, h, tail, M_RB, M_A0, p)
+    else:  # a partial block (the single env's vehicle): the stage arithmetic on its lanes only
+        for s in range(n_sub):
+            _substep(S, x, xs, dxs, acc, 12, L, LANES, L, s * h, h, tail, M_RB, M_A0, p)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _substep(
+    S: np.ndarray, x: np.ndarray, xs: np.ndarray, dxs: np.ndarray, acc: np.ndarray, n_runs: int, width: int,
+    stride: int, L: int, t0: float, h: float, tail: np.ndarray, M_RB: np.ndarray, M_A0: np.ndarray, p: np.ndarray,
+) -> None:  # fmt: skip
+    """One RK4 substep from time ``t0`` (s) of length ``h`` (s) of the block's ``L`` lanes: the stage
+    arithmetic runs over ``n_runs`` runs of ``width`` values, ``stride`` apart (all LANES lanes of the 12
+    rows in one run of 12 LANES, or 12 runs of the ``L`` lanes of each row)."""
+    for r in range(n_runs):
+        for j in range(r * stride, r * stride + width):
             xs[j] = x[j]
             acc[j] = 0.0
-        for k in range(4):
-            c_now = 0.0 if k == 0 else (1.0 if k == 3 else 0.5)
-            rhs_block(S, L, t0 + c_now * h, tail, M_RB, M_A0, p)
-            w = 2.0 if k == 1 or k == 2 else 1.0
-            c_next = 0.5 * h if k < 2 else h
+    for k in range(4):
+        c_now = 0.0 if k == 0 else (1.0 if k == 3 else 0.5)
+        rhs_block(S, L, t0 + c_now * h, tail, M_RB, M_A0, p)
+        w = 2.0 if k == 1 or k == 2 else 1.0
+        c_next = 0.5 * h if k < 2 else h
+        for r in range(n_runs):
             if k < 3:
-                for j in range(12 * LANES):
+                for j in range(r * stride, r * stride + width):
                     dx = dxs[j]
                     acc[j] += w * dx
                     xs[j] = x[j] + c_next * dx
             else:
-                for j in range(12 * LANES):
+                for j in range(r * stride, r * stride + width):
                     acc[j] += dxs[j]
-        for j in range(12 * LANES):
+    for r in range(n_runs):
+        for j in range(r * stride, r * stride + width):
             x[j] += h / 6.0 * acc[j]
 
 

@@ -83,7 +83,7 @@ E_RADH, E_RADP = _E["rad_heave"], _E["rad_pitch"]
 # --- the vehicle block: scratch rows of LANES values, one lane per vehicle -------------
 # Loops over the lanes of one row layout with a constant row stride let LLVM prove that
 # the rows do not overlap and vectorise the right-hand side across vehicles (SIMD).
-LANES = 8
+LANES = 32
 BLOCK_ROWS: tuple[tuple[str, int, str], ...] = (
     ("x", 12, "state being integrated"),
     ("x_stage", 12, "stage state the right-hand side reads"),

@@ -339,7 +339,7 @@ class Simulator:
         current = vc
         K.fin_drive_batch(
             0, self.n, self._all, f_cmd, self.state, current, self.freq, self.lag, self.tbar, self.envp, self.p,
-            self.f_grid, self.t_grid, self.dt,
+            self.f_grid, self.t_grid, self.dt, self.block,
         )  # fmt: skip
         K.step_batch(
             0, self.n, self._all, self.state, self.phase, self.freq, self.tbar, delta, current, self.envp,

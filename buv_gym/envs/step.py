@@ -325,7 +325,7 @@ def task_step(lo, hi, table):
     for e in range(lo, hi):
         if active[e]:
             _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms)
-    K.fin_drive_batch(lo, hi, active, f_cmd, state, vc, freq, lag, tbar, envp, p, f_grid, t_grid, dt)
+    K.fin_drive_batch(lo, hi, active, f_cmd, state, vc, freq, lag, tbar, envp, p, f_grid, t_grid, dt, block)
     K.step_batch(lo, hi, active, state, phase, freq, tbar, delta, vc, envp, M_lanes, tail, M_RB, M_A0, p, dt, n_sub,
                  fin_z, block)  # fmt: skip
     _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
