@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 import buv_gym  # noqa: F401  (registers BUVDepth-v0)
-from buv_gym.envs import step as step_module
 from buv_gym.envs import task as task_module
 from buv_gym.envs import threads as threads_module
 
@@ -34,16 +33,39 @@ def test_threaded_step_equals_one_thread(monkeypatch):
 def test_an_error_on_a_worker_thread_reaches_the_caller(monkeypatch):
     calls = []
 
-    def failing_step(lo, hi, *args):
-        calls.append(lo)
-        if lo > 0:
-            raise RuntimeError("worker failed")
+    def failing_serve(mailbox, spin_cycles):
+        raise RuntimeError("worker failed")
 
-    monkeypatch.setattr(step_module, "task_step", failing_step)
+    monkeypatch.setattr(threads_module, "_serve", failing_serve)
+    monkeypatch.setattr(threads_module, "step_chunk", lambda lo, hi, table: calls.append((lo, hi)))
+    pool = threads_module._StepThreads()  # a pool of its own: its workers run the failing loop
     tables = [np.empty(1, dtype=np.int64) for _ in range(2)]
     with pytest.raises(RuntimeError, match="worker failed"):
-        threads_module.pool().run(64, tables)
-    assert sorted(calls) == [0, 32]
+        pool.run(64, tables)
+    assert calls == [(0, 32)]  # the caller stepped its chunk; the worker's error came back, none hangs
+    with pytest.raises(RuntimeError, match="worker failed"):  # and again: the worker is ready for the next
+        pool.run(64, tables)
+
+
+def test_a_worker_that_went_idle_is_woken_and_gives_the_same_numbers(monkeypatch):
+    """Steps further apart than a worker's spin (it blocks, the next step wakes it) and steps back to back
+    (it spins) give the same numbers; no step waits for a chunk that was never run."""
+    import time
+
+    n = task_module.PARALLEL_MIN_ENVS
+    monkeypatch.setattr(task_module, "step_threads", lambda: 2)
+    runs = []
+    for pause in (0.0, 5 * threads_module.SPIN_SECONDS):
+        venv = gym.make_vec("BUVDepth-v0", num_envs=n, vectorization_mode="vector_entry_point")
+        venv.reset(seed=2)
+        out = []
+        for k in range(30):
+            if pause:
+                time.sleep(pause)
+            obs, *_ = venv.step(np.full((n, 1), 0.2 if k % 2 else -0.1, dtype=np.float32))
+            out.append(obs)
+        runs.append(np.concatenate(out))
+    np.testing.assert_array_equal(runs[0], runs[1])
 
 
 def _step_threaded_in_child(conn):

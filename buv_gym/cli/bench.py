@@ -278,7 +278,7 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
             ns.append((time.perf_counter() - t0) / 50_000 * 1e9)
         return statistics.median(ns)
 
-    out["one RHS evaluation per vehicle, block of 8 (ns)"] = rhs_ns(K.LANES) / K.LANES
+    out[f"one RHS evaluation per vehicle, block of {K.LANES} (ns)"] = rhs_ns(K.LANES) / K.LANES
     # the single env's block holds one vehicle: the loop runs one lane, unvectorised
     out["one RHS evaluation, block of 1 (the single env's) (ns)"] = rhs_ns(1)
     out["RHS evaluations per step"] = 4 * sim.n_substeps

@@ -403,12 +403,16 @@ class DepthTask:
             threads.pool().run(self.n, [self.kernel.row(r) for r in range(n_threads)])
         else:
             threads.step_chunk(0, self.n, self.kernel.row(0))
-        if self.n == 1:
-            used_up = [0] if self.noise_idx[0] >= NOISE_BLOCK else []
-        else:
-            used_up = np.flatnonzero(self.noise_idx >= NOISE_BLOCK).tolist()
-        for e in used_up:
-            self._draw_noise(e)
+        self._refill_noise(0, self.n)
+
+    def _refill_noise(self, lo: int, hi: int) -> None:
+        """New noise blocks for the vehicles lo..hi-1 that used theirs up."""
+        if hi - lo == 1:
+            if self.noise_idx[lo] >= NOISE_BLOCK:
+                self._draw_noise(lo)
+            return
+        for e in np.flatnonzero(self.noise_idx[lo:hi] >= NOISE_BLOCK).tolist():
+            self._draw_noise(lo + e)
 
     def step_single(self, action: Any) -> None:
         """The single env's step: :meth:`check_action` and :meth:`step` of its one vehicle, the common
@@ -454,7 +458,7 @@ class DepthTask:
         """A new block of standard normals for vehicle ``e``, for the noise sources in use."""
         cols = self._noise_cols
         if len(cols) == N_NOISE:
-            self.noise[e] = self.rngs[e].standard_normal((NOISE_BLOCK, N_NOISE))
+            self.rngs[e].standard_normal(out=self.noise[e])  # in place: the values of a new (NOISE_BLOCK, N_NOISE)
         elif len(cols) == 1:
             self.noise[e, :, cols[0]] = self.rngs[e].standard_normal(NOISE_BLOCK)
         elif cols:

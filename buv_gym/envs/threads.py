@@ -1,5 +1,6 @@
-"""Stepping a large batch on worker threads: the compiled step releases the GIL, so chunks of
-vehicles run side by side on Python threads (one pool per process)."""
+"""Stepping a large batch on worker threads: the compiled step runs without the GIL, so chunks of
+vehicles run side by side on Python threads (one pool per process), handed over through atomic
+mailboxes in compiled code."""
 
 from __future__ import annotations
 
@@ -12,9 +13,11 @@ from collections.abc import Callable
 
 import numba
 import numpy as np
+from numba import njit
 
 from buv_gym.dynamics import kernel as K
 from buv_gym.envs import step as step_module
+from buv_gym.envs.atomics import atomic_load, atomic_store, cycle_counter, int64_table_at
 
 PARALLEL_MIN_ENVS = 512  # below this, one thread steps all vehicles (threads cost ~50-100 us a step)
 
@@ -25,40 +28,122 @@ def step_chunk(lo: int, hi: int, table: np.ndarray) -> None:
     step(lo, hi, table)
 
 
+# A worker's mailbox (int64, one cache line): the caller posts a chunk (its range and kernel table) and
+# bumps SEQ; the worker runs it and sets DONE to SEQ, and the cycle counter at its end in T_DONE.
+_SEQ, _DONE, _STATE, _LO, _HI, _TADDR, _TLEN, _T_DONE = range(8)
+_IDLE, _SERVING = 0, 1
+# a worker spins this long for the next chunk before it blocks: back-to-back steps hand their chunks
+# over in about a microsecond (a blocked thread's wake-up costs 10-30 us); between steps further apart
+# (a policy's forward pass) it blocks after this much of its core's time
+SPIN_SECONDS = 100e-6
+
+
+@njit(cache=True, nogil=True)
+def _serve(mailbox: np.ndarray, spin_cycles: int) -> None:
+    """A worker's compiled loop, without the GIL: run each chunk posted to ``mailbox``, and return once
+    none has come for ``spin_cycles`` cycles (after saying so in STATE, and looking once more)."""
+    atomic_store(mailbox, _STATE, _SERVING)
+    last = atomic_load(mailbox, _DONE)
+    idle_since = cycle_counter()
+    while True:
+        seq = atomic_load(mailbox, _SEQ)
+        if seq != last:
+            table = int64_table_at(mailbox[_TADDR], mailbox[_TLEN])
+            step_module.task_step(mailbox[_LO], mailbox[_HI], table)
+            mailbox[_T_DONE] = cycle_counter()
+            atomic_store(mailbox, _DONE, seq)
+            last = seq
+            idle_since = cycle_counter()
+        elif cycle_counter() - idle_since > spin_cycles:
+            atomic_store(mailbox, _STATE, _IDLE)
+            if atomic_load(mailbox, _SEQ) == last:  # else a chunk came as it went idle: serve it
+                return
+            atomic_store(mailbox, _STATE, _SERVING)
+
+
+@njit(cache=True, nogil=True)
+def _post(mailbox: np.ndarray, lo: int, hi: int, table: np.ndarray) -> tuple[int, bool]:
+    """Post vehicles lo..hi-1 on ``table``; returns the chunk's number and whether the worker is idle
+    (blocked: the caller wakes it)."""
+    mailbox[_LO] = lo
+    mailbox[_HI] = hi
+    mailbox[_TADDR] = table.ctypes.data
+    mailbox[_TLEN] = table.size
+    seq = mailbox[_SEQ] + 1
+    atomic_store(mailbox, _SEQ, seq)
+    return seq, atomic_load(mailbox, _STATE) == _IDLE
+
+
+@njit(cache=True, nogil=True)
+def _wait(mailbox: np.ndarray, seq: int) -> int:
+    """Wait, without the GIL, until chunk ``seq`` is done; returns the cycle counter at its end."""
+    while atomic_load(mailbox, _DONE) != seq:
+        pass
+    return mailbox[_T_DONE]
+
+
+@njit(cache=True, nogil=True)
+def _give_up(mailbox: np.ndarray) -> None:
+    """Mark the posted chunk done (a worker that failed) and the worker idle."""
+    mailbox[_T_DONE] = cycle_counter()
+    atomic_store(mailbox, _STATE, _IDLE)
+    atomic_store(mailbox, _DONE, atomic_load(mailbox, _SEQ))
+
+
+@njit(cache=True, nogil=True)
+def _now() -> int:
+    return cycle_counter()
+
+
+def _cycles_per_second() -> float:
+    """The cycle counter's rate, measured over 5 ms (0 if the platform has no counter)."""
+    c0, t0 = _now(), time.perf_counter()
+    time.sleep(0.005)
+    c1, t1 = _now(), time.perf_counter()
+    return max(0.0, (c1 - c0) / (t1 - t0))
+
+
 class _StepThreads:
     """Worker threads that run chunks of a control step next to the calling thread.
 
-    ``task_step`` releases the GIL (``nogil``), so chunks of vehicles run truly in
-    parallel on Python threads. This costs no compilation beyond the serial kernel's
-    (numba's parallel loop compiled the whole kernel a second time, 5-9 s), and an idle
-    worker blocks on its queue instead of spinning. One pool serves every task in the
-    process; each call waits for its own chunks only.
+    ``task_step`` runs without the GIL, so chunks of vehicles run truly in parallel on Python
+    threads. This costs no compilation beyond the serial kernel's (numba's parallel loop compiled
+    the whole kernel a second time, 5-9 s). A worker waits for chunks in compiled code
+    (:func:`_serve`: atomic loads of its mailbox, no GIL), spinning up to SPIN_SECONDS after each,
+    then blocks on its queue until the next chunk wakes it. One pool serves every task in the
+    process; calls from several Python threads take turns.
     """
 
     def __init__(self) -> None:
-        self._inboxes: list[queue.SimpleQueue] = []
+        self._mailboxes: list[np.ndarray] = []
+        self._wakes: list[queue.SimpleQueue] = []
+        self._errors: list[BaseException | None] = []
         self._lock = threading.Lock()
+        self._spin_cycles = -1  # set when the first worker starts
         # the calling thread's share of the blocks relative to one worker's, per (n, threads):
-        # a worker starts some 20-50 us late (wake-up, GIL, argument unboxing), so the caller
-        # takes a little more, adapted so that all chunks finish together
+        # adapted so that all chunks finish together
         self._caller_weight: dict[tuple[int, int], float] = {}
 
     def _ensure(self, n_workers: int) -> None:
-        with self._lock:
-            while len(self._inboxes) < n_workers:
-                inbox: queue.SimpleQueue = queue.SimpleQueue()
-                threading.Thread(target=self._work, args=(inbox,), name="buv-gym-step", daemon=True).start()
-                self._inboxes.append(inbox)
+        if self._spin_cycles < 0:
+            rate = _cycles_per_second()
+            self._spin_cycles = int(rate * SPIN_SECONDS) if rate > 0 else 0
+        while len(self._mailboxes) < n_workers:
+            k = len(self._mailboxes)
+            self._mailboxes.append(np.zeros(8, dtype=np.int64))
+            self._wakes.append(queue.SimpleQueue())
+            self._errors.append(None)
+            threading.Thread(target=self._work, args=(k,), name="buv-gym-step", daemon=True).start()
 
-    @staticmethod
-    def _work(inbox: queue.SimpleQueue) -> None:
+    def _work(self, k: int) -> None:
+        mailbox, wake = self._mailboxes[k], self._wakes[k]
         while True:
-            lo, hi, table, done = inbox.get()
+            wake.get()
             try:
-                step_chunk(lo, hi, table)
-                done.put(time.perf_counter())
+                _serve(mailbox, self._spin_cycles)
             except BaseException as exc:  # handed to the caller, which raises it
-                done.put(exc)
+                self._errors[k] = exc
+                _give_up(mailbox)
 
     def run(self, n: int, tables: list[np.ndarray]) -> None:
         """Step vehicles 0..n-1 in ``len(tables)`` chunks of whole blocks, one per thread, each on its own
@@ -67,6 +152,10 @@ class _StepThreads:
         Any partition gives the same numbers (each vehicle's arithmetic is independent of
         its chunk), so adapting the chunk sizes does not change results.
         """
+        with self._lock:
+            self._run(n, tables)
+
+    def _run(self, n: int, tables: list[np.ndarray]) -> None:
         n_chunks = len(tables)
         self._ensure(n_chunks - 1)
         n_blocks = (n + K.LANES - 1) // K.LANES
@@ -75,26 +164,27 @@ class _StepThreads:
         first = min(n_blocks, round(n_blocks * w / (w + n_chunks - 1)))
         rest = n_blocks - first
         bounds = [0] + [min(n, (first + c * rest // (n_chunks - 1)) * K.LANES) for c in range(n_chunks)]
-        done: queue.SimpleQueue = queue.SimpleQueue()
-        t0 = time.perf_counter()
+        t0 = _now()
+        posted = []
         for c in range(1, n_chunks):
-            self._inboxes[c - 1].put((bounds[c], bounds[c + 1], tables[c], done))
+            mailbox = self._mailboxes[c - 1]
+            seq, idle = _post(mailbox, bounds[c], bounds[c + 1], tables[c])
+            if idle:
+                self._wakes[c - 1].put(None)
+            posted.append(seq)
         error: BaseException | None = None
         try:
             step_chunk(bounds[0], bounds[1], tables[0])
         except BaseException as exc:
             error = exc
-        t_caller = time.perf_counter() - t0
-        t_workers = 0.0
-        for _ in range(1, n_chunks):
-            result = done.get()
-            if isinstance(result, BaseException):
-                error = error or result
-            else:
-                t_workers = max(t_workers, result - t0)
+        t_caller = _now() - t0
+        t_workers = max(_wait(self._mailboxes[c - 1], posted[c - 1]) - t0 for c in range(1, n_chunks))
+        for c in range(1, n_chunks):
+            if self._errors[c - 1] is not None:
+                error, self._errors[c - 1] = error or self._errors[c - 1], None
         if error is not None:
             raise error
-        if first > 0 and rest > 0 and t_caller > 0.0:
+        if first > 0 and rest > 0 and t_caller > 0 and t_workers > 0:
             # damped multiplicative step towards equal finishing times
             self._caller_weight[key] = min(2.0, max(0.5, w * math.sqrt(t_workers / t_caller)))
 
