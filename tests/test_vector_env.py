@@ -33,7 +33,7 @@ def test_threaded_step_equals_one_thread(monkeypatch):
 def test_an_error_on_a_worker_thread_reaches_the_caller(monkeypatch):
     calls = []
 
-    def failing_serve(mailbox, spin_cycles):
+    def failing_serve(mailbox, spin_cycles, step):
         raise RuntimeError("worker failed")
 
     monkeypatch.setattr(threads_module, "_serve", failing_serve)

@@ -144,23 +144,23 @@ def fin_drive_batch(
     the build-up of its induced inflow (:func:`fin_inflow`). Updates the actual frequencies ``freq``
     (N, 2), the induced inflows ``inflow`` (N, 2) m/s and the mean thrusts at rest in the water
     ``tbar`` (N, 2) N. With ``p[P_FDYN]`` = 0 the command and its steady thrust act at once. ``S`` is a
-    scratch buffer of at least 10 LANES values (the kernel's block): in a full block of LANES vehicles
-    the flow past each is computed in one loop the compiler vectorises (its sines and cosines), in a
-    partial one (the single env's vehicle) vehicle by vehicle, as the drive itself.
+    scratch buffer of at least 10 LANES values (the kernel's block): the flow past each vehicle is
+    computed for a block of LANES vehicles at a time in one loop the compiler vectorises (its sines and
+    cosines), the drive itself vehicle by vehicle.
     """
     dynamic = p[P_FDYN] != 0.0
     for b in range(lo, hi, LANES):
         nb = min(b + LANES, hi) - b
-        if dynamic and nb == LANES:
-            # a full block: the flows in one loop over rows of LANES vehicles (phi, theta, psi, u, v, w
-            # and the current, transposed)
+        if dynamic:
+            # the flows in one loop over rows of the block's vehicles (phi, theta, psi, u, v, w and the
+            # current, transposed), which the compiler vectorises (its sines and cosines)
             for i in range(6):
-                for l in range(LANES):
+                for l in range(nb):
                     S[i * LANES + l] = state[b + l, 3 + i]
             for i in range(3):
-                for l in range(LANES):
+                for l in range(nb):
                     S[(6 + i) * LANES + l] = vc_n[b + l, i]
-            for l in range(LANES):
+            for l in range(nb):
                 S[9 * LANES + l] = hull_flow(
                     S[l], S[LANES + l], S[2 * LANES + l], S[3 * LANES + l], S[4 * LANES + l], S[5 * LANES + l],
                     S[6 * LANES + l], S[7 * LANES + l], S[8 * LANES + l],
@@ -169,12 +169,7 @@ def fin_drive_batch(
             e = b + l
             if not active[e]:
                 continue
-            flow = 0.0
-            if dynamic:
-                x = state[e]
-                flow = S[9 * LANES + l] if nb == LANES else hull_flow(
-                    x[3], x[4], x[5], x[6], x[7], x[8], vc_n[e, 0], vc_n[e, 1], vc_n[e, 2]
-                )  # fmt: skip
+            flow = S[9 * LANES + l] if dynamic else 0.0
             for k in range(2):
                 if dynamic:
                     step = p[P_SLEW] * dt

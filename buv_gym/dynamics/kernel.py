@@ -442,13 +442,9 @@ def load_block(
         for l in range(hi - lo):
             S[(R_RAD + i) * LANES + l] = envp[lo + l, E_RADH + i]
     mb = lo // LANES
-    if hi - lo == LANES:
-        for j in range(36 * LANES):
-            S[R_MI * LANES + j] = M_lanes[mb, j]
-    else:  # a partial block (the single env's vehicle): its lanes only
-        for i in range(36):
-            for l in range(hi - lo):
-                S[(R_MI + i) * LANES + l] = M_lanes[mb, i * LANES + l]
+    for i in range(36):  # M^-1 of the block's vehicles (of a partial block: its lanes only)
+        for l in range(hi - lo):
+            S[(R_MI + i) * LANES + l] = M_lanes[mb, i * LANES + l]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -459,12 +455,11 @@ def integrate_block(
 
     The fin frequencies, neutral angles and the current are held over the period; the
     fin phase advances exactly inside the right-hand side. The four stages run in one
-    loop around a single copy of the right-hand side (inlined, so it is optimised and
-    vectorised in place): stage k reads x + c_k h k_{k-1} (c = 0, 1/2, 1/2, 1) at time
-    t + c_k h and adds w_k k_k (w = 1, 2, 2, 1) to the accumulator. The stage arithmetic runs
-    over all LANES lanes of a full block (a constant trip count the compiler vectorises) and over the
-    ``L`` lanes of each row of a partial one (the single env's one vehicle), the right-hand side over
-    the ``L`` vehicles.
+    loop around a single call of the right-hand side: stage k reads x + c_k h k_{k-1}
+    (c = 0, 1/2, 1/2, 1) at time t + c_k h and adds w_k k_k (w = 1, 2, 2, 1) to the accumulator.
+    The stage arithmetic (:func:`_stage`) runs over all LANES lanes of a full block and lane by lane
+    over the ``L`` lanes of a partial one (the single env's one vehicle), the right-hand side over the
+    ``L`` vehicles.
     """
     h = dt / n_sub
     # the four 12-row groups as views of their own: the stage loops run over 12 LANES contiguous values
@@ -473,43 +468,50 @@ def integrate_block(
     xs = S[R_XS * LANES : (R_XS + 12) * LANES]
     dxs = S[R_DX * LANES : (R_DX + 12) * LANES]
     acc = S[R_ACC * LANES : (R_ACC + 12) * LANES]
-    if L == LANES:
-        for s in range(n_sub):
-            _substep(S, x, xs, dxs, acc, 1, 12 * LANES, 0, L, s * h, h, tail, M_RB, M_A0, p)
-    else:  # a partial block (the single env's vehicle): the stage arithmetic on its lanes only
-        for s in range(n_sub):
-            _substep(S, x, xs, dxs, acc, 12, L, LANES, L, s * h, h, tail, M_RB, M_A0, p)
+    for s in range(n_sub):
+        t0 = s * h
+        _stage(x, xs, dxs, acc, -1, h, L)
+        for k in range(4):
+            c_now = 0.0 if k == 0 else (1.0 if k == 3 else 0.5)
+            rhs_block(S, L, t0 + c_now * h, tail, M_RB, M_A0, p)
+            _stage(x, xs, dxs, acc, k, h, L)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _substep(
-    S: np.ndarray, x: np.ndarray, xs: np.ndarray, dxs: np.ndarray, acc: np.ndarray, n_runs: int, width: int,
-    stride: int, L: int, t0: float, h: float, tail: np.ndarray, M_RB: np.ndarray, M_A0: np.ndarray, p: np.ndarray,
-) -> None:  # fmt: skip
-    """One RK4 substep from time ``t0`` (s) of length ``h`` (s) of the block's ``L`` lanes: the stage
-    arithmetic runs over ``n_runs`` runs of ``width`` values, ``stride`` apart (all LANES lanes of the 12
-    rows in one run of 12 LANES, or 12 runs of the ``L`` lanes of each row)."""
-    for r in range(n_runs):
-        for j in range(r * stride, r * stride + width):
-            xs[j] = x[j]
-            acc[j] = 0.0
-    for k in range(4):
-        c_now = 0.0 if k == 0 else (1.0 if k == 3 else 0.5)
-        rhs_block(S, L, t0 + c_now * h, tail, M_RB, M_A0, p)
-        w = 2.0 if k == 1 or k == 2 else 1.0
-        c_next = 0.5 * h if k < 2 else h
-        for r in range(n_runs):
-            if k < 3:
-                for j in range(r * stride, r * stride + width):
+def _stage(x: np.ndarray, xs: np.ndarray, dxs: np.ndarray, acc: np.ndarray, k: int, h: float, L: int) -> None:
+    """The RK4 arithmetic after stage ``k`` (-1: the substep's start; 3: its end) of a substep of ``h`` s,
+    on the 12-row groups: over all 12 LANES values of a full block in one loop (a constant trip count the
+    compiler vectorises), lane by lane for the ``L`` vehicles of a partial one (the single env's)."""
+    w = 2.0 if k == 1 or k == 2 else 1.0
+    c_next = 0.5 * h if k < 2 else h
+    if L == LANES:
+        if k < 0:
+            for j in range(12 * LANES):
+                xs[j] = x[j]
+                acc[j] = 0.0
+        elif k < 3:
+            for j in range(12 * LANES):
+                dx = dxs[j]
+                acc[j] += w * dx
+                xs[j] = x[j] + c_next * dx
+        else:
+            for j in range(12 * LANES):
+                acc[j] += dxs[j]
+                x[j] += h / 6.0 * acc[j]
+    else:
+        for l in range(L):
+            for i in range(12):
+                j = i * LANES + l
+                if k < 0:
+                    xs[j] = x[j]
+                    acc[j] = 0.0
+                elif k < 3:
                     dx = dxs[j]
                     acc[j] += w * dx
                     xs[j] = x[j] + c_next * dx
-            else:
-                for j in range(r * stride, r * stride + width):
+                else:
                     acc[j] += dxs[j]
-    for r in range(n_runs):
-        for j in range(r * stride, r * stride + width):
-            x[j] += h / 6.0 * acc[j]
+                    x[j] += h / 6.0 * acc[j]
 
 
 @njit(cache=True, inline="always")

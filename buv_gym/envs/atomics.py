@@ -1,6 +1,7 @@
-"""Atomic loads and stores of int64 array elements and the CPU's cycle counter, for compiled code that
-hands work between threads without the GIL (``buv_gym.envs.threads``): numba has neither, and a plain
-load in a spin loop may be hoisted out of it by the compiler."""
+"""Atomic loads and stores of int64 array elements, the CPU's cycle counter and a call through a compiled
+function's address, for compiled code that hands work between threads without the GIL
+(``buv_gym.envs.threads``): numba has none of them, and a plain load in a spin loop may be hoisted out
+of it by the compiler."""
 
 from __future__ import annotations
 
@@ -78,7 +79,42 @@ def _int64_table_at(typingctx: Any, address: Any, length: Any) -> Any:
     return ret(address, length), codegen
 
 
+def _call_compiled(typingctx: Any, address: Any, lo: Any, hi: Any, table: Any) -> Any:
+    """Call the numba-compiled function at ``address`` (``step.task_step``'s native entry for (int64,
+    int64, int64[::1]): :func:`compiled_address`) on ``(lo, hi, table)``; returns its status (0: done).
+    A call through the address, not a compiled call: the caller's compilation does not link and
+    optimise the whole kernel again."""
+    argtys = (types.int64, types.int64, types.Array(types.int64, 1, "C"))
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        call_conv = context.call_conv
+        fnty = call_conv.get_function_type(types.none, argtys)
+        fn = builder.inttoptr(args[0], ir.PointerType(fnty))
+        retty = call_conv.get_return_type(types.none).pointee
+        ret = cgutils.alloca_once(builder, retty)
+        builder.store(cgutils.get_null_value(retty), ret)
+        excinfo = cgutils.alloca_once(builder, fnty.args[1].pointee, name="excinfo")
+        packed = list(call_conv._get_arg_packer(argtys).as_arguments(builder, args[1:]))
+        status = builder.call(fn, [ret, excinfo, *packed])
+        return builder.sext(status, ir.IntType(64))
+
+    return types.int64(address, lo, hi, table), codegen
+
+
+def compiled_address(dispatcher: Any, args: tuple[Any, ...]) -> int:
+    """The native entry's address of ``dispatcher``'s overload for the types of ``args`` (compiled or
+    loaded from the cache if need be), for :func:`call_compiled`."""
+    from numba import typeof
+
+    sig = tuple(typeof(a) for a in args)
+    if sig not in dispatcher.overloads:
+        dispatcher.compile(sig)
+    cres = dispatcher.overloads[sig]
+    return int(cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name))
+
+
 atomic_load: Any = intrinsic(_atomic_load)
 atomic_store: Any = intrinsic(_atomic_store)
 cycle_counter: Any = intrinsic(_cycle_counter)
 int64_table_at: Any = intrinsic(_int64_table_at)
+call_compiled: Any = intrinsic(_call_compiled)

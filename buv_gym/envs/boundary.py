@@ -27,7 +27,7 @@ from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.extending import intrinsic
 from numba.np.arrayobj import make_array, populate_array
 
@@ -187,14 +187,10 @@ def _field(typingctx: Any, table: Any, name: Any) -> Any:
 field: Any = intrinsic(prefer_literal=True)(_field)
 
 
-@njit(cache=True)
-def _describe(rows: np.ndarray, slot: int, a: np.ndarray) -> None:
-    """Write array ``a``'s address, shape and strides at ``slot`` of every row of ``rows``."""
-    for r in range(rows.shape[0]):
-        rows[r, slot] = a.ctypes.data
-        for i in range(a.ndim):
-            rows[r, slot + 1 + i] = a.shape[i]
-            rows[r, slot + 4 + i] = a.strides[i]
+def _entries(a: np.ndarray) -> tuple[int, ...]:
+    """An array's FIELD_WIDTH table entries: its address, shape and strides (bytes), padded to 3 dimensions."""
+    pad = (0,) * (3 - a.ndim)
+    return (a.__array_interface__["data"][0], *a.shape, *pad, *a.strides, *pad)
 
 
 class KernelTable:
@@ -234,7 +230,7 @@ class KernelTable:
             raise ValueError(f"kernel table: field {name!r} takes a C-contiguous array")
         if not value.flags.aligned:
             raise ValueError(f"kernel table: field {name!r} takes an aligned array")
-        _describe(rows, spec.slot, value)
+        rows[:, spec.slot : spec.slot + FIELD_WIDTH] = _entries(value)
         if row is None:
             self._arrays[name] = value
         else:

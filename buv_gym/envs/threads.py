@@ -17,7 +17,14 @@ from numba import njit
 
 from buv_gym.dynamics import kernel as K
 from buv_gym.envs import step as step_module
-from buv_gym.envs.atomics import atomic_load, atomic_store, cycle_counter, int64_table_at
+from buv_gym.envs.atomics import (
+    atomic_load,
+    atomic_store,
+    call_compiled,
+    compiled_address,
+    cycle_counter,
+    int64_table_at,
+)
 
 PARALLEL_MIN_ENVS = 512  # below this, one thread steps all vehicles (threads cost ~50-100 us a step)
 
@@ -30,7 +37,7 @@ def step_chunk(lo: int, hi: int, table: np.ndarray) -> None:
 
 # A worker's mailbox (int64, one cache line): the caller posts a chunk (its range and kernel table) and
 # bumps SEQ; the worker runs it and sets DONE to SEQ, and the cycle counter at its end in T_DONE.
-_SEQ, _DONE, _STATE, _LO, _HI, _TADDR, _TLEN, _T_DONE = range(8)
+_SEQ, _DONE, _STATE, _LO, _HI, _TADDR, _TLEN, _T_DONE, _STATUS = range(9)
 _IDLE, _SERVING = 0, 1
 # a worker spins this long for the next chunk before it blocks: back-to-back steps hand their chunks
 # over in about a microsecond (a blocked thread's wake-up costs 10-30 us); between steps further apart
@@ -39,9 +46,10 @@ SPIN_SECONDS = 100e-6
 
 
 @njit(cache=True, nogil=True)
-def _serve(mailbox: np.ndarray, spin_cycles: int) -> None:
-    """A worker's compiled loop, without the GIL: run each chunk posted to ``mailbox``, and return once
-    none has come for ``spin_cycles`` cycles (after saying so in STATE, and looking once more)."""
+def _serve(mailbox: np.ndarray, spin_cycles: int, step: int) -> None:
+    """A worker's compiled loop, without the GIL: run each chunk posted to ``mailbox`` (the compiled
+    ``task_step`` at address ``step``), and return once none has come for ``spin_cycles`` cycles (after
+    saying so in STATE, and looking once more)."""
     atomic_store(mailbox, _STATE, _SERVING)
     last = atomic_load(mailbox, _DONE)
     idle_since = cycle_counter()
@@ -49,7 +57,7 @@ def _serve(mailbox: np.ndarray, spin_cycles: int) -> None:
         seq = atomic_load(mailbox, _SEQ)
         if seq != last:
             table = int64_table_at(mailbox[_TADDR], mailbox[_TLEN])
-            step_module.task_step(mailbox[_LO], mailbox[_HI], table)
+            mailbox[_STATUS] = call_compiled(step, mailbox[_LO], mailbox[_HI], table)
             mailbox[_T_DONE] = cycle_counter()
             atomic_store(mailbox, _DONE, seq)
             last = seq
@@ -120,17 +128,21 @@ class _StepThreads:
         self._errors: list[BaseException | None] = []
         self._lock = threading.Lock()
         self._spin_cycles = -1  # set when the first worker starts
+        self._step_address = 0  # task_step's compiled entry, looked up when the first worker starts
         # the calling thread's share of the blocks relative to one worker's, per (n, threads):
         # adapted so that all chunks finish together
         self._caller_weight: dict[tuple[int, int], float] = {}
 
     def _ensure(self, n_workers: int) -> None:
+        if self._step_address == 0:
+            probe = np.zeros(1, dtype=np.int64)
+            self._step_address = compiled_address(step_module.task_step, (0, 0, probe))
         if self._spin_cycles < 0:
             rate = _cycles_per_second()
             self._spin_cycles = int(rate * SPIN_SECONDS) if rate > 0 else 0
         while len(self._mailboxes) < n_workers:
             k = len(self._mailboxes)
-            self._mailboxes.append(np.zeros(8, dtype=np.int64))
+            self._mailboxes.append(np.zeros(16, dtype=np.int64))
             self._wakes.append(queue.SimpleQueue())
             self._errors.append(None)
             threading.Thread(target=self._work, args=(k,), name="buv-gym-step", daemon=True).start()
@@ -140,7 +152,7 @@ class _StepThreads:
         while True:
             wake.get()
             try:
-                _serve(mailbox, self._spin_cycles)
+                _serve(mailbox, self._spin_cycles, self._step_address)
             except BaseException as exc:  # handed to the caller, which raises it
                 self._errors[k] = exc
                 _give_up(mailbox)
@@ -182,6 +194,9 @@ class _StepThreads:
         for c in range(1, n_chunks):
             if self._errors[c - 1] is not None:
                 error, self._errors[c - 1] = error or self._errors[c - 1], None
+            elif self._mailboxes[c - 1][_STATUS] != 0:
+                self._mailboxes[c - 1][_STATUS] = 0
+                error = error or RuntimeError("the compiled step failed on a worker thread")
         if error is not None:
             raise error
         if first > 0 and rest > 0 and t_caller > 0 and t_workers > 0:
