@@ -27,7 +27,7 @@ from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import types
+from numba import njit, types
 from numba.extending import intrinsic
 from numba.np.arrayobj import make_array, populate_array
 
@@ -193,6 +193,17 @@ def _entries(a: np.ndarray) -> tuple[int, ...]:
     return (a.__array_interface__["data"][0], *a.shape, *pad, *a.strides, *pad)
 
 
+@njit(cache=True)
+def _describe(rows: np.ndarray, slot: int, a: np.ndarray) -> None:
+    """:func:`_entries` of ``a`` written at ``slot`` of every row of ``rows``, compiled: the per-step
+    rebinding of a call field (a tenth of a microsecond, against about one for ``_entries``)."""
+    for r in range(rows.shape[0]):
+        rows[r, slot] = a.ctypes.data
+        for i in range(a.ndim):
+            rows[r, slot + 1 + i] = a.shape[i]
+            rows[r, slot + 4 + i] = a.strides[i]
+
+
 class KernelTable:
     """The table of a task's arrays, one row per stepping thread (the rows differ only in ``block``).
 
@@ -235,6 +246,22 @@ class KernelTable:
             self._arrays[name] = value
         else:
             self._arrays[f"{name}@{row}"] = value
+
+    def rebind(self, name: str, value: np.ndarray) -> None:
+        """:meth:`point` of a call field (``active``, ``info``, ``info_prev``) on every row, for each step:
+        the entries written by compiled code. For the task's own arrays (numpy allocates them aligned):
+        an array of another dtype, dimension or layout takes :meth:`point`'s checks and messages."""
+        spec = FIELDS[name]
+        if (
+            type(value) is not np.ndarray
+            or value.dtype is not _DTYPES[spec.dtype]
+            or value.ndim != spec.ndim
+            or (spec.layout == "C" and not value.flags.c_contiguous)
+        ):
+            self.point(name, value)  # checks all (alignment too) and names the problem
+            return
+        _describe(self.rows, spec.slot, value)
+        self._arrays[name] = value
 
     def grow(self, rows: int) -> None:
         """At least ``rows`` rows (new ones copy row 0; bind their ``block`` with ``point(..., row=r)``)."""

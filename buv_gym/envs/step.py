@@ -85,10 +85,19 @@ def _setpoint(
     return depths[e, i]
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def depth_rate(phi: float, theta: float, u: float, v: float, w: float) -> float:
+    """The depth rate in NED (m/s): the third row of R(phi, theta) times the body velocity (u, v, w)."""
+    sphi, cphi = sincos(phi)
+    sth, cth = sincos(theta)
+    return -sth * u + cth * sphi * v + cth * cphi * w
+
+
 @njit(cache=True, inline="always")
 def _observe(
     e: int,
     state: np.ndarray,
+    zdot: float,
     sp: float,
     integral: np.ndarray,
     freq: np.ndarray,
@@ -98,10 +107,6 @@ def _observe(
     high: np.ndarray,
 ) -> None:
     x = state[e]
-    # depth rate in NED: third row of R times the body velocity
-    sphi, cphi = sincos(x[3])
-    sth, cth = sincos(x[4])
-    zdot = -sth * x[6] + cth * sphi * x[7] + cth * cphi * x[8]
     vals = (
         meas[e, 0],
         sp - meas[e, 0],
@@ -153,7 +158,8 @@ def observe_batch(
         meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
         meas[e, 1] = state[e, 4] + cfg[C_TNOISE] * row[2]
         sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
-        _observe(e, state, sp, integral, freq, meas, obs, low, high)
+        x = state[e]
+        _observe(e, state, depth_rate(x[3], x[4], x[6], x[7], x[8]), sp, integral, freq, meas, obs, low, high)
         _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
 
 
@@ -228,76 +234,89 @@ def _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms):
 @njit(cache=True, error_model="numpy")
 def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
                  sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev,
-                 dt):  # fmt: skip
+                 dt, block):  # fmt: skip
     """After the physics: current update, sensors, observation, reward and episode end of the
     active vehicles lo..hi-1.
 
     ``cur`` holds per vehicle [speed, episode mean, cos dir, sin dir, vertical] (m/s).
     ``info`` is a new array every step; a vehicle that does not step (inactive) or ends on a
-    non-finite state keeps its values from ``info_prev``.
+    non-finite state keeps its values from ``info_prev``. ``block`` is the kernel's scratch block.
     """
     fmax = cfg[C_FMAX]
-    for e in range(lo, hi):
-        if not active[e]:
-            for k in range(N_INFO):
-                info[k, e] = info_prev[k, e]
-            continue
-        t[e] += dt
-        row = noise[e, noise_idx[e]]
-        noise_idx[e] += 1
-        # first-order Gauss-Markov current speed around its episode mean, bounded; a mean of 0 is
-        # still water (no fluctuation either: the walk clipped at 0 would drift to a few cm/s)
-        if cur[e, 1] > 0.0:
-            V = cur[e, 0]
-            V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
-            cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
-        # effort: the fins' actual frequencies over the period
-        terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((freq[e, 0] / fmax) ** 2 + (freq[e, 1] / fmax) ** 2)
-        m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
-        m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
-        finite = math.isfinite(m0) and math.isfinite(m1)
-        for i in range(12):
-            if not math.isfinite(state[e, i]):
-                finite = False
-        # a diverging integration ends the episode before its numbers overflow
-        for i in range(6, 12):
-            if abs(state[e, i]) > DIVERGED_SPEED:
-                finite = False
-        if finite:
-            meas[e, 0] = m0
-            meas[e, 1] = m1
-            sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
-            err_meas = sp - meas[e, 0]
-            lim = cfg[C_ILIM]
-            if abs(err_meas) <= cfg[C_IBAND]:  # conditional integration: not while far from the setpoint
-                integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
-            _observe(e, state, sp, integral, freq, meas, obs, low, high)
-            err = abs(sp - state[e, 2])
-            scale = cfg[C_ESCALE]
-            terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
-            if cfg[C_WHOLD] > 0.0:  # a sharp peak at zero error: values centimetres near the setpoint
-                terms[e, 0] += cfg[C_WHOLD] * math.exp(-err / cfg[C_HSCALE])
-            if state[e, 2] > cfg[C_MAXDEPTH]:
-                term[e] = 1
-            elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
-                term[e] = 2
+    L = K.LANES
+    for b in range(lo, hi, L):
+        nb = min(b + L, hi) - b
+        # the depth rates in one loop over rows of the block's vehicles (phi, theta, u, v, w, transposed),
+        # which the compiler vectorises (its sines and cosines)
+        for i in range(5):
+            col = 3 + i if i < 2 else 4 + i
+            for l in range(nb):
+                block[i * L + l] = state[b + l, col]
+        for l in range(nb):
+            block[5 * L + l] = depth_rate(block[l], block[L + l], block[2 * L + l], block[3 * L + l],
+                                          block[4 * L + l])  # fmt: skip
+        for l in range(nb):
+            e = b + l
+            if not active[e]:
+                for k in range(N_INFO):
+                    info[k, e] = info_prev[k, e]
+                continue
+            t[e] += dt
+            row = noise[e, noise_idx[e]]
+            noise_idx[e] += 1
+            # first-order Gauss-Markov current speed around its episode mean, bounded; a mean of 0 is
+            # still water (no fluctuation either: the walk clipped at 0 would drift to a few cm/s)
+            if cur[e, 1] > 0.0:
+                V = cur[e, 0]
+                V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
+                cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
+            # effort: the fins' actual frequencies over the period
+            terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((freq[e, 0] / fmax) ** 2 + (freq[e, 1] / fmax) ** 2)
+            m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
+            m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
+            finite = math.isfinite(m0) and math.isfinite(m1)
+            for i in range(12):
+                if not math.isfinite(state[e, i]):
+                    finite = False
+            # a diverging integration ends the episode before its numbers overflow
+            for i in range(6, 12):
+                if abs(state[e, i]) > DIVERGED_SPEED:
+                    finite = False
+            if finite:
+                meas[e, 0] = m0
+                meas[e, 1] = m1
+                sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
+                err_meas = sp - meas[e, 0]
+                lim = cfg[C_ILIM]
+                if abs(err_meas) <= cfg[C_IBAND]:  # conditional integration: not while far from the setpoint
+                    integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
+                _observe(e, state, block[5 * L + l], sp, integral, freq, meas, obs, low, high)
+                err = abs(sp - state[e, 2])
+                scale = cfg[C_ESCALE]
+                terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
+                if cfg[C_WHOLD] > 0.0:  # a sharp peak at zero error: values centimetres near the setpoint
+                    terms[e, 0] += cfg[C_WHOLD] * math.exp(-err / cfg[C_HSCALE])
+                if state[e, 2] > cfg[C_MAXDEPTH]:
+                    term[e] = 1
+                elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
+                    term[e] = 2
+                else:
+                    term[e] = 0
+                terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
             else:
-                term[e] = 0
-            terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
-        else:
-            # keep the last finite observation and info; the episode ends here
-            term[e] = 3
-            terms[e, 0] = 0.0
-            terms[e, 3] = -cfg[C_TPEN]
-        terms[e, T_TOTAL] = ((terms[e, 0] + terms[e, 1]) + terms[e, 2]) + terms[e, 3]
-        if finite:
-            _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
-        else:
-            for k in range(N_INFO):
-                info[k, e] = info_prev[k, e]
-            info[0, e] = t[e]
-            for k in range(4):
-                info[I_TERMS + k, e] = terms[e, k]
+                # keep the last finite observation and info; the episode ends here
+                term[e] = 3
+                terms[e, 0] = 0.0
+                terms[e, 3] = -cfg[C_TPEN]
+            terms[e, T_TOTAL] = ((terms[e, 0] + terms[e, 1]) + terms[e, 2]) + terms[e, 3]
+            if finite:
+                _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
+            else:
+                for k in range(N_INFO):
+                    info[k, e] = info_prev[k, e]
+                info[0, e] = t[e]
+                for k in range(4):
+                    info[I_TERMS + k, e] = terms[e, k]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -330,7 +349,7 @@ def task_step(lo, hi, table):
                  fin_z, block)  # fmt: skip
     _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
                  sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev,
-                 dt)  # fmt: skip
+                 dt, block)  # fmt: skip
 
 
 def compiled_entry(dispatcher: Any, args: tuple[Any, ...]) -> Any:

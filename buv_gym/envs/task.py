@@ -450,9 +450,9 @@ class DepthTask:
         """Point the kernel's per-call fields at ``active``, this step's info array and ``info_prev``."""
         kernel = self.kernel
         if kernel.array("active") is not active:
-            kernel.point("active", active)
-        kernel.point("info", self.info)
-        kernel.point("info_prev", info_prev)
+            kernel.rebind("active", active)
+        kernel.rebind("info", self.info)
+        kernel.rebind("info_prev", info_prev)
 
     def _draw_noise(self, e: int) -> None:
         """A new block of standard normals for vehicle ``e``, for the noise sources in use."""
