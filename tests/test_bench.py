@@ -10,6 +10,7 @@ def test_report_ratios_and_first_use_rows():
         "repeats": 3,
         "single": {"BUVDepth-v0": 50_000.0, "Pendulum-v1": 40_000.0},
         "vector": {1024: {"BUVDepth-v0": 2_000_000.0, "CartPole-v1": 10_000_000.0}},
+        "vector_episodes": {"BUVDepth-v0": 1_000_000.0, "CartPole-v1": 8_000_000.0},
         "render_fps": 540.5,
         "suite_seconds": 12.5,
         "suite_seeds": 5,
@@ -33,6 +34,7 @@ def test_report_ratios_and_first_use_rows():
     text = format_report(res)
     assert "| 50,000 | Pendulum-v1 40,000 | 1.25 |" in text
     assert "| native vector env N=1024, env-steps/s | 2,000,000 | CartPole-v1 10,000,000 | 0.200 |" in text
+    assert "noise refills included), env-steps/s | 1,000,000 | CartPole-v1 8,000,000 | 0.125 |" in text
     assert "single env 7.9 / 0.6" in text and "+ threaded vector env 4.6 / 0.0" in text
     assert "(N=512, empty cache), s | 12.1 |" in text
     assert "| native x32: 20,000 | DummyVecEnv x8: 5,000 | 4.00 |" in text

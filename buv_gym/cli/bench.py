@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import buv_gym  # noqa: F401  (registers BUVDepth-v0)
-from buv_gym import ENV_ID
+from buv_gym import ENV_ID, MAX_EPISODE_STEPS
 from buv_gym.provenance import provenance
 
 VECTOR_SIZES = (1, 64, 1024, 4096)
@@ -40,6 +40,9 @@ def has_train_extra() -> bool:
     from training.config import TRAIN_MODULES
 
     return not missing_modules(TRAIN_MODULES)
+
+
+EPISODE_STEPS = 2 * MAX_EPISODE_STEPS  # two of the registered task's episodes
 
 
 def _median_rate(run: Callable[[], int], repeats: int) -> float:
@@ -346,6 +349,11 @@ def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
             "BUVDepth-v0": vector_env_rate(ENV_ID, n, vsteps, repeats),
             "CartPole-v1": vector_env_rate("CartPole-v1", n, vsteps, repeats),
         }
+    # over whole episodes from a reset (the default's 1080 steps, twice): the noise refills of every 256
+    # steps and the autoresets (each a Python reset of its vehicle) counted, as a run of training sees them
+    res["vector_episodes"] = {
+        env_id: vector_env_rate(env_id, 1024, EPISODE_STEPS, 1) for env_id in (ENV_ID, "CartPole-v1")
+    }
     res["render_fps"] = render_rate(1 if quick else repeats)
     res["suite_seconds"] = suite_time(seeds=1 if quick else 5)
     res["suite_seeds"] = 1 if quick else 5
@@ -378,6 +386,13 @@ def format_report(res: dict[str, Any]) -> str:
         lines.append(
             f"| native vector env N={n}, env-steps/s | {v['BUVDepth-v0']:,.0f} | CartPole-v1 {v['CartPole-v1']:,.0f} | "
             f"{v['BUVDepth-v0'] / v['CartPole-v1']:.3f} |"
+        )
+    ve = res.get("vector_episodes")
+    if ve:
+        lines.append(
+            f"| native vector env N=1024 over two whole episodes ({EPISODE_STEPS:,} steps from a reset: "
+            f"autoresets and noise refills included), env-steps/s | {ve['BUVDepth-v0']:,.0f} | "
+            f"CartPole-v1 {ve['CartPole-v1']:,.0f} | {ve['BUVDepth-v0'] / ve['CartPole-v1']:.3f} |"
         )
     lines += [
         f"| rgb_array render over a 60 s episode (step + frame), frames/s | {res['render_fps']:,.0f} | "
