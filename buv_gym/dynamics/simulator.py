@@ -207,44 +207,51 @@ class Simulator:
         M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
         e = index if isinstance(index, (int, np.integer)) else np.arange(self.n)[index]
         self.M_lanes.reshape(-1, 36, K.LANES)[e // K.LANES, :, e % K.LANES] = M_inv.reshape(36)
-        self.envp[index, K.E_RADH : K.E_RADH + 6] = self.radiation_constants(W + margin, added_mass_scale, e)
+        self.envp[index, K.E_RADH : K.E_RADH + 6] = self.radiation_constants(W + margin, added_mass_scale, e, M_inv)
 
-    def radiation_constants(self, buoyancy: float, added_mass_scale: float, index: int | np.ndarray) -> np.ndarray:
+    def radiation_constants(
+        self, buoyancy: float, added_mass_scale: float, index: int | np.ndarray, M_inv: np.ndarray | None = None
+    ) -> np.ndarray:
         """(rho omega, k, kappa) of heave, then of pitch, for a vehicle of this buoyancy (N) and added-mass
         scale: omega from :meth:`floating_modes`, k = omega^2 / g, kappa = k (1 + k2 scale). Zero without
         the surface effects, or for a vehicle that does not float."""
         if not self.spheroid or buoyancy <= self.model.weight:
             return np.zeros(6)
-        w_h, w_p = self.floating_modes(buoyancy, added_mass_scale, int(np.ravel(index)[0]))
+        w_h, w_p = self.floating_modes(buoyancy, added_mass_scale, int(np.ravel(index)[0]), M_inv)
         rho, k2 = self.params.rho, self.model.lateral_k * added_mass_scale
         k_h, k_p = w_h * w_h / GRAVITY, w_p * w_p / GRAVITY
         return np.array([rho * w_h, k_h, k_h * (1.0 + k2), rho * w_p, k_p, k_p * (1.0 + k2)])
 
-    def floating_modes(self, buoyancy: float, added_mass_scale: float = 1.0, index: int = 0) -> tuple[float, float]:
+    def floating_modes(
+        self, buoyancy: float, added_mass_scale: float = 1.0, index: int = 0, M_inv: np.ndarray | None = None
+    ) -> tuple[float, float]:
         """Natural frequencies (rad/s) of heave and pitch of the vehicle floating at rest, from the model's
         own linearisation: the Jacobian of (w_dot, q_dot) in (z, theta) by central differences of the
         kernel's right-hand side at the floating equilibrium, fins off (its eigenvalues are -omega^2;
-        the heave mode is the one that moves the depth most per metre of hull length)."""
+        the heave mode is the one that moves the depth most per metre of hull length). ``M_inv``: the
+        vehicle's inverse mass matrix if the caller has it (else computed)."""
         key = (float(buoyancy), float(added_mass_scale))
         if key in self._modes:
             return self._modes[key]
         m = self.model
-        M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
-        lanes = np.zeros((1, 36 * K.LANES))
-        lanes.reshape(36, K.LANES)[:, 0] = M_inv.reshape(36)
+        if M_inv is None:
+            M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
         envp = self.envp[index].copy()
         envp[K.E_W], envp[K.E_B], envp[K.E_ADDED] = m.weight, buoyancy, added_mass_scale
         x0 = np.zeros(12)
         x0[2] = float_depth(m, self.spheroid, m.weight, buoyancy)
+        # the four perturbed states (z + step, z - step, theta + step, theta - step) as four lanes of one
+        # block: one right-hand side for the four (each lane's arithmetic is that of a block of its own)
+        step = 1e-5
+        x = np.repeat(x0.reshape(1, 12), 4, axis=0)
+        for lane, (idx, sign) in enumerate(((2, 1.0), (2, -1.0), (4, 1.0), (4, -1.0))):
+            x[lane, idx] += sign * step
+        lanes = np.zeros((1, 36 * K.LANES))
+        lanes.reshape(36, K.LANES)[:, :4] = M_inv.reshape(36, 1)
+        d = self._derivatives_of_lanes(x, np.repeat(envp.reshape(1, -1), 4, axis=0), lanes)
         jac = np.zeros((2, 2))
-        for col, (idx, step) in enumerate(((2, 1e-5), (4, 1e-5))):
-            acc = []
-            for sign in (1.0, -1.0):
-                x = x0.copy()
-                x[idx] += sign * step
-                d = self._derivative_with(x, envp, lanes)
-                acc.append(d[[8, 10]])
-            jac[:, col] = (acc[0] - acc[1]) / (2.0 * step)
+        for col in range(2):
+            jac[:, col] = (d[2 * col][[8, 10]] - d[2 * col + 1][[8, 10]]) / (2.0 * step)
         vals, vecs = np.linalg.eig(-jac)
         omegas = np.sqrt(np.clip(vals.real, 0.0, None))
         a = 0.5 * self.params.length
@@ -386,6 +393,19 @@ class Simulator:
         return self._derivative_with(
             x, self.envp[index], self._lanes_of(index), t_off, phase, freq, tb, delta, current, current_accel
         )
+
+    def _derivatives_of_lanes(self, x: np.ndarray, envp: np.ndarray, lanes: np.ndarray) -> np.ndarray:
+        """The right-hand sides (k, 12) of k <= LANES vehicles at rest in still water, fins off, at states
+        ``x`` (k, 12) with constants ``envp`` (k, N_ENVP) and M^-1 ``lanes`` (1, 36 LANES), in one block."""
+        k = x.shape[0]
+        S = np.zeros(K.BLOCK_SIZE)
+        zeros = np.zeros((k, 2))
+        K.load_block(S, 0, k, x, zeros, zeros, zeros, np.full((k, 2), 0.5 * math.pi), np.zeros((k, 4)), envp,
+                     lanes, self.p)  # fmt: skip
+        rows = S.reshape(K.N_ROWS, K.LANES)
+        rows[K.R_XS : K.R_XS + 12, :k] = rows[K.R_X : K.R_X + 12, :k]
+        K.rhs_block(S, k, 0.0, self.tail, self.M_RB, self.M_A0, self.p)
+        return rows[K.R_DX : K.R_DX + 12, :k].T.copy()
 
     def _derivative_with(
         self, x: np.ndarray, envp: np.ndarray, lanes: np.ndarray, t_off: float = 0.0, phase: object = (0.0, 0.0),
