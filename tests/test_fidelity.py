@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import buv_gym  # noqa: F401  (registers the env)
+from buv_gym.dynamics import branchfree
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.free_surface import GRAVITY
 from buv_gym.dynamics.params import VehicleParams
@@ -462,9 +463,9 @@ def test_kernel_tables_are_task_steps_signature_and_its_table():
 
 def test_branch_free_exponential_matches_libm():
     xs = np.linspace(0.0, 20.0, 20001)
-    rel = np.array([K.exp_neg(x) for x in xs]) / np.exp(-xs) - 1.0
+    rel = np.array([branchfree.exp_neg(x) for x in xs]) / np.exp(-xs) - 1.0
     assert np.abs(rel).max() < 1e-9
-    assert K.exp_neg(35.0) == K.exp_neg(20.0) == pytest.approx(math.exp(-20.0), rel=1e-9)
+    assert branchfree.exp_neg(35.0) == branchfree.exp_neg(20.0) == pytest.approx(math.exp(-20.0), rel=1e-9)
 
 
 # --- the fidelity corrections of the one-hull model ---------------------------------------------

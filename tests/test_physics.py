@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from buv_gym.dynamics import fossen
+from buv_gym.dynamics import branchfree, fossen
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.accuracy import compare_with_solve_ivp
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
@@ -338,9 +338,9 @@ def test_submerged_fraction_is_monotone_and_bounded():
 def test_polynomial_acos_matches_libm():
     """The branch-free acos of the free surface is within a few ulp of libm on all of [-1, 1]."""
     cs = np.concatenate([np.linspace(-1.0, 1.0, 40_001), [-1.0, -0.5, 0.5, 1.0, np.nextafter(0.5, 1.0), -0.0]])
-    err = max(abs(K.acos_poly(c) - math.acos(c)) for c in cs)
+    err = max(abs(branchfree.acos_poly(c) - math.acos(c)) for c in cs)
     assert err <= 4.5e-16
-    assert K.acos_poly(1.0) == 0.0 and K.acos_poly(-1.0) == math.pi
+    assert branchfree.acos_poly(1.0) == 0.0 and branchfree.acos_poly(-1.0) == math.pi
 
 
 def test_submerged_fraction_matches_the_circular_segment_formula():
