@@ -43,6 +43,7 @@ _IDLE, _SERVING = 0, 1
 # over in about a microsecond (a blocked thread's wake-up costs 10-30 us); between steps further apart
 # (a policy's forward pass) it blocks after this much of its core's time
 SPIN_SECONDS = 100e-6
+_give_core_away: Callable[[], None] = getattr(os, "sched_yield", lambda: time.sleep(0))
 
 
 @njit(cache=True, nogil=True)
@@ -83,11 +84,22 @@ def _post(mailbox: np.ndarray, lo: int, hi: int, table: np.ndarray) -> tuple[int
 
 
 @njit(cache=True, nogil=True)
-def _wait(mailbox: np.ndarray, seq: int) -> int:
-    """Wait, without the GIL, until chunk ``seq`` is done; returns the cycle counter at its end."""
+def _wait(mailbox: np.ndarray, seq: int, spin_cycles: int) -> int:
+    """Wait, without the GIL, up to ``spin_cycles`` cycles for chunk ``seq`` to be done; the cycle counter
+    at its end, or -1 if it is not done yet."""
+    start = cycle_counter()
     while atomic_load(mailbox, _DONE) != seq:
-        pass
+        if cycle_counter() - start > spin_cycles:
+            return -1
     return mailbox[_T_DONE]
+
+
+def _wait_for(mailbox: np.ndarray, seq: int, spin_cycles: int) -> int:
+    """:func:`_wait` until chunk ``seq`` is done, giving the core away between spins: on a machine with
+    more busy threads than cores the worker may be waiting for this very core."""
+    while (t_done := _wait(mailbox, seq, spin_cycles)) < 0:
+        _give_core_away()
+    return t_done
 
 
 @njit(cache=True, nogil=True)
@@ -190,7 +202,8 @@ class _StepThreads:
         except BaseException as exc:
             error = exc
         t_caller = _now() - t0
-        t_workers = max(_wait(self._mailboxes[c - 1], posted[c - 1]) - t0 for c in range(1, n_chunks))
+        spin = max(self._spin_cycles // 10, 1)
+        t_workers = max(_wait_for(self._mailboxes[c - 1], posted[c - 1], spin) - t0 for c in range(1, n_chunks))
         for c in range(1, n_chunks):
             if self._errors[c - 1] is not None:
                 error, self._errors[c - 1] = error or self._errors[c - 1], None
