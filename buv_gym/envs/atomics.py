@@ -1,7 +1,7 @@
-"""Atomic loads and stores of int64 array elements, the CPU's cycle counter and a call through a compiled
-function's address, for compiled code that hands work between threads without the GIL
-(``buv_gym.envs.threads``): numba has none of them, and a plain load in a spin loop may be hoisted out
-of it by the compiler."""
+"""Atomic loads and stores of int64 array elements, the CPU's cycle counter, a call through a compiled
+function's address and arrays over raw memory, for compiled code that hands work between threads
+without the GIL (``buv_gym.envs.threads``) and reads the kernel's table (``buv_gym.envs.boundary``):
+numba has none of them, and a plain load in a spin loop may be hoisted out of it by the compiler."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
-from numba.np.arrayobj import make_array
+from numba.np.arrayobj import make_array, populate_array
 
 
 def _element_pointer(context: Any, builder: Any, array_type: Any, array: Any, index: Any) -> Any:
@@ -56,25 +56,30 @@ def _cycle_counter(typingctx: Any) -> Any:
     return types.int64(), codegen
 
 
+def array_at(context: Any, builder: Any, ret: Any, address: Any, shape: list[Any], strides: list[Any]) -> Any:
+    """LLVM code of an array of type ``ret`` over the memory at ``address`` (an int64 value) with these
+    shape and strides (bytes; LLVM values), owned by no one: no reference count (the caller keeps the
+    memory alive while the array is used)."""
+    ary = make_array(ret)(context, builder)
+    item = context.get_data_type(ret.dtype)
+    populate_array(
+        ary,
+        data=builder.inttoptr(address, item.as_pointer()),
+        shape=shape,
+        strides=strides,
+        itemsize=context.get_constant(types.intp, context.get_abi_sizeof(item)),
+        meminfo=None,
+    )
+    return ary._getvalue()
+
+
 def _int64_table_at(typingctx: Any, address: Any, length: Any) -> Any:
     """The int64 array of ``length`` values at ``address``, owned by no one (a kernel table the caller
     keeps alive while the worker uses it)."""
     ret = types.Array(types.int64, 1, "C")
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        from numba.np.arrayobj import populate_array
-
-        ary = make_array(ret)(context, builder)
-        item = context.get_data_type(types.int64)
-        populate_array(
-            ary,
-            data=builder.inttoptr(args[0], item.as_pointer()),
-            shape=[args[1]],
-            strides=[context.get_constant(types.intp, 8)],
-            itemsize=context.get_constant(types.intp, 8),
-            meminfo=None,
-        )
-        return ary._getvalue()
+        return array_at(context, builder, ret, args[0], [args[1]], [context.get_constant(types.intp, 8)])
 
     return ret(address, length), codegen
 

@@ -29,7 +29,9 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit, types
 from numba.extending import intrinsic
-from numba.np.arrayobj import make_array, populate_array
+from numba.np.arrayobj import make_array
+
+from buv_gym.envs.atomics import array_at
 
 # (name, shape, dtype, unit, writer) per field, in groups; a shape of "scalar" is a value, not an array.
 KERNEL_RECORDS: dict[str, tuple[tuple[str, str, str, str, str], ...]] = {
@@ -154,17 +156,8 @@ def view_codegen(context: Any, builder: Any, table_type: Any, table: Any, slot: 
     if not isinstance(ret, types.Array):
         value = entry(0)
         return builder.bitcast(value, context.get_value_type(ret)) if ret == types.float64 else value
-    ary = make_array(ret)(context, builder)
-    item = context.get_data_type(ret.dtype)
-    populate_array(
-        ary,
-        data=builder.inttoptr(entry(0), item.as_pointer()),
-        shape=[entry(1 + i) for i in range(ret.ndim)],
-        strides=[entry(4 + i) for i in range(ret.ndim)],
-        itemsize=context.get_constant(types.intp, context.get_abi_sizeof(item)),
-        meminfo=None,
-    )
-    return ary._getvalue()
+    shape = [entry(1 + i) for i in range(ret.ndim)]
+    return array_at(context, builder, ret, entry(0), shape, [entry(4 + i) for i in range(ret.ndim)])
 
 
 def _field(typingctx: Any, table: Any, name: Any) -> Any:
