@@ -57,7 +57,7 @@ def check_action(action: Any, n: int, act_dim: int, single: bool) -> np.ndarray:
             vals = action.tolist()
             if not all(math.isfinite(v) for v in vals):
                 raise ValueError(f"action must be finite, got {vals}")
-        elif not np.isfinite(action).all():
+        elif np.count_nonzero(np.isfinite(action)) != action.size:  # (faster than .all() on a small batch)
             bad = np.argwhere(~np.isfinite(action)).tolist()
             raise ValueError(f"action must be finite, got non-finite values at {bad}")
         a = action if action.dtype.itemsize in (4, 8) else _to_float(action)

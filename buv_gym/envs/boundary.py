@@ -71,6 +71,14 @@ KERNEL_RECORDS: dict[str, tuple[tuple[str, str, str, str, str], ...]] = {
         ("noise", "(N, NOISE_BLOCK, N_NOISE)", "float64", "standard normals", "reset, refills"),
         ("envp", "(N, N_ENVP)", "float64", "kernel.VEHICLE_CONSTANTS", "reset"),
         ("M_lanes", "(ceil(N / LANES), 36 LANES)", "float64", "M^-1 in block layout", "reset"),
+        (
+            "rng",
+            "(N, RNG_WIDTH)",
+            "int64",
+            "each vehicle's bit generator: state address, next_uint64, next_uint32, next_double (noise.Generators)",
+            "reset (a new generator)",
+        ),
+        ("noise_cols", "(n_sources,)", "int64", "the noise columns drawn (the sources in use)", "init"),
     ),
     # shared constants
     "shared": (

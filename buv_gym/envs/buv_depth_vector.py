@@ -38,6 +38,7 @@ from buv_gym.envs.snapshot import restore as snapshot_restore
 from buv_gym.envs.task import INFO_KEYS, T_TOTAL, TERMINATION_REASONS, DepthTask
 
 _REASONS = np.array(TERMINATION_REASONS, dtype=object)
+_NONE = np.zeros(0, dtype=np.int64)  # no sub-env (never written)
 MAX_NUM_ENVS = 2**24  # a hard bound; task.check_memory refuses far fewer on a machine without the memory
 
 
@@ -148,7 +149,8 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         task = self.task
         a = task.check_action(actions)
-        done_before = np.flatnonzero(self._autoreset)
+        # (np.count_nonzero: a fifth of the time of flatnonzero or any() on a batch with nothing to find)
+        done_before = np.flatnonzero(self._autoreset) if np.count_nonzero(self._autoreset) else _NONE
         if done_before.size and self.autoreset_mode == AutoresetMode.DISABLED:
             shown = ", ".join(map(str, done_before[:8])) + (", ..." if done_before.size > 8 else "")
             raise ValueError(
@@ -158,9 +160,12 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         task.step(a, None if done_before.size == 0 else ~self._autoreset)
         self._elapsed += 1
         rewards = task.terms[:, T_TOTAL].copy()
-        terminations = task.term != 0
+        terminations = task.term.astype(bool)
+        n_terminated = np.count_nonzero(terminations)
         if self.max_episode_steps is not None:
-            truncations = (self._elapsed >= self.max_episode_steps) & ~terminations
+            truncations = self._elapsed >= self.max_episode_steps
+            if n_terminated and np.count_nonzero(truncations):
+                truncations &= ~terminations
         else:
             truncations = np.zeros(self.num_envs, dtype=bool)
         if done_before.size:
@@ -171,7 +176,7 @@ class BUVDepthVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             terminations[done_before] = False
             truncations[done_before] = False
         ended = terminations | truncations
-        if self.autoreset_mode != AutoresetMode.SAME_STEP or not ended.any():
+        if self.autoreset_mode != AutoresetMode.SAME_STEP or not np.count_nonzero(ended):
             self._autoreset = ended
             return task.obs.astype(np.float32), rewards, terminations, truncations, self._infos()
         # SAME_STEP: the ended episodes' last observation and info, then their new episodes at once

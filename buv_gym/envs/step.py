@@ -19,7 +19,8 @@ from numba import njit, typeof
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.fossen import sincos
 from buv_gym.envs.boundary import KERNEL_CALL, KERNEL_RECORDS, field  # noqa: F401  (re-exported: the boundary)
-from buv_gym.envs.layout import I_TERMS, N_INFO, T_TOTAL
+from buv_gym.envs.layout import I_TERMS, N_INFO, NOISE_BLOCK, T_TOTAL
+from buv_gym.envs.noise import draw_block
 
 # m/s or rad/s: a body velocity beyond this is a diverged integration ("nonfinite_state"); the
 # vehicle's real speeds are below 3 m/s and 3 rad/s (the observation's bounds)
@@ -141,6 +142,8 @@ def observe_batch(
     meas: np.ndarray,
     noise: np.ndarray,
     noise_idx: np.ndarray,
+    rng: np.ndarray,
+    noise_cols: np.ndarray,
     cfg: np.ndarray,
     obs: np.ndarray,
     low: np.ndarray,
@@ -151,8 +154,10 @@ def observe_batch(
     terms: np.ndarray,
     info: np.ndarray,
 ) -> None:
-    """Observation and info of the (just reset) vehicles ``idx``; draws one row of sensor noise."""
+    """Observation and info of the (just reset) vehicles ``idx``: draws each one's first noise block
+    (its generator's last draws of the reset), then uses its first row."""
     for e in idx:
+        draw_block(e, rng, noise, noise_idx, noise_cols)
         row = noise[e, noise_idx[e]]
         noise_idx[e] += 1
         meas[e, 0] = state[e, 2] + cfg[C_DNOISE] * row[1]
@@ -233,14 +238,15 @@ def _actuate(e, action, state, f_cmd, delta, cur, vc, cfg, terms):
 
 @njit(cache=True, error_model="numpy")
 def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
-                 sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev,
-                 dt, block):  # fmt: skip
+                 sp_mode, integral, cur, vc, noise, noise_idx, rng, noise_cols, cfg, obs, low, high, meas, terms, term,
+                 info, info_prev, dt, block):  # fmt: skip
     """After the physics: current update, sensors, observation, reward and episode end of the
     active vehicles lo..hi-1.
 
     ``cur`` holds per vehicle [speed, episode mean, cos dir, sin dir, vertical] (m/s).
     ``info`` is a new array every step; a vehicle that does not step (inactive) or ends on a
     non-finite state keeps its values from ``info_prev``. ``block`` is the kernel's scratch block.
+    A vehicle whose noise block is used up draws the next from its generator (``rng``) at once.
     """
     fmax = cfg[C_FMAX]
     L = K.LANES
@@ -260,63 +266,65 @@ def _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_t
             if not active[e]:
                 for k in range(N_INFO):
                     info[k, e] = info_prev[k, e]
-                continue
-            t[e] += dt
-            row = noise[e, noise_idx[e]]
-            noise_idx[e] += 1
-            # first-order Gauss-Markov current speed around its episode mean, bounded; a mean of 0 is
-            # still water (no fluctuation either: the walk clipped at 0 would drift to a few cm/s)
-            if cur[e, 1] > 0.0:
-                V = cur[e, 0]
-                V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
-                cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
-            # effort: the fins' actual frequencies over the period
-            terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((freq[e, 0] / fmax) ** 2 + (freq[e, 1] / fmax) ** 2)
-            m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
-            m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
-            finite = math.isfinite(m0) and math.isfinite(m1)
-            for i in range(12):
-                if not math.isfinite(state[e, i]):
-                    finite = False
-            # a diverging integration ends the episode before its numbers overflow
-            for i in range(6, 12):
-                if abs(state[e, i]) > DIVERGED_SPEED:
-                    finite = False
-            if finite:
-                meas[e, 0] = m0
-                meas[e, 1] = m1
-                sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
-                err_meas = sp - meas[e, 0]
-                lim = cfg[C_ILIM]
-                if abs(err_meas) <= cfg[C_IBAND]:  # conditional integration: not while far from the setpoint
-                    integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
-                _observe(e, state, block[5 * L + l], sp, integral, freq, meas, obs, low, high)
-                err = abs(sp - state[e, 2])
-                scale = cfg[C_ESCALE]
-                terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
-                if cfg[C_WHOLD] > 0.0:  # a sharp peak at zero error: values centimetres near the setpoint
-                    terms[e, 0] += cfg[C_WHOLD] * math.exp(-err / cfg[C_HSCALE])
-                if state[e, 2] > cfg[C_MAXDEPTH]:
-                    term[e] = 1
-                elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
-                    term[e] = 2
+            else:
+                t[e] += dt
+                row = noise[e, noise_idx[e]]
+                noise_idx[e] += 1
+                # first-order Gauss-Markov current speed around its episode mean, bounded; a mean of 0 is
+                # still water (no fluctuation either: the walk clipped at 0 would drift to a few cm/s)
+                if cur[e, 1] > 0.0:
+                    V = cur[e, 0]
+                    V = V - dt * cfg[C_MU] * (V - cur[e, 1]) + cfg[C_SIGMA] * math.sqrt(dt) * row[0]
+                    cur[e, 0] = min(max(V, 0.0), cfg[C_VMAX])
+                # effort: the fins' actual frequencies over the period
+                terms[e, 1] = -cfg[C_WEFF] * 0.5 * ((freq[e, 0] / fmax) ** 2 + (freq[e, 1] / fmax) ** 2)
+                m0 = state[e, 2] + cfg[C_DNOISE] * row[1]
+                m1 = state[e, 4] + cfg[C_TNOISE] * row[2]
+                finite = math.isfinite(m0) and math.isfinite(m1)
+                for i in range(12):
+                    if not math.isfinite(state[e, i]):
+                        finite = False
+                # a diverging integration ends the episode before its numbers overflow
+                for i in range(6, 12):
+                    if abs(state[e, i]) > DIVERGED_SPEED:
+                        finite = False
+                if finite:
+                    meas[e, 0] = m0
+                    meas[e, 1] = m1
+                    sp = _setpoint(e, t[e], sp_times, sp_depths, sp_count, sp_idx, sp_mode)
+                    err_meas = sp - meas[e, 0]
+                    lim = cfg[C_ILIM]
+                    if abs(err_meas) <= cfg[C_IBAND]:  # conditional integration: not while far from the setpoint
+                        integral[e] = min(max(integral[e] + err_meas * dt, -lim), lim)
+                    _observe(e, state, block[5 * L + l], sp, integral, freq, meas, obs, low, high)
+                    err = abs(sp - state[e, 2])
+                    scale = cfg[C_ESCALE]
+                    terms[e, 0] = cfg[C_WTRACK] * (1.0 - min(err, scale) / scale)
+                    if cfg[C_WHOLD] > 0.0:  # a sharp peak at zero error: values centimetres near the setpoint
+                        terms[e, 0] += cfg[C_WHOLD] * math.exp(-err / cfg[C_HSCALE])
+                    if state[e, 2] > cfg[C_MAXDEPTH]:
+                        term[e] = 1
+                    elif abs(state[e, 4]) > cfg[C_MAXTRIM]:
+                        term[e] = 2
+                    else:
+                        term[e] = 0
+                    terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
                 else:
-                    term[e] = 0
-                terms[e, 3] = -cfg[C_TPEN] if term[e] != 0 else 0.0
-            else:
-                # keep the last finite observation and info; the episode ends here
-                term[e] = 3
-                terms[e, 0] = 0.0
-                terms[e, 3] = -cfg[C_TPEN]
-            terms[e, T_TOTAL] = ((terms[e, 0] + terms[e, 1]) + terms[e, 2]) + terms[e, 3]
-            if finite:
-                _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
-            else:
-                for k in range(N_INFO):
-                    info[k, e] = info_prev[k, e]
-                info[0, e] = t[e]
-                for k in range(4):
-                    info[I_TERMS + k, e] = terms[e, k]
+                    # keep the last finite observation and info; the episode ends here
+                    term[e] = 3
+                    terms[e, 0] = 0.0
+                    terms[e, 3] = -cfg[C_TPEN]
+                terms[e, T_TOTAL] = ((terms[e, 0] + terms[e, 1]) + terms[e, 2]) + terms[e, 3]
+                if finite:
+                    _fill_info(e, info, state, t, obs, freq, f_cmd, tbar, delta, fin_z, vc, terms)
+                else:
+                    for k in range(N_INFO):
+                        info[k, e] = info_prev[k, e]
+                    info[0, e] = t[e]
+                    for k in range(4):
+                        info[I_TERMS + k, e] = terms[e, k]
+            if noise_idx[e] >= NOISE_BLOCK:
+                draw_block(e, rng, noise, noise_idx, noise_cols)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -333,6 +341,7 @@ def task_step(lo, hi, table):
     sp_times, sp_depths = field(table, "sp_times"), field(table, "sp_depths")
     sp_count, sp_mode = field(table, "sp_count"), field(table, "sp_mode")
     noise, envp, M_lanes = field(table, "noise"), field(table, "envp"), field(table, "M_lanes")
+    rng, noise_cols = field(table, "rng"), field(table, "noise_cols")
     cfg, low, high, tail = field(table, "cfg"), field(table, "low"), field(table, "high"), field(table, "tail")
     M_RB, M_A0, p = field(table, "M_RB"), field(table, "M_A0"), field(table, "p")
     f_grid, t_grid = field(table, "f_grid"), field(table, "t_grid")
@@ -348,8 +357,8 @@ def task_step(lo, hi, table):
     K.step_batch(lo, hi, active, state, phase, freq, tbar, delta, vc, envp, M_lanes, tail, M_RB, M_A0, p, dt, n_sub,
                  fin_z, block)  # fmt: skip
     _sense_range(lo, hi, active, state, freq, f_cmd, tbar, delta, fin_z, t, sp_times, sp_depths, sp_count, sp_idx,
-                 sp_mode, integral, cur, vc, noise, noise_idx, cfg, obs, low, high, meas, terms, term, info, info_prev,
-                 dt, block)  # fmt: skip
+                 sp_mode, integral, cur, vc, noise, noise_idx, rng, noise_cols, cfg, obs, low, high, meas, terms, term,
+                 info, info_prev, dt, block)  # fmt: skip
 
 
 def compiled_entry(dispatcher: Any, args: tuple[Any, ...]) -> Any:

@@ -47,6 +47,7 @@ from buv_gym.envs.layout import (  # noqa: F401  (the layout's names, re-exporte
 )
 from buv_gym.envs.memory import SETPOINT_CAPACITY, check_memory
 from buv_gym.envs.missions import MissionSpec
+from buv_gym.envs.noise import Generators
 from buv_gym.envs.reset_options import InitialState, ResetPlan, reset_plan
 from buv_gym.envs.step import (  # noqa: F401  (re-exported: the kernel's constants and tables)
     _C,
@@ -169,7 +170,8 @@ class DepthTask:
         self.vc = np.zeros((n, 4))
         self.noise = np.zeros((n, NOISE_BLOCK, N_NOISE))
         stds = (cfg.current_gm_sigma, cfg.depth_noise_std, cfg.trim_noise_std)
-        self._noise_cols = [k for k, std in enumerate(stds) if std > 0.0]  # sources drawn; the others stay 0
+        # the sources drawn; the others' columns stay 0
+        self._noise_cols = np.array([k for k, std in enumerate(stds) if std > 0.0], dtype=np.int64)
         self.noise_idx = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, OBS_DIM))
         self._obs_row = self.obs[0]  # vehicle 0's observation (the single env's)
@@ -181,7 +183,8 @@ class DepthTask:
         self._act_shape = (self.act_dim,) if self._single else (n, self.act_dim)
         self._all_active = np.ones(n, dtype=np.bool_)
         self._blocks: list[np.ndarray] = [self.sim.block]  # zeroed scratch buffers, one per stepping thread
-        self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
+        # one generator per vehicle, with the table of their bit generators the compiled step draws from
+        self.rngs = Generators(np.random.default_rng() for _ in range(n))
         self._default_plan = ResetPlan(
             cfg.schedule(), cfg.current_speed, cfg.current_direction, cfg.current_vertical_fixed,
             cfg.setpoint_interpolation, random_kind="mission" if cfg.scenario == "mission" else "random_steps",
@@ -213,7 +216,8 @@ class DepthTask:
             "tbar": sim.tbar, "f_cmd": self.f_cmd, "delta": self.delta, "cur": self.cur, "vc": self.vc, "t": self.t,
             "integral": self.integral, "meas": self.meas, "noise_idx": self.noise_idx, "sp_idx": self.sp_idx,
             "sp_times": self.sp_times, "sp_depths": self.sp_depths, "sp_count": self.sp_count, "sp_mode": self.sp_mode,
-            "noise": self.noise, "envp": sim.envp, "M_lanes": sim.M_lanes,
+            "noise": self.noise, "envp": sim.envp, "M_lanes": sim.M_lanes, "rng": self.rngs.table,
+            "noise_cols": self._noise_cols,
             "cfg": self.packed, "low": self._low64, "high": self._high64, "tail": sim.tail,
             "M_RB": sim.M_RB, "M_A0": sim.M_A0, "p": sim.p, "f_grid": sim.f_grid, "t_grid": sim.t_grid,
             "dt": float(sim.dt), "n_sub": int(sim.n_substeps),
@@ -345,8 +349,6 @@ class DepthTask:
             # each vehicle starts at its own floating depth (its own weight and buoyancy), unless told
             s[2] = start.depth if start is not None and start.depth is not None else sim.float_depth(int(e))
             sim.reset(s, index=e)
-            self._draw_noise(e)
-            self.noise_idx[e] = 0
             self.t[e] = 0.0
             self.integral[e] = 0.0
             self.f_cmd[e] = 0.0  # the fins at rest (sim.reset stopped their drive)
@@ -375,8 +377,9 @@ class DepthTask:
                 self.info[...] = prev
         observe_batch(
             idx, sim.state, self.t, self.sp_times, self.sp_depths, self.sp_count, self.sp_idx, self.sp_mode,
-            self.integral, self.freq, self.f_cmd, self.sim.tbar, self.meas, self.noise, self.noise_idx, self.packed,
-            self.obs, self._low64, self._high64, self.delta, self.fin_z, self.vc, self.terms, self.info,
+            self.integral, self.freq, self.f_cmd, self.sim.tbar, self.meas, self.noise, self.noise_idx, self.rngs.table,
+            self._noise_cols, self.packed, self.obs, self._low64, self._high64, self.delta, self.fin_z, self.vc,
+            self.terms, self.info,
         )  # fmt: skip
 
     # -- step -----------------------------------------------------------------------
@@ -403,16 +406,6 @@ class DepthTask:
             threads.pool().run(self.n, [self.kernel.row(r) for r in range(n_threads)])
         else:
             threads.step_chunk(0, self.n, self.kernel.row(0))
-        self._refill_noise(0, self.n)
-
-    def _refill_noise(self, lo: int, hi: int) -> None:
-        """New noise blocks for the vehicles lo..hi-1 that used theirs up."""
-        if hi - lo == 1:
-            if self.noise_idx[lo] >= NOISE_BLOCK:
-                self._draw_noise(lo)
-            return
-        for e in np.flatnonzero(self.noise_idx[lo:hi] >= NOISE_BLOCK).tolist():
-            self._draw_noise(lo + e)
 
     def step_single(self, action: Any) -> None:
         """The single env's step: :meth:`check_action` and :meth:`step` of its one vehicle, the common
@@ -428,8 +421,6 @@ class DepthTask:
                 k = self._info_k = 1 - self._info_k  # write the other of the two info arrays
                 self.info = self._info_pair[k]
                 self._single_step(*self._single_args[k])
-                if self.noise_idx.item(0) >= NOISE_BLOCK:
-                    self._draw_noise(0)
                 return
         self.step(self.check_action(action))
 
@@ -453,19 +444,6 @@ class DepthTask:
             kernel.rebind("active", active)
         kernel.rebind("info", self.info)
         kernel.rebind("info_prev", info_prev)
-
-    def _draw_noise(self, e: int) -> None:
-        """A new block of standard normals for vehicle ``e``, for the noise sources in use."""
-        cols = self._noise_cols
-        if len(cols) == N_NOISE:
-            self.rngs[e].standard_normal(out=self.noise[e])  # in place: the values of a new (NOISE_BLOCK, N_NOISE)
-        elif len(cols) == 1:
-            self.noise[e, :, cols[0]] = self.rngs[e].standard_normal(NOISE_BLOCK)
-        elif cols:
-            block = self.rngs[e].standard_normal((NOISE_BLOCK, len(cols)))
-            for j, c in enumerate(cols):
-                self.noise[e, :, c] = block[:, j]
-        self.noise_idx[e] = 0
 
     def _new_info(self) -> np.ndarray:
         """An (N_INFO, N) array, quantity-major. Rows are padded so that their stride is not a

@@ -1,0 +1,116 @@
+"""The vehicles' generators as the compiled step draws from them: blocks of standard normals, in place.
+
+Each vehicle draws its sensor and current noise from its own ``numpy.random.Generator``, a block of
+``NOISE_BLOCK`` rows at a time. NumPy's ``standard_normal`` took ~8 ns a value here (6-7 us a block of
+768), and all the vehicles of a vector env run out on the same step: 1024 blocks every 256 steps, ~27 us
+a step on average, a tenth of the step. numba's port of NumPy's ziggurat draws the same values from the
+same bit generator (its state advanced alike; ``tests/test_noise.py`` checks the values and the state
+after every kind of NumPy bit generator) at ~2.2 ns, and inside the compiled step the refill runs on the
+stepping threads without the GIL.
+
+:class:`Generators` is the task's list of generators: assigning one (a reset with a seed) writes its bit
+generator's state address and function pointers into an int64 table (N, RNG_WIDTH) the compiled code
+reads (:func:`draw_blocks`, the kernel's field ``rng``). The list holds the generators, so every address
+in the table stays valid while the table is in use.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+from numba.np.random.distributions import random_standard_normal
+
+from buv_gym.envs.layout import NOISE_BLOCK
+
+# per generator: the state's address, then next_uint64, next_uint32 and next_double (function pointers)
+RNG_WIDTH = 4
+_BIT_GENERATOR = types.NumPyRandomBitGeneratorType("bit_generator")
+
+
+# NumPy's C interface of a bit generator: a capsule named "BitGenerator" holding a ``bitgen_t``, whose
+# first four members are the state pointer and next_uint64, next_uint32, next_double
+_capsule_pointer = ctypes.pythonapi.PyCapsule_GetPointer
+_capsule_pointer.restype = ctypes.c_void_p
+_capsule_pointer.argtypes = [ctypes.py_object, ctypes.c_char_p]
+
+
+def _bit_generator_entries(rng: np.random.Generator) -> list[int]:
+    """The table row of ``rng``: its bit generator's state address and three function pointers."""
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"a vehicle's generator must be a numpy.random.Generator, got {type(rng).__name__}")
+    bitgen = _capsule_pointer(rng.bit_generator.capsule, b"BitGenerator")
+    return [v or 0 for v in (ctypes.c_void_p * RNG_WIDTH).from_address(bitgen)]
+
+
+class Generators(list):
+    """A list of ``numpy.random.Generator``, one per vehicle, with the int64 table (N, RNG_WIDTH) of their
+    bit generators that compiled code draws from; assigning an item rewrites its row of the table."""
+
+    def __init__(self, rngs: Iterable[np.random.Generator]) -> None:
+        super().__init__(rngs)
+        self.table = np.zeros((len(self), RNG_WIDTH), dtype=np.int64)
+        for e, rng in enumerate(self):
+            self.table[e] = _bit_generator_entries(rng)
+
+    def __setitem__(self, index: Any, value: Any) -> None:
+        if isinstance(index, slice):
+            raise TypeError("assign the vehicles' generators one at a time")
+        entries = _bit_generator_entries(value)
+        super().__setitem__(index, value)
+        self.table[index] = entries
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # the addresses are rebuilt from the generators (a copy's bit generators live elsewhere)
+        return (Generators, (list(self),))
+
+    def _refuse(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("the vehicles' generators are one per vehicle: assign them by index")
+
+    append = extend = insert = pop = remove = clear = __delitem__ = __iadd__ = __imul__ = _refuse  # type: ignore[assignment]
+
+
+def _bit_generator_typing(typingctx: Any, state: Any, next_uint64: Any, next_uint32: Any, next_double: Any) -> Any:
+    """numba's bit generator over a state address and its three function pointers (no Python object)."""
+    sig = _BIT_GENERATOR(state, next_uint64, next_uint32, next_double)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        bg = cgutils.create_struct_proxy(_BIT_GENERATOR)(context, builder)
+        bg.parent = context.get_constant_null(types.pyobject)
+        bg.state_address = args[0]
+        bg.state = args[0]
+        bg.fnptr_next_uint64 = args[1]
+        bg.fnptr_next_uint32 = args[2]
+        bg.fnptr_next_double = args[3]
+        bg.bit_generator = context.get_constant(types.uintp, 0)
+        return bg._getvalue()
+
+    return sig, codegen
+
+
+_bit_generator: Any = intrinsic(_bit_generator_typing)
+
+
+@njit(cache=True, nogil=True)
+def draw_block(e: int, rng: np.ndarray, noise: np.ndarray, noise_idx: np.ndarray, cols: np.ndarray) -> None:
+    """A new block of standard normals for vehicle ``e`` from its generator (row ``e`` of ``rng``): row by
+    row, the columns ``cols`` in order (the values NumPy's ``standard_normal((NOISE_BLOCK, len(cols)))``
+    gives); the other columns stay as they are. The block's next row is 0."""
+    bg = _bit_generator(rng[e, 0], rng[e, 1], rng[e, 2], rng[e, 3])
+    nc = cols.shape[0]
+    for i in range(NOISE_BLOCK):
+        for j in range(nc):
+            noise[e, i, cols[j]] = random_standard_normal(bg)
+    noise_idx[e] = 0
+
+
+@njit(cache=True, nogil=True)
+def draw_blocks(idx: np.ndarray, rng: np.ndarray, noise: np.ndarray, noise_idx: np.ndarray, cols: np.ndarray) -> None:
+    """:func:`draw_block` of each vehicle of ``idx``, in order."""
+    for e in idx:
+        draw_block(e, rng, noise, noise_idx, cols)
