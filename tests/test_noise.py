@@ -4,6 +4,7 @@ threads as on one, and the generator table kept true when generators are assigne
 from __future__ import annotations
 
 import copy
+import math
 import pickle
 
 import gymnasium as gym
@@ -13,7 +14,7 @@ import pytest
 import buv_gym  # noqa: F401  (registers BUVDepth-v0)
 from buv_gym.envs import task as task_module
 from buv_gym.envs.layout import N_NOISE, NOISE_BLOCK
-from buv_gym.envs.noise import Generators, draw_blocks
+from buv_gym.envs.noise import Generators, choice_cdf, choose, draw_blocks, uniform
 
 BIT_GENERATORS = (np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.random.Philox, np.random.SFC64)
 
@@ -105,3 +106,25 @@ def test_threaded_refills_and_a_pickled_vector_env_go_on_as_one_thread(monkeypat
         runs.append(np.array(out))
     np.testing.assert_array_equal(runs[0], runs[1])
     np.testing.assert_array_equal(runs[0], runs[2])
+
+
+@pytest.mark.parametrize("kind", BIT_GENERATORS, ids=lambda k: k.__name__)
+def test_scalar_uniform_and_choose_draw_what_numpy_draws(kind):
+    ours, theirs = np.random.Generator(kind(4)), np.random.Generator(kind(4))
+    bounds = [(0.0, 0.5), (-np.pi, np.pi), (0.3, 8.5), (-0.1, 0.1), (2.0, 2.0), (-0.0, 0.0), (math.log(0.05), 1.4)]
+    weights = [(0.4, 0.25, 0.2, 0.15), (1.0,), (0.0, 3.0, 1.0), (1e-6, 1.0, 2.0, 5.0, 0.5)]
+    for _ in range(300):
+        for lo, hi in bounds:
+            got, want = uniform(ours, lo, hi), theirs.uniform(lo, hi)
+            assert got == want and type(got) is type(want)
+        for w in weights:
+            p = np.array(w) / np.sum(w)
+            assert choose(ours, choice_cdf(w)) == int(theirs.choice(len(w), p=p))
+    assert ours.random() == theirs.random()
+
+
+def test_a_uniform_draw_with_reversed_or_infinite_bounds_is_refused():
+    rng = np.random.default_rng(0)
+    for lo, hi in ((1.0, 0.5), (0.0, np.inf), (np.nan, 1.0)):
+        with pytest.raises(ValueError, match="low <= high"):
+            uniform(rng, lo, hi)

@@ -209,18 +209,64 @@ class Simulator:
         self.M_lanes.reshape(-1, 36, K.LANES)[e // K.LANES, :, e % K.LANES] = M_inv.reshape(36)
         self.envp[index, K.E_RADH : K.E_RADH + 6] = self.radiation_constants(W + margin, added_mass_scale, e, M_inv)
 
+    def reset_vehicles(
+        self,
+        idx: np.ndarray,
+        buoyancy_margin: np.ndarray | None,
+        thrust_scale: np.ndarray,
+        added_mass_scale: np.ndarray,
+    ) -> None:
+        """:meth:`reset_params` of each vehicle of ``idx`` (distinct indices) with its own values (arrays
+        of ``len(idx)``; no margins: the nominal one), in one pass: the same numbers, the inverse mass
+        matrices and the floating modes of all of them computed together."""
+        m = self.model
+        idx = np.asarray(idx, dtype=np.int64)
+        W = m.weight
+        margin = np.full(idx.size, m.buoyancy - m.weight) if buoyancy_margin is None else buoyancy_margin
+        B = W + np.asarray(margin, dtype=np.float64)
+        added = np.asarray(added_mass_scale, dtype=np.float64)
+        self.envp[idx, K.E_W] = W
+        self.envp[idx, K.E_B] = B
+        self.envp[idx, K.E_THRUST] = thrust_scale
+        self.envp[idx, K.E_ADDED] = added
+        M_inv = np.empty((idx.size, 6, 6))
+        nominal = added == 1.0
+        M_inv[nominal] = m.M_inv
+        if not nominal.all():
+            M_inv[~nominal] = np.linalg.inv(m.M_RB + m.M_A * added[~nominal, None, None])
+        self.M_lanes.reshape(-1, 36, K.LANES)[idx // K.LANES, :, idx % K.LANES] = M_inv.reshape(-1, 36)
+        self.envp[idx, K.E_RADH : K.E_RADH + 6] = self._radiation_constants_of(B, added, idx, M_inv)
+
     def radiation_constants(
         self, buoyancy: float, added_mass_scale: float, index: int | np.ndarray, M_inv: np.ndarray | None = None
     ) -> np.ndarray:
         """(rho omega, k, kappa) of heave, then of pitch, for a vehicle of this buoyancy (N) and added-mass
         scale: omega from :meth:`floating_modes`, k = omega^2 / g, kappa = k (1 + k2 scale). Zero without
         the surface effects, or for a vehicle that does not float."""
-        if not self.spheroid or buoyancy <= self.model.weight:
-            return np.zeros(6)
-        w_h, w_p = self.floating_modes(buoyancy, added_mass_scale, int(np.ravel(index)[0]), M_inv)
-        rho, k2 = self.params.rho, self.model.lateral_k * added_mass_scale
+        m = self.model
+        if M_inv is None:
+            M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
+        rows = np.array([int(np.ravel(index)[0])])
+        return self._radiation_constants_of(
+            np.array([float(buoyancy)]), np.array([float(added_mass_scale)]), rows, M_inv.reshape(1, 6, 6)
+        )[0]
+
+    def _radiation_constants_of(
+        self, buoyancy: np.ndarray, added_mass_scale: np.ndarray, rows: np.ndarray, M_inv: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`radiation_constants` (k, 6) of k vehicles: buoyancies, added-mass scales, the envp rows
+        their right-hand sides start from and their inverse mass matrices (k, 6, 6)."""
+        out = np.zeros((buoyancy.size, 6))
+        floats = buoyancy > self.model.weight
+        if not self.spheroid or not floats.any():
+            return out
+        scale = added_mass_scale[floats]
+        w = self._floating_modes_of(buoyancy[floats], scale, rows[floats], M_inv[floats])
+        w_h, w_p = w[:, 0], w[:, 1]
+        rho, k2 = self.params.rho, self.model.lateral_k * scale
         k_h, k_p = w_h * w_h / GRAVITY, w_p * w_p / GRAVITY
-        return np.array([rho * w_h, k_h, k_h * (1.0 + k2), rho * w_p, k_p, k_p * (1.0 + k2)])
+        out[floats] = np.column_stack([rho * w_h, k_h, k_h * (1.0 + k2), rho * w_p, k_p, k_p * (1.0 + k2)])
+        return out
 
     def floating_modes(
         self, buoyancy: float, added_mass_scale: float = 1.0, index: int = 0, M_inv: np.ndarray | None = None
@@ -230,35 +276,67 @@ class Simulator:
         kernel's right-hand side at the floating equilibrium, fins off (its eigenvalues are -omega^2;
         the heave mode is the one that moves the depth most per metre of hull length). ``M_inv``: the
         vehicle's inverse mass matrix if the caller has it (else computed)."""
-        key = (float(buoyancy), float(added_mass_scale))
-        if key in self._modes:
-            return self._modes[key]
         m = self.model
         if M_inv is None:
             M_inv = m.M_inv if added_mass_scale == 1.0 else np.linalg.inv(m.M_RB + m.M_A * added_mass_scale)
-        envp = self.envp[index].copy()
-        envp[K.E_W], envp[K.E_B], envp[K.E_ADDED] = m.weight, buoyancy, added_mass_scale
-        x0 = np.zeros(12)
-        x0[2] = float_depth(m, self.spheroid, m.weight, buoyancy)
-        # the four perturbed states (z + step, z - step, theta + step, theta - step) as four lanes of one
-        # block: one right-hand side for the four (each lane's arithmetic is that of a block of its own)
+        w = self._floating_modes_of(
+            np.array([float(buoyancy)]), np.array([float(added_mass_scale)]), np.array([index]),
+            M_inv.reshape(1, 6, 6),
+        )  # fmt: skip
+        return float(w[0, 0]), float(w[0, 1])
+
+    def _floating_modes_of(
+        self, buoyancy: np.ndarray, added_mass_scale: np.ndarray, rows: np.ndarray, M_inv: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`floating_modes` (k, 2) of k vehicles (as :meth:`_radiation_constants_of` takes them), the
+        ones not in the cache computed together: the four perturbed states of each (z + step, z - step,
+        theta + step, theta - step) as four lanes of a block, LANES / 4 vehicles a block (each lane's
+        arithmetic is that of a block of its own), and the eigenproblems of all in one call."""
+        m = self.model
+        out = np.empty((buoyancy.size, 2))
+        todo: dict[tuple[float, float], list[int]] = {}
+        for i in range(buoyancy.size):
+            key = (float(buoyancy[i]), float(added_mass_scale[i]))
+            hit = self._modes.get(key)
+            if hit is not None:
+                out[i] = hit
+            else:
+                todo.setdefault(key, []).append(i)
+        if not todo:
+            return out
+        firsts = np.array([where[0] for where in todo.values()])
+        u = firsts.size
         step = 1e-5
-        x = np.repeat(x0.reshape(1, 12), 4, axis=0)
-        for lane, (idx, sign) in enumerate(((2, 1.0), (2, -1.0), (4, 1.0), (4, -1.0))):
-            x[lane, idx] += sign * step
-        lanes = np.zeros((1, 36 * K.LANES))
-        lanes.reshape(36, K.LANES)[:, :4] = M_inv.reshape(36, 1)
-        d = self._derivatives_of_lanes(x, np.repeat(envp.reshape(1, -1), 4, axis=0), lanes)
-        jac = np.zeros((2, 2))
+        # per vehicle: its four states (z + step, z - step, theta + step, theta - step) and constants
+        x = np.zeros((u, 4, 12))
+        x[:, :, 2] = np.array([float_depth(m, self.spheroid, m.weight, float(buoyancy[i])) for i in firsts])[:, None]
+        for lane, (col, sign) in enumerate(((2, 1.0), (2, -1.0), (4, 1.0), (4, -1.0))):
+            x[:, lane, col] += sign * step
+        envp = self.envp[rows[firsts]]
+        envp[:, K.E_W], envp[:, K.E_B], envp[:, K.E_ADDED] = m.weight, buoyancy[firsts], added_mass_scale[firsts]
+        M_rows = M_inv[firsts].reshape(u, 36)
+        d = np.empty((u, 4, 12))
+        per_block = K.LANES // 4
+        for c0 in range(0, u, per_block):
+            c1 = min(c0 + per_block, u)
+            lanes = np.zeros((1, 36 * K.LANES))
+            lanes.reshape(36, K.LANES)[:, : 4 * (c1 - c0)] = np.repeat(M_rows[c0:c1].T, 4, axis=1)
+            d[c0:c1] = self._derivatives_of_lanes(
+                x[c0:c1].reshape(-1, 12), np.repeat(envp[c0:c1], 4, axis=0), lanes
+            ).reshape(-1, 4, 12)
+        jac = np.empty((u, 2, 2))
         for col in range(2):
-            jac[:, col] = (d[2 * col][[8, 10]] - d[2 * col + 1][[8, 10]]) / (2.0 * step)
+            jac[:, :, col] = (d[:, 2 * col][:, [8, 10]] - d[:, 2 * col + 1][:, [8, 10]]) / (2.0 * step)
         vals, vecs = np.linalg.eig(-jac)
         omegas = np.sqrt(np.clip(vals.real, 0.0, None))
         a = 0.5 * self.params.length
-        heave = int(np.argmax(np.abs(vecs[0]) / (np.abs(vecs[0]) + a * np.abs(vecs[1]))))
-        out = (float(omegas[heave]), float(omegas[1 - heave]))
-        if len(self._modes) < 4096:  # the nominal vehicle and a few fixed ones; random draws never repeat
-            self._modes[key] = out
+        v_z, v_theta = np.abs(vecs[:, 0, :]), np.abs(vecs[:, 1, :])
+        heave = np.argmax(v_z / (v_z + a * v_theta), axis=1)
+        for u, (key, where) in enumerate(todo.items()):
+            pair = (float(omegas[u, heave[u]]), float(omegas[u, 1 - heave[u]]))
+            out[where] = pair
+            if len(self._modes) < 4096:  # the nominal vehicle and a few fixed ones; random draws never repeat
+                self._modes[key] = pair
         return out
 
     @property
@@ -284,7 +362,7 @@ class Simulator:
         B = float(self.envp[index, K.E_B]) if index is not None else m.buoyancy
         return float_depth(m, self.spheroid, float(m.weight), B)
 
-    def reset(self, state: np.ndarray | None = None, index: int | slice = slice(None)) -> None:
+    def reset(self, state: np.ndarray | None = None, index: int | slice | np.ndarray = slice(None)) -> None:
         """Put vehicles at ``state`` (12,) or (N, 12); default: each floating at rest, level, at its own
         floating depth.
 

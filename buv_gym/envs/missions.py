@@ -25,12 +25,14 @@ True
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from buv_gym.envs.noise import choice_cdf, choose, uniform
 from buv_gym.validation import number, number_pair
 
 KINDS = ("steps", "ramps", "smooth", "hold")
@@ -142,11 +144,16 @@ def _kinds(value: Any) -> tuple[tuple[str, float], ...]:
     return tuple(out)
 
 
+@functools.lru_cache(maxsize=64)
+def _kind_cdf(kinds: tuple[tuple[str, float], ...]) -> list[float]:
+    return choice_cdf(w for _, w in kinds)
+
+
 def _change(rng: np.random.Generator, d: float, spec: MissionSpec, lo: float, hi: float) -> float:
     """A new setpoint a log-uniform step from ``d``, up or down, kept in [lo, hi] (the other way if one
     side has no room; clipped if neither has)."""
     a, b = spec.step_range
-    size = math.exp(rng.uniform(math.log(a), math.log(b)))
+    size = math.exp(uniform(rng, math.log(a), math.log(b)))
     up = rng.random() < 0.5
     if up and d + size > hi:
         up = False
@@ -158,41 +165,40 @@ def _change(rng: np.random.Generator, d: float, spec: MissionSpec, lo: float, hi
 def draw(
     rng: np.random.Generator, spec: MissionSpec, depth_range: tuple[float, float], duration: float,
     start_bounds: tuple[float, float],
-) -> tuple[tuple[tuple[float, float], ...], str, MissionStart | None]:  # fmt: skip
-    """One mission: its (time s, depth m) points, their interpolation ("step" or "linear") and its
+) -> tuple[np.ndarray, str, MissionStart | None]:  # fmt: skip
+    """One mission: its (time s, depth m) points (an (n, 2) array), their interpolation ("step" or "linear") and its
     submerged start (None: floating at the surface). ``depth_range`` is used when the spec has none;
     ``start_bounds`` (m) bounds a submerged start's depth (the valid setpoints of the env)."""
     lo, hi = spec.depth_range if spec.depth_range is not None else depth_range
-    names = [k for k, _ in spec.kinds]
-    w = np.array([x for _, x in spec.kinds], dtype=np.float64)
-    kind = names[int(rng.choice(len(names), p=w / w.sum()))]
-    d = float(rng.uniform(lo, hi))
+    kind = spec.kinds[choose(rng, _kind_cdf(spec.kinds))][0]
+    d = float(uniform(rng, lo, hi))
     pts: list[tuple[float, float]] = [(0.0, d)]
+    grid = None  # a smooth trajectory's points
     mode = "step"
     if kind == "steps":
-        t = float(rng.uniform(*spec.hold_range))
+        t = float(uniform(rng, *spec.hold_range))
         while t < duration:
             d = _change(rng, d, spec, lo, hi)
             pts.append((t, d))
-            t += float(rng.uniform(*spec.hold_range))
+            t += float(uniform(rng, *spec.hold_range))
     elif kind == "ramps":
         mode = "linear"
-        t = float(rng.uniform(*spec.hold_range))
+        t = float(uniform(rng, *spec.hold_range))
         while t < duration:
             pts.append((t, d))
             d_new = _change(rng, d, spec, lo, hi)
-            t += max(abs(d_new - d) / float(rng.uniform(*spec.ramp_rate_range)), 0.1)
+            t += max(abs(d_new - d) / float(uniform(rng, *spec.ramp_rate_range)), 0.1)
             d = d_new
             pts.append((t, d))
-            t += float(rng.uniform(*spec.hold_range))
+            t += float(uniform(rng, *spec.hold_range))
     elif kind == "smooth":
         mode = "linear"
         knots_t, knots_d = [0.0], [d]
         t = 0.0
         while t < duration:
-            dt_k = float(rng.uniform(*spec.knot_range))
-            reach = float(rng.uniform(*spec.ramp_rate_range)) * dt_k
-            d = float(min(max(d + rng.uniform(-reach, reach), lo), hi))
+            dt_k = float(uniform(rng, *spec.knot_range))
+            reach = float(uniform(rng, *spec.ramp_rate_range)) * dt_k
+            d = float(min(max(d + uniform(rng, -reach, reach), lo), hi))
             t += dt_k
             knots_t.append(t)
             knots_d.append(d)
@@ -201,16 +207,17 @@ def draw(
         t0, t1 = np.asarray(knots_t)[k], np.asarray(knots_t)[k + 1]
         u = 0.5 - 0.5 * np.cos(math.pi * np.clip((ts - t0) / (t1 - t0), 0.0, 1.0))
         d0, d1 = np.asarray(knots_d)[k], np.asarray(knots_d)[k + 1]
-        pts = [(float(a), float(b)) for a, b in zip(ts, d0 + u * (d1 - d0), strict=True)]
+        grid = np.column_stack((ts, d0 + u * (d1 - d0)))
+    points = np.asarray(pts, dtype=np.float64) if grid is None else grid
     start = None
     if rng.random() < spec.submerged_start:
         s_lo, s_hi = start_bounds
-        first = pts[0][1]
-        depth = float(min(max(first + rng.uniform(-spec.start_offset, spec.start_offset), s_lo), s_hi))
+        first = float(points[0, 1])
+        depth = float(min(max(first + uniform(rng, -spec.start_offset, spec.start_offset), s_lo), s_hi))
         start = MissionStart(
             depth=depth,
-            trim=float(rng.uniform(-spec.start_trim, spec.start_trim)),
-            heave_speed=float(rng.uniform(-spec.start_heave_speed, spec.start_heave_speed)),
-            fin_frequency=float(rng.uniform(0.0, 3.0)),
+            trim=float(uniform(rng, -spec.start_trim, spec.start_trim)),
+            heave_speed=float(uniform(rng, -spec.start_heave_speed, spec.start_heave_speed)),
+            fin_frequency=float(uniform(rng, 0.0, 3.0)),
         )
-    return tuple(pts), mode, start
+    return points, mode, start

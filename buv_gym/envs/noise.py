@@ -1,4 +1,5 @@
-"""The vehicles' generators as the compiled step draws from them: blocks of standard normals, in place.
+"""The vehicles' generators: the blocks of standard normals the compiled step draws, and the resets'
+scalar draws.
 
 Each vehicle draws its sensor and current noise from its own ``numpy.random.Generator``, a block of
 ``NOISE_BLOCK`` rows at a time. NumPy's ``standard_normal`` took ~8 ns a value here (6-7 us a block of
@@ -12,11 +13,17 @@ stepping threads without the GIL.
 generator's state address and function pointers into an int64 table (N, RNG_WIDTH) the compiled code
 reads (:func:`draw_blocks`, the kernel's field ``rng``). The list holds the generators, so every address
 in the table stays valid while the table is in use.
+
+A reset draws a few dozen scalars a vehicle (its mission, current, parameters); ``rng.uniform(a, b)`` cost
+0.9 us a call here, most of it argument handling. :func:`uniform` and :func:`choose` give the same
+values from the same draws (``rng.random()``) for a quarter of that.
 """
 
 from __future__ import annotations
 
+import bisect
 import ctypes
+import math
 from collections.abc import Iterable
 from typing import Any
 
@@ -27,6 +34,33 @@ from numba.extending import intrinsic
 from numba.np.random.distributions import random_standard_normal
 
 from buv_gym.envs.layout import NOISE_BLOCK
+
+
+def uniform(rng: np.random.Generator, low: float, high: float) -> float:
+    """``rng.uniform(low, high)`` of two scalars: the same value from the same draw (NumPy's
+    ``low + (high - low) U`` with ``U = rng.random()``; ``tests/test_noise.py`` compares them) at a quarter of
+    the call's cost, which the resets' dozens of scalar draws a vehicle pay."""
+    lo, hi = float(low), float(high)
+    span = hi - lo
+    if not 0.0 <= span < math.inf:
+        raise ValueError(f"a uniform draw needs finite bounds low <= high, got {low!r} and {high!r}")
+    return lo + span * rng.random()
+
+
+def choice_cdf(weights: Iterable[float]) -> list[float]:
+    """The cumulative distribution ``rng.choice(n, p=w / w.sum())`` draws its index from (normalised as
+    NumPy normalises it), for :func:`choose`."""
+    w = np.asarray(list(weights), dtype=np.float64)
+    cdf = np.cumsum(w / w.sum())
+    cdf /= cdf[-1]
+    return cdf.tolist()
+
+
+def choose(rng: np.random.Generator, cdf: list[float]) -> int:
+    """``rng.choice(len(cdf), p=...)`` of the weights of :func:`choice_cdf`: the same index from the same
+    draw, without its checks of ``p`` (the caller's weights are checked once)."""
+    return bisect.bisect_right(cdf, rng.random())
+
 
 # per generator: the state's address, then next_uint64, next_uint32 and next_double (function pointers)
 RNG_WIDTH = 4

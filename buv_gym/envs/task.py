@@ -47,7 +47,7 @@ from buv_gym.envs.layout import (  # noqa: F401  (the layout's names, re-exporte
 )
 from buv_gym.envs.memory import SETPOINT_CAPACITY, check_memory
 from buv_gym.envs.missions import MissionSpec
-from buv_gym.envs.noise import Generators
+from buv_gym.envs.noise import Generators, uniform
 from buv_gym.envs.reset_options import InitialState, ResetPlan, reset_plan
 from buv_gym.envs.step import (  # noqa: F401  (re-exported: the kernel's constants and tables)
     _C,
@@ -299,7 +299,12 @@ class DepthTask:
             n_random = mission.max_points(cfg.episode_duration)
         self._ensure_setpoint_capacity(n_random if schedule is None else len(schedule))
         fixed = np.asarray(schedule, dtype=np.float64) if schedule is not None else None
-        for e in idx:
+        # first each vehicle's draws from its own generator, in their order (the noise block, its last
+        # draw, comes in observe_batch); then the vehicles' parameters together; then their starts
+        starts: list[tuple[np.ndarray, InitialState | None, float, float, float]] = []
+        margins = np.zeros(len(idx)) if cfg.buoyancy_margin_range is not None else None
+        thrusts, addeds = np.ones(len(idx)), np.ones(len(idx))
+        for i, e in enumerate(idx):
             rng = self.rngs[e]
             start = plan.initial_state
             mode = 1 if plan.interpolation == "linear" else 0
@@ -308,7 +313,7 @@ class DepthTask:
                 # the mission first (its trajectory and start), then the perturbation as for every start
                 drawn, how, sub = missions.draw(rng, mission, cfg.depth_range, cfg.episode_duration,
                                                 self.setpoint_bounds)  # fmt: skip
-                pts = np.asarray(drawn, dtype=np.float64)
+                pts = drawn
                 mode = 1 if how == "linear" else 0
                 if start is None and sub is not None:
                     start = InitialState(sub.depth, sub.trim, (0.0, 0.0, sub.heave_speed, 0.0, 0.0, 0.0),
@@ -335,42 +340,56 @@ class DepthTask:
             self.sp_depths[e, :m] = pts[:, 1]
             self.sp_times[e, m:] = 0.0
             self.sp_depths[e, m:] = 0.0
-            speed = rng.uniform(0.0, CURRENT_SPEED_BOUND) if cur_speed_opt is None else cur_speed_opt
-            direction = rng.uniform(-math.pi, math.pi) if cur_dir_opt is None else cur_dir_opt
+            speed = uniform(rng, 0.0, CURRENT_SPEED_BOUND) if cur_speed_opt is None else cur_speed_opt
+            direction = uniform(rng, -math.pi, math.pi) if cur_dir_opt is None else cur_dir_opt
             if plan.current_vertical_fixed is not None:
                 vert = plan.current_vertical_fixed
             else:
-                vert = rng.uniform(-cfg.current_vertical, cfg.current_vertical) if cfg.current_vertical > 0 else 0.0
+                vert = uniform(rng, -cfg.current_vertical, cfg.current_vertical) if cfg.current_vertical > 0 else 0.0
             self.cur[e] = (speed, speed, math.cos(direction), math.sin(direction), vert)
-            margin = rng.uniform(*cfg.buoyancy_margin_range) if cfg.buoyancy_margin_range is not None else None
-            thrust = rng.uniform(*cfg.thrust_scale_range) if cfg.thrust_scale_range is not None else 1.0
-            added = rng.uniform(*cfg.added_mass_scale_range) if cfg.added_mass_scale_range is not None else 1.0
-            sim.reset_params(int(e), buoyancy_margin=margin, thrust_scale=thrust, added_mass_scale=added)
-            # each vehicle starts at its own floating depth (its own weight and buoyancy), unless told
-            s[2] = start.depth if start is not None and start.depth is not None else sim.float_depth(int(e))
-            sim.reset(s, index=e)
-            self.t[e] = 0.0
-            self.integral[e] = 0.0
-            self.f_cmd[e] = 0.0  # the fins at rest (sim.reset stopped their drive)
+            if margins is not None and cfg.buoyancy_margin_range is not None:
+                margins[i] = uniform(rng, *cfg.buoyancy_margin_range)
+            if cfg.thrust_scale_range is not None:
+                thrusts[i] = uniform(rng, *cfg.thrust_scale_range)
+            if cfg.added_mass_scale_range is not None:
+                addeds[i] = uniform(rng, *cfg.added_mass_scale_range)
+            starts.append((s, start, speed, direction, vert))  # (direction: in cur, its cosine and sine)
+        sim.reset_vehicles(idx, margins, thrusts, addeds)
+        # each vehicle starts at its own floating depth (its own weight and buoyancy), unless told
+        states = np.array([s for s, *_ in starts]).reshape(-1, 12)
+        for j, (e, (_, start, *_)) in enumerate(zip(idx, starts, strict=True)):
+            given = start.depth if start is not None else None
+            states[j, 2] = given if given is not None else sim.float_depth(int(e))
+        sim.reset(states, index=idx)
+        self.t[idx] = 0.0
+        self.integral[idx] = 0.0
+        self.f_cmd[idx] = 0.0  # the fins at rest (sim.reset stopped their drive)
+        for j, (e, (_, start, *_)) in enumerate(zip(idx, starts, strict=True)):
             if start is not None and any(start.fin_frequency):
                 # fins already beating at this frequency, their induced inflow built up
                 f = np.asarray(start.fin_frequency)
                 self.f_cmd[e] = f
                 sim.freq[e] = f
                 sim.tbar[e] = sim.envp[e, K.E_THRUST] * sim.model.side_thrust(f)
-                sim.lag[e] = sim.steady_inflow(sim.tbar[e], float(np.linalg.norm(s[6:9])))
-            self.delta[e] = math.pi / 2
-            self.fin_z[e] = 0.0
-            share = float(vertical_profile(float(s[2]), cfg.current_vertical_layer))
-            slope = float(vertical_profile_slope(float(s[2]), cfg.current_vertical_layer))
-            self.vc[e] = (
-                speed * math.cos(direction),
-                speed * math.sin(direction),
-                vert * share,
-                vert * share * vert * slope,
-            )
-            self.terms[e] = 0.0
-            self.term[e] = 0
+                sim.lag[e] = sim.steady_inflow(sim.tbar[e], float(np.linalg.norm(states[j, 6:9])))
+        self.delta[idx] = math.pi / 2
+        self.fin_z[idx] = 0.0
+        # the current over the first period: the horizontal one, and the vertical one's share at the
+        # start depth and the water's acceleration through the surface layer (vertical_profile and its
+        # slope, as the step computes them)
+        speeds, verts = np.array([c[2] for c in starts]), np.array([c[4] for c in starts])
+        depth, layer = states[:, 2], cfg.current_vertical_layer
+        if layer > 0.0:
+            share = np.minimum(np.maximum(depth / layer, 0.0), 1.0)
+            slope = np.where((depth > 0.0) & (depth < layer), 1.0 / layer, 0.0)
+        else:
+            share, slope = np.ones(len(idx)), np.zeros(len(idx))
+        self.vc[idx, 0] = speeds * self.cur[idx, 2]
+        self.vc[idx, 1] = speeds * self.cur[idx, 3]
+        self.vc[idx, 2] = verts * share
+        self.vc[idx, 3] = verts * share * verts * slope
+        self.terms[idx] = 0.0
+        self.term[idx] = 0
         if new_info:
             prev, self.info = self.info, self._new_info()
             if len(idx) < self.n:
