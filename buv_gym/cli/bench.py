@@ -1,7 +1,7 @@
 """``buv-gym bench``: throughput of BUVDepth-v0 against Gymnasium yardsticks, in one run.
 
 Prints medians over repetitions (the machines are shared and noisy: compare the
-ratios measured in the same run):
+ratios measured in the same run; each figure's repetitions alternate with its yardstick's):
 
 * BUVDepth-v0 through ``gym.make`` with pre-sampled actions, and Pendulum-v1 likewise;
 * the native vector env at N = 1, 64, 1024, 4096 and CartPole-v1's at the same N;
@@ -47,16 +47,25 @@ EPISODE_STEPS = 2 * MAX_EPISODE_STEPS  # two of the registered task's episodes
 
 def _median_rate(run: Callable[[], int], repeats: int) -> float:
     """Median over ``repeats`` of (steps done by ``run``) / (its wall time)."""
-    rates = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        n = run()
-        rates.append(n / (time.perf_counter() - t0))
-    return statistics.median(rates)
+    return _side_by_side({"run": run}, repeats)["run"]
 
 
-def single_env_rate(env_id: str, steps: int, repeats: int, **kwargs: Any) -> float:
-    """Steps per second of ``gym.make(env_id)`` with pre-sampled actions (resets included)."""
+def _side_by_side(runs: dict[str, Callable[[], int]], repeats: int) -> dict[str, float]:
+    """Median over ``repeats`` of (steps done) / (wall time) of each of ``runs``, their repetitions taken in
+    turn (the order reversed every other round), so that a change of the machine's speed during the
+    measurement falls on all of them alike."""
+    rates: dict[str, list[float]] = {name: [] for name in runs}
+    names = list(runs)
+    for r in range(repeats):
+        for name in names if r % 2 == 0 else names[::-1]:
+            t0 = time.perf_counter()
+            n = runs[name]()
+            rates[name].append(n / (time.perf_counter() - t0))
+    return {name: statistics.median(v) for name, v in rates.items()}
+
+
+def _single_env_run(env_id: str, steps: int, **kwargs: Any) -> Callable[[], int]:
+    """A run of ``steps`` steps of ``gym.make(env_id)`` with pre-sampled actions (resets included)."""
     env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -72,12 +81,21 @@ def single_env_rate(env_id: str, steps: int, repeats: int, **kwargs: Any) -> flo
                 env.reset()
         return steps
 
-    return _median_rate(run, repeats)
+    return run
 
 
-def vector_env_rate(env_id: str, n: int, steps: int, repeats: int) -> float:
-    """Env-steps per second of the native vector env (``vector_entry_point``) of ``env_id``."""
-    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+def single_env_rate(env_id: str, steps: int, repeats: int, **kwargs: Any) -> float:
+    """Steps per second of ``gym.make(env_id)`` with pre-sampled actions (resets included)."""
+    return _median_rate(_single_env_run(env_id, steps, **kwargs), repeats)
+
+
+def single_env_rates(env_ids: tuple[str, ...], steps: int, repeats: int) -> dict[str, float]:
+    """:func:`single_env_rate` of each of ``env_ids``, measured side by side (:func:`_side_by_side`)."""
+    return _side_by_side({env_id: _single_env_run(env_id, steps) for env_id in env_ids}, repeats)
+
+
+def _vector_run(venv: Any, steps: int) -> Callable[[], int]:
+    """A run of ``steps`` steps of a reset and warmed-up vector env with pre-sampled actions; returns its env-steps."""
     venv.reset(seed=0)
     venv.action_space.seed(0)
     actions = [venv.action_space.sample() for _ in range(min(steps, 64))]
@@ -87,11 +105,30 @@ def vector_env_rate(env_id: str, n: int, steps: int, repeats: int) -> float:
     def run() -> int:
         for k in range(steps):
             venv.step(actions[k % len(actions)])
-        return steps * n
+        return steps * venv.num_envs
 
-    rate = _median_rate(run, repeats)
-    venv.close()
-    return rate
+    return run
+
+
+def vector_env_rates(env_ids: tuple[str, ...], n: int, steps: int, repeats: int) -> dict[str, float]:
+    """Env-steps per second of the native vector env (``vector_entry_point``) of each of ``env_ids`` at
+    ``n`` sub-envs, over runs of ``steps`` steps, measured side by side (:func:`_side_by_side`)."""
+    venvs = {env_id: gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point") for env_id in env_ids}
+    rates = _side_by_side({env_id: _vector_run(venv, steps) for env_id, venv in venvs.items()}, repeats)
+    for venv in venvs.values():
+        venv.close()
+    return rates
+
+
+def vector_steps(n: int, quick: bool) -> int:
+    """Steps of a run of the vector env at ``n``: ~200k (quick) or ~1M env-steps over four runs, and for
+    N > 1 at least NOISE_BLOCK + 16 steps, so that every run holds a refill of the sensor noise (every
+    vehicle's, on the same step, every NOISE_BLOCK steps), as a long run of training does."""
+    from buv_gym.envs.layout import NOISE_BLOCK
+
+    if n == 1:
+        return 5_000 if quick else 20_000
+    return max(NOISE_BLOCK + 16, (200_000 if quick else 1_000_000) // (n * 4))
 
 
 def render_rate(repeats: int) -> float:
@@ -338,22 +375,13 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
 def run(quick: bool = False, repeats: int = 5) -> dict[str, Any]:
     steps = 5_000 if quick else 20_000
     res: dict[str, Any] = {"repeats": repeats}
-    res["single"] = {
-        "BUVDepth-v0": single_env_rate(ENV_ID, steps, repeats),
-        "Pendulum-v1": single_env_rate("Pendulum-v1", steps, repeats),
-    }
+    res["single"] = single_env_rates((ENV_ID, "Pendulum-v1"), steps, repeats)
     res["vector"] = {}
     for n in VECTOR_SIZES:
-        vsteps = max(20, (200_000 if quick else 1_000_000) // (n * 4) if n > 1 else steps)
-        res["vector"][n] = {
-            "BUVDepth-v0": vector_env_rate(ENV_ID, n, vsteps, repeats),
-            "CartPole-v1": vector_env_rate("CartPole-v1", n, vsteps, repeats),
-        }
+        res["vector"][n] = vector_env_rates((ENV_ID, "CartPole-v1"), n, vector_steps(n, quick), repeats)
     # over whole episodes from a reset (the default's 1080 steps, twice): the noise refills of every 256
-    # steps and the autoresets (each a Python reset of its vehicle) counted, as a run of training sees them
-    res["vector_episodes"] = {
-        env_id: vector_env_rate(env_id, 1024, EPISODE_STEPS, 1) for env_id in (ENV_ID, "CartPole-v1")
-    }
+    # steps and the autoresets (each a reset of its vehicle) counted, as a run of training sees them
+    res["vector_episodes"] = vector_env_rates((ENV_ID, "CartPole-v1"), 1024, EPISODE_STEPS, 1)
     res["render_fps"] = render_rate(1 if quick else repeats)
     res["suite_seconds"] = suite_time(seeds=1 if quick else 5)
     res["suite_seeds"] = 1 if quick else 5
@@ -441,9 +469,8 @@ def vector_only(sizes: tuple[int, ...], repeats: int) -> str:
     lines = [f"medians over {repeats} repetitions", "", "| N | BUVDepth-v0, env-steps/s | CartPole-v1 | ratio |",
              "|---|---|---|---|"]  # fmt: skip
     for n in sizes:
-        steps = max(20, 1_000_000 // (n * 4))
-        ours = vector_env_rate(ENV_ID, n, steps, repeats)
-        theirs = vector_env_rate("CartPole-v1", n, steps, repeats)
+        rates = vector_env_rates((ENV_ID, "CartPole-v1"), n, vector_steps(n, quick=False), repeats)
+        ours, theirs = rates[ENV_ID], rates["CartPole-v1"]
         lines.append(f"| {n} | {ours:,.0f} | {theirs:,.0f} | {ours / theirs:.3f} |")
     return "\n".join(lines)
 
