@@ -111,6 +111,20 @@ def float_depth(model: VehicleModel, spheroid: bool = True, weight: float | None
     return 0.5 * (lo + hi) - float(model.r_b[2])
 
 
+# the floating modes' four perturbed states: z + step, z - step, theta + step, theta - step
+_Z_STEPS = np.array([1.0, -1.0, 0.0, 0.0])
+_THETA_STEPS = np.array([0.0, 0.0, 1.0, -1.0])
+
+
+def as_rows(idx: np.ndarray) -> np.ndarray | slice:
+    """Distinct vehicle indices ``idx`` as a slice if they are consecutive and ascending (basic indexing: a
+    view, and a fifth of the cost of indexing by the array), else as they are."""
+    n = idx.size
+    if n and int(idx[-1]) - int(idx[0]) == n - 1 and (n < 3 or bool((np.diff(idx) == 1).all())):
+        return slice(int(idx[0]), int(idx[0]) + n)
+    return idx
+
+
 class Simulator:
     """N vehicles stepped together; arrays are batch-first.
 
@@ -221,21 +235,26 @@ class Simulator:
         matrices and the floating modes of all of them computed together."""
         m = self.model
         idx = np.asarray(idx, dtype=np.int64)
+        rows = as_rows(idx)
         W = m.weight
         margin = np.full(idx.size, m.buoyancy - m.weight) if buoyancy_margin is None else buoyancy_margin
         B = W + np.asarray(margin, dtype=np.float64)
         added = np.asarray(added_mass_scale, dtype=np.float64)
-        self.envp[idx, K.E_W] = W
-        self.envp[idx, K.E_B] = B
-        self.envp[idx, K.E_THRUST] = thrust_scale
-        self.envp[idx, K.E_ADDED] = added
-        M_inv = np.empty((idx.size, 6, 6))
+        envp = self.envp[rows]  # (a view when the vehicles are consecutive, as a full reset's are)
+        envp[:, K.E_W] = W
+        envp[:, K.E_B] = B
+        envp[:, K.E_THRUST] = thrust_scale
+        envp[:, K.E_ADDED] = added
         nominal = added == 1.0
-        M_inv[nominal] = m.M_inv
-        if not nominal.all():
-            M_inv[~nominal] = np.linalg.inv(m.M_RB + m.M_A * added[~nominal, None, None])
+        if nominal.all():  # the nominal inverse is computed once (and is the same number)
+            M_inv = np.broadcast_to(m.M_inv, (idx.size, 6, 6))
+        else:
+            M_inv = np.linalg.inv(m.M_RB + m.M_A * added[:, None, None])
+            M_inv[nominal] = m.M_inv
         self.M_lanes.reshape(-1, 36, K.LANES)[idx // K.LANES, :, idx % K.LANES] = M_inv.reshape(-1, 36)
-        self.envp[idx, K.E_RADH : K.E_RADH + 6] = self._radiation_constants_of(B, added, idx, M_inv)
+        if not isinstance(rows, slice):
+            self.envp[rows] = envp
+        self.envp[rows, K.E_RADH : K.E_RADH + 6] = self._radiation_constants_of(B, added, idx, M_inv)
 
     def radiation_constants(
         self, buoyancy: float, added_mass_scale: float, index: int | np.ndarray, M_inv: np.ndarray | None = None
@@ -260,12 +279,18 @@ class Simulator:
         floats = buoyancy > self.model.weight
         if not self.spheroid or not floats.any():
             return out
-        scale = added_mass_scale[floats]
-        w = self._floating_modes_of(buoyancy[floats], scale, rows[floats], M_inv[floats])
+        every = floats.all()
+        scale = added_mass_scale if every else added_mass_scale[floats]
+        w = self._floating_modes_of(*((buoyancy, scale, rows, M_inv) if every else (
+            buoyancy[floats], scale, rows[floats], M_inv[floats])))  # fmt: skip
         w_h, w_p = w[:, 0], w[:, 1]
         rho, k2 = self.params.rho, self.model.lateral_k * scale
         k_h, k_p = w_h * w_h / GRAVITY, w_p * w_p / GRAVITY
-        out[floats] = np.column_stack([rho * w_h, k_h, k_h * (1.0 + k2), rho * w_p, k_p, k_p * (1.0 + k2)])
+        consts = out if every else np.zeros((w.shape[0], 6))
+        consts[:, 0], consts[:, 1], consts[:, 2] = rho * w_h, k_h, k_h * (1.0 + k2)
+        consts[:, 3], consts[:, 4], consts[:, 5] = rho * w_p, k_p, k_p * (1.0 + k2)
+        if not every:
+            out[floats] = consts
         return out
 
     def floating_modes(
@@ -309,9 +334,9 @@ class Simulator:
         step = 1e-5
         # per vehicle: its four states (z + step, z - step, theta + step, theta - step) and constants
         x = np.zeros((u, 4, 12))
-        x[:, :, 2] = np.array([float_depth(m, self.spheroid, m.weight, float(buoyancy[i])) for i in firsts])[:, None]
-        for lane, (col, sign) in enumerate(((2, 1.0), (2, -1.0), (4, 1.0), (4, -1.0))):
-            x[:, lane, col] += sign * step
+        z0 = np.array([float_depth(m, self.spheroid, m.weight, float(buoyancy[i])) for i in firsts])
+        x[:, :, 2] = z0[:, None] + _Z_STEPS * step
+        x[:, :, 4] = _THETA_STEPS * step
         envp = self.envp[rows[firsts]]
         envp[:, K.E_W], envp[:, K.E_B], envp[:, K.E_ADDED] = m.weight, buoyancy[firsts], added_mass_scale[firsts]
         M_rows = M_inv[firsts].reshape(u, 36)
