@@ -85,20 +85,27 @@ def fin_inflow(t_ss: float, f: float, v: float, flow: float, dt: float, p: np.nd
     integrated in INFLOW_SUBSTEPS linearly implicit trapezoidal steps (second order, stable at any
     step; the time constant is 0.03-0.1 s). Returns the new ``v`` and the period's mean thrust (trapezoidal).
     """
-    two_rho_s = p[P_IN2RS]
-    st0 = p[P_ST0]
+    return inflow_period(t_ss, f, v, flow, dt, p[P_IN2RS], p[P_ST0], p[P_STROKE], p[P_INCAP], p[P_INMASS])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def inflow_period(
+    t_ss: float, f: float, v: float, flow: float, dt: float, two_rho_s: float, st0: float, stroke: float, cap: float,
+    m_a: float,
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`fin_inflow` with the constants it reads from ``p`` passed in (P_IN2RS, P_ST0, P_STROKE,
+    P_INCAP, P_INMASS): a loop over lanes that calls it reads no array but its own rows, so the compiler
+    vectorises it."""
     if two_rho_s <= 0.0 or st0 <= 0.0 or f <= 0.0 or t_ss <= 0.0:
         # no inflow law or no stroke: the thrust is the table's; a stopped fin's jet decays
         if two_rho_s > 0.0 and v > 0.0:
             h = dt / INFLOW_SUBSTEPS
             for _ in range(INFLOW_SUBSTEPS):
                 dv = -two_rho_s * v * (v + flow)
-                v = max(v + h * dv / (p[P_INMASS] + 0.5 * h * two_rho_s * (2.0 * v + flow)), 0.0)
+                v = max(v + h * dv / (m_a + 0.5 * h * two_rho_s * (2.0 * v + flow)), 0.0)
         return v, t_ss if f > 0.0 else 0.0
-    inv_u0 = st0 / (2.0 * p[P_STROKE] * f)
-    cap = p[P_INCAP]
+    inv_u0 = st0 / (2.0 * stroke * f)
     v_ss = steady_inflow(t_ss, flow, two_rho_s)
-    m_a = p[P_INMASS]
     h = dt / INFLOW_SUBSTEPS
     x = 1.0 - (v - v_ss) * inv_u0
     t0 = t_ss * min(max(x, 0.0), cap)
@@ -149,6 +156,7 @@ def fin_drive_batch(
     cosines), the drive itself vehicle by vehicle.
     """
     dynamic = p[P_FDYN] != 0.0
+    two_rho_s, st0, stroke, cap, m_a = p[P_IN2RS], p[P_ST0], p[P_STROKE], p[P_INCAP], p[P_INMASS]
     for b in range(lo, hi, LANES):
         nb = min(b + LANES, hi) - b
         if dynamic:
@@ -165,23 +173,40 @@ def fin_drive_batch(
                     S[l], S[LANES + l], S[2 * LANES + l], S[3 * LANES + l], S[4 * LANES + l], S[5 * LANES + l],
                     S[6 * LANES + l], S[7 * LANES + l], S[8 * LANES + l],
                 )  # fmt: skip
-        for l in range(nb):
-            e = b + l
-            if not active[e]:
-                continue
-            flow = S[9 * LANES + l] if dynamic else 0.0
-            for k in range(2):
-                if dynamic:
-                    step = p[P_SLEW] * dt
+            # each fin's slewed frequency and its steady thrust (table lookups: vehicle by vehicle), then
+            # the period of its induced inflow for the whole block in one loop the compiler vectorises
+            # (rows 10-13: frequencies and steady thrusts; 14-15 the inflows, 16-19 the results)
+            step = p[P_SLEW] * dt
+            for l in range(nb):
+                e = b + l
+                for k in range(2):
                     f = freq[e, k] + min(max(f_cmd[e, k] - freq[e, k], -step), step)
-                    t_ss = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
-                    v, t = fin_inflow(t_ss, f, inflow[e, k], flow, dt, p)
-                    inflow[e, k] = v
-                else:
-                    f = f_cmd[e, k]
-                    t = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
-                freq[e, k] = f
-                tbar[e, k] = t
+                    S[(10 + k) * LANES + l] = f
+                    S[(12 + k) * LANES + l] = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
+                    S[(14 + k) * LANES + l] = inflow[e, k]
+            for k in range(2):
+                for l in range(nb):
+                    v, t = inflow_period(
+                        S[(12 + k) * LANES + l], S[(10 + k) * LANES + l], S[(14 + k) * LANES + l], S[9 * LANES + l],
+                        dt, two_rho_s, st0, stroke, cap, m_a,
+                    )  # fmt: skip
+                    S[(16 + k) * LANES + l] = v
+                    S[(18 + k) * LANES + l] = t
+            for l in range(nb):
+                e = b + l
+                if active[e]:
+                    for k in range(2):
+                        freq[e, k] = S[(10 + k) * LANES + l]
+                        inflow[e, k] = S[(16 + k) * LANES + l]
+                        tbar[e, k] = S[(18 + k) * LANES + l]
+        else:
+            for l in range(nb):
+                e = b + l
+                if active[e]:
+                    for k in range(2):
+                        f = f_cmd[e, k]
+                        freq[e, k] = f
+                        tbar[e, k] = envp[e, E_THRUST] * table_lookup(f, f_grid, t_grid)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
