@@ -351,14 +351,14 @@ class Simulator:
             ).reshape(-1, 4, 12)
         jac = np.empty((u, 2, 2))
         for col in range(2):
-            jac[:, :, col] = (d[:, 2 * col][:, [8, 10]] - d[:, 2 * col + 1][:, [8, 10]]) / (2.0 * step)
+            jac[:, :, col] = (d[:, 2 * col, 8:11:2] - d[:, 2 * col + 1, 8:11:2]) / (2.0 * step)  # w_dot, q_dot
         vals, vecs = np.linalg.eig(-jac)
         omegas = np.sqrt(np.clip(vals.real, 0.0, None))
         a = 0.5 * self.params.length
         v_z, v_theta = np.abs(vecs[:, 0, :]), np.abs(vecs[:, 1, :])
         heave = np.argmax(v_z / (v_z + a * v_theta), axis=1)
-        for u, (key, where) in enumerate(todo.items()):
-            pair = (float(omegas[u, heave[u]]), float(omegas[u, 1 - heave[u]]))
+        for j, (key, where) in enumerate(todo.items()):
+            pair = (float(omegas[j, heave[j]]), float(omegas[j, 1 - heave[j]]))
             out[where] = pair
             if len(self._modes) < 4096:  # the nominal vehicle and a few fixed ones; random draws never repeat
                 self._modes[key] = pair
