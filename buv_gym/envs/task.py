@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from buv_gym.dynamics import kernel as K
-from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator
+from buv_gym.dynamics.simulator import MAX_FIN_FREQUENCY, Simulator, as_rows
 from buv_gym.envs import missions, snapshot, threads
 from buv_gym.envs import step as step_module
 from buv_gym.envs.actions import check_action
@@ -360,10 +360,11 @@ class DepthTask:
         for j, (e, (_, start, *_)) in enumerate(zip(idx, starts, strict=True)):
             given = start.depth if start is not None else None
             states[j, 2] = given if given is not None else sim.float_depth(int(e))
-        sim.reset(states, index=idx)
-        self.t[idx] = 0.0
-        self.integral[idx] = 0.0
-        self.f_cmd[idx] = 0.0  # the fins at rest (sim.reset stopped their drive)
+        rows = as_rows(idx)  # (a slice for consecutive vehicles: basic indexing, a fifth of the cost)
+        sim.reset(states, index=rows)
+        self.t[rows] = 0.0
+        self.integral[rows] = 0.0
+        self.f_cmd[rows] = 0.0  # the fins at rest (sim.reset stopped their drive)
         for j, (e, (_, start, *_)) in enumerate(zip(idx, starts, strict=True)):
             if start is not None and any(start.fin_frequency):
                 # fins already beating at this frequency, their induced inflow built up
@@ -372,8 +373,8 @@ class DepthTask:
                 sim.freq[e] = f
                 sim.tbar[e] = sim.envp[e, K.E_THRUST] * sim.model.side_thrust(f)
                 sim.lag[e] = sim.steady_inflow(sim.tbar[e], float(np.linalg.norm(states[j, 6:9])))
-        self.delta[idx] = math.pi / 2
-        self.fin_z[idx] = 0.0
+        self.delta[rows] = math.pi / 2
+        self.fin_z[rows] = 0.0
         # the current over the first period: the horizontal one, and the vertical one's share at the
         # start depth and the water's acceleration through the surface layer (vertical_profile and its
         # slope, as the step computes them)
@@ -384,12 +385,12 @@ class DepthTask:
             slope = np.where((depth > 0.0) & (depth < layer), 1.0 / layer, 0.0)
         else:
             share, slope = np.ones(len(idx)), np.zeros(len(idx))
-        self.vc[idx, 0] = speeds * self.cur[idx, 2]
-        self.vc[idx, 1] = speeds * self.cur[idx, 3]
-        self.vc[idx, 2] = verts * share
-        self.vc[idx, 3] = verts * share * verts * slope
-        self.terms[idx] = 0.0
-        self.term[idx] = 0
+        self.vc[rows, 0] = speeds * self.cur[rows, 2]
+        self.vc[rows, 1] = speeds * self.cur[rows, 3]
+        self.vc[rows, 2] = verts * share
+        self.vc[rows, 3] = verts * share * verts * slope
+        self.terms[rows] = 0.0
+        self.term[rows] = 0
         if new_info:
             prev, self.info = self.info, self._new_info()
             if len(idx) < self.n:
