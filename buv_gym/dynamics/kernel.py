@@ -186,10 +186,10 @@ def integrate_block(
     acc = S[R_ACC * LANES : (R_ACC + 12) * LANES]
     for s in range(n_sub):
         t0 = s * h
-        _stage(x, xs, dxs, acc, -1, h, L)
-        for k in range(4):
-            c_now = 0.0 if k == 0 else (1.0 if k == 3 else 0.5)
-            rhs_block(S, L, t0 + c_now * h, tail, M_RB, M_A0, p)
+        for k in range(-1, 4):  # -1: the substep's start (one call site of _stage: less code to compile)
+            if k >= 0:
+                c_now = 0.0 if k == 0 else (1.0 if k == 3 else 0.5)
+                rhs_block(S, L, t0 + c_now * h, tail, M_RB, M_A0, p)
             _stage(x, xs, dxs, acc, k, h, L)
 
 
