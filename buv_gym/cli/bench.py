@@ -245,8 +245,8 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
 
     Layers, outermost first: ``gym.make`` wrappers (TimeLimit, OrderEnforcing, PassiveEnvChecker)
     around ``BUVDepthEnv.step``, which calls ``DepthTask.step_single`` (the action's check, the compiled
-    task step through its bound overload, noise refill) and builds the observation and info; beside
-    it ``DepthTask.step``, the general path (check_action's array, the dispatcher).
+    task step through its bound overload) and builds the observation and info; beside it
+    ``DepthTask.step``, the general path (check_action's array, the dispatcher); and ``reset()``.
     """
     from numba import njit
 
@@ -277,6 +277,13 @@ def step_profile(repeats: int = 5, steps: int = 20_000) -> dict[str, float]:
         "DepthTask.step (the general path)": per_step(lambda: task.step(a2)),
         "info dict": per_step(lambda: task.info_single()),
     }
+    resets = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(200):
+            env.reset()
+        resets.append((time.perf_counter() - t0) / 200 * 1e6)
+    out["reset (us a reset)"] = statistics.median(resets)
     from buv_gym.envs import step as step_module
     from buv_gym.envs.boundary import KernelTable
     from buv_gym.envs.threads import step_chunk
@@ -329,8 +336,10 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
     """Where a native vector-env step's time goes at ``n`` vehicles (median microseconds per step).
 
     The full ``step`` (random actions, autoresets included), then the compiled kernel alone on
-    the worker threads and on one thread, called directly with the env's arrays. The rest of
-    the full step is Python: action check, bookkeeping, observation cast, infos, noise refills.
+    the worker threads and on one thread, called directly with the env's arrays (without the noise
+    refills of every NOISE_BLOCK steps, which the full step's runs may hold). The rest of the full step
+    is Python: action check, bookkeeping, observation cast, infos. Then ``reset()`` of every sub-env
+    and of one (``options={"reset_mask": ...}``).
     """
     from buv_gym.dynamics import kernel as K
     from buv_gym.envs import threads
@@ -358,7 +367,7 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
         return statistics.median(times)
 
     def kernel(k: int, n_threads: int) -> None:
-        task.noise_idx[:] = 0  # the kernel alone does not refill the noise blocks
+        task.noise_idx[:] = 0  # no noise refill within the kernel's own timing
         if n_threads > 1:
             threads.pool().run(n, [table.row(r) for r in range(n_threads)])
         else:
@@ -368,6 +377,17 @@ def vector_profile(n: int = 1024, repeats: int = 5, steps: int = 200) -> dict[st
     out[f"kernel on {n_threads_max} threads"] = per_step(lambda k: kernel(k, n_threads_max))
     out["kernel on one thread"] = per_step(lambda k: kernel(k, 1))
     out["kernel on one thread, per vehicle (ns)"] = out["kernel on one thread"] * 1e3 / n
+    one = np.zeros(n, dtype=np.bool_)
+    one[n // 2] = True
+    for label, options, count in ((f"reset of all {n} sub-envs, us a sub-env", None, 3),
+                                  ("reset of one sub-env, us", {"reset_mask": one}, 100)):  # fmt: skip
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(count):
+                venv.reset(options=options)
+            times.append((time.perf_counter() - t0) / count * 1e6 / (n if options is None else 1))
+        out[label] = statistics.median(times)
     venv.close()
     return out
 
