@@ -353,7 +353,7 @@ class Simulator:
         for col in range(2):
             jac[:, :, col] = (d[:, 2 * col, 8:11:2] - d[:, 2 * col + 1, 8:11:2]) / (2.0 * step)  # w_dot, q_dot
         vals, vecs = np.linalg.eig(-jac)
-        omegas = np.sqrt(np.clip(vals.real, 0.0, None))
+        omegas = np.sqrt(np.maximum(vals.real, 0.0))
         a = 0.5 * self.params.length
         v_z, v_theta = np.abs(vecs[:, 0, :]), np.abs(vecs[:, 1, :])
         heave = np.argmax(v_z / (v_z + a * v_theta), axis=1)

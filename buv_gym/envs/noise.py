@@ -95,6 +95,8 @@ class Generators(list):
     def __setitem__(self, index: Any, value: Any) -> None:
         if isinstance(index, slice):
             raise TypeError("assign the vehicles' generators one at a time")
+        if super().__getitem__(index) is value:  # (the single env assigns its generator at every reset)
+            return
         entries = _bit_generator_entries(value)
         super().__setitem__(index, value)
         self.table[index] = entries
