@@ -36,3 +36,19 @@ def test_rows_of_consecutive_vehicles_are_a_slice():
     assert as_rows(np.array([3])) == slice(3, 4)
     for idx in (np.array([0, 2, 3]), np.array([1, 0]), np.array([0, 2, 1, 3]), np.array([], dtype=np.int64)):
         assert as_rows(idx) is idx
+
+
+def test_the_rest_block_of_the_floating_modes_is_load_blocks():
+    """The numpy-written block of vehicles at rest (the floating modes') equals kernel.load_block's."""
+    sim = Simulator(n=3)
+    rng = np.random.default_rng(1)
+    for k in (1, 4, K.LANES):
+        x = rng.normal(size=(k, 12))
+        envp = rng.normal(size=(k, K.N_ENVP))
+        lanes = rng.normal(size=(1, 36 * K.LANES))
+        ours = sim._rest_block(x, envp, lanes)
+        theirs = np.zeros(K.BLOCK_SIZE)
+        zeros = np.zeros((k, 2))
+        K.load_block(theirs, 0, k, x, zeros, zeros, zeros, np.full((k, 2), 0.5 * np.pi), np.zeros((k, 4)), envp,
+                     lanes, sim.p)  # fmt: skip
+        np.testing.assert_array_equal(ours, theirs)

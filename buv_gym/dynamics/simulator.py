@@ -15,6 +15,7 @@ import numpy as np
 
 from buv_gym.dynamics import kernel as K
 from buv_gym.dynamics.floating import float_depth, floating_modes_of
+from buv_gym.dynamics.fossen import sincos
 from buv_gym.dynamics.free_surface import GRAVITY, radiation_polynomials
 from buv_gym.dynamics.params import VehicleModel, VehicleParams
 
@@ -87,6 +88,11 @@ def _finite_array(name: str, value: object, shape: tuple[int, int], broadcast: b
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite")
     return a
+
+
+# the neutral angle pi/2's sine and cosine as the kernel's polynomial gives them (the same arithmetic in
+# Python floats)
+_REST_SIN, _REST_COS = sincos.py_func(0.5 * math.pi)
 
 
 def as_rows(idx: np.ndarray) -> np.ndarray | slice:
@@ -427,14 +433,30 @@ class Simulator:
         """The right-hand sides (k, 12) of k <= LANES vehicles at rest in still water, fins off, at states
         ``x`` (k, 12) with constants ``envp`` (k, N_ENVP) and M^-1 ``lanes`` (1, 36 LANES), in one block."""
         k = x.shape[0]
-        S = np.zeros(K.BLOCK_SIZE)
-        zeros = np.zeros((k, 2))
-        K.load_block(S, 0, k, x, zeros, zeros, zeros, np.full((k, 2), 0.5 * math.pi), np.zeros((k, 4)), envp,
-                     lanes, self.p)  # fmt: skip
+        S = self._rest_block(x, envp, lanes)
         rows = S.reshape(K.N_ROWS, K.LANES)
         rows[K.R_XS : K.R_XS + 12, :k] = rows[K.R_X : K.R_X + 12, :k]
         K.rhs_block(S, k, 0.0, self.tail, self.M_RB, self.M_A0, self.p)
         return rows[K.R_DX : K.R_DX + 12, :k].T.copy()
+
+    def _rest_block(self, x: np.ndarray, envp: np.ndarray, lanes: np.ndarray) -> np.ndarray:
+        """``kernel.load_block``'s block of k <= LANES vehicles at rest in still water, fins off (phases,
+        frequencies and thrusts 0, neutral angles pi/2), written by numpy: the floating modes of the first
+        reset need no compiled copy of load_block (0.4 s of first use; ``tests/test_batched_reset.py``
+        checks that the two blocks are equal)."""
+        k = x.shape[0]
+        S = np.zeros(K.BLOCK_SIZE)
+        rows = S.reshape(K.N_ROWS, K.LANES)
+        rows[K.R_X : K.R_X + 12, :k] = x.T
+        rows[K.R_IU : K.R_IU + 2, :k] = self.p[K.P_ST0] / (2.0 * self.p[K.P_STROKE]) / 1e-3  # a stopped fin's
+        rows[K.R_CD : K.R_CD + 2, :k] = _REST_COS
+        rows[K.R_SD : K.R_SD + 2, :k] = _REST_SIN
+        rows[K.R_W, :k] = envp[:, K.E_W]
+        rows[K.R_B, :k] = envp[:, K.E_B]
+        rows[K.R_AS, :k] = envp[:, K.E_ADDED]
+        rows[K.R_RAD : K.R_RAD + 6, :k] = envp[:, K.E_RADH : K.E_RADH + 6].T
+        rows[K.R_MI : K.R_MI + 36, :k] = lanes.reshape(36, K.LANES)[:, :k]
+        return S
 
     def _derivative_with(
         self, x: np.ndarray, envp: np.ndarray, lanes: np.ndarray, t_off: float = 0.0, phase: object = (0.0, 0.0),
