@@ -72,6 +72,25 @@ def test_the_generator_list_refuses_what_it_cannot_draw_from():
     assert len(gens) == 1
 
 
+def test_no_two_vehicles_draw_from_one_bit_generator():
+    shared = np.random.default_rng(5)
+    with pytest.raises(ValueError, match="vehicles 0 and 2 would share one bit generator"):
+        Generators([shared, np.random.default_rng(1), shared])
+    gens = Generators(np.random.default_rng(s) for s in range(3))
+    table = gens.table.copy()
+    with pytest.raises(ValueError, match="vehicles 0 and 1 would share"):
+        gens[1] = gens[0]
+    with pytest.raises(ValueError, match="vehicles 2 and 1 would share"):  # the same bit generator, another Generator
+        gens[1] = np.random.Generator(gens[2].bit_generator)
+    np.testing.assert_array_equal(gens.table, table)  # refused: nothing changed
+    old = gens[1]
+    gens[1] = np.random.default_rng(9)
+    gens[2] = old  # vehicle 1's former generator is free again
+    gens[-1] = gens[2]  # the same vehicle, the same generator: no change
+    with pytest.raises(IndexError):
+        gens[3] = np.random.default_rng(10)
+
+
 def test_the_single_env_refills_its_noise_with_numpys_draws():
     """After NOISE_BLOCK steps the block the step drew equals NumPy's next block from the same generator."""
     env = gym.make("BUVDepth-v0", max_episode_steps=None)

@@ -84,22 +84,40 @@ def _bit_generator_entries(rng: np.random.Generator) -> list[int]:
 
 class Generators(list):
     """A list of ``numpy.random.Generator``, one per vehicle, with the int64 table (N, RNG_WIDTH) of their
-    bit generators that compiled code draws from; assigning an item rewrites its row of the table."""
+    bit generators that compiled code draws from; assigning an item rewrites its row of the table.
+
+    Each vehicle needs a bit generator of its own: two vehicles on one would draw from the same state on
+    two stepping threads at once (and not reproduce single envs), so a generator, or a bit generator,
+    already another vehicle's is refused (ValueError naming both)."""
 
     def __init__(self, rngs: Iterable[np.random.Generator]) -> None:
         super().__init__(rngs)
         self.table = np.zeros((len(self), RNG_WIDTH), dtype=np.int64)
+        self._owner: dict[int, int] = {}  # a bit generator's state address -> its vehicle
         for e, rng in enumerate(self):
-            self.table[e] = _bit_generator_entries(rng)
+            entries = _bit_generator_entries(rng)
+            self._claim(entries[0], e)
+            self.table[e] = entries
+
+    def _claim(self, state: int, e: int) -> None:
+        other = self._owner.get(state)
+        if other is not None and other != e:
+            raise ValueError(f"vehicles {other} and {e} would share one bit generator: each vehicle draws from its own")
+        self._owner[state] = e
 
     def __setitem__(self, index: Any, value: Any) -> None:
         if isinstance(index, slice):
             raise TypeError("assign the vehicles' generators one at a time")
-        if super().__getitem__(index) is value:  # (the single env assigns its generator at every reset)
+        e = range(len(self))[index]  # (IndexError out of range; a negative index counts from the end)
+        if super().__getitem__(e) is value:  # (the single env assigns its generator at every reset)
             return
         entries = _bit_generator_entries(value)
-        super().__setitem__(index, value)
-        self.table[index] = entries
+        self._claim(entries[0], e)
+        old = int(self.table[e, 0])
+        if self._owner.get(old) == e and old != entries[0]:
+            del self._owner[old]
+        super().__setitem__(e, value)
+        self.table[e] = entries
 
     def __reduce__(self) -> tuple[Any, ...]:
         # the addresses are rebuilt from the generators (a copy's bit generators live elsewhere)
