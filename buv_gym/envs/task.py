@@ -9,7 +9,8 @@ Randomness: vehicle ``i`` draws everything (initial perturbation, random setpoin
 current, domain randomisation, sensor and current noise) from its own generator
 ``rngs[i]``, in a fixed order, so a vector env whose sub-env ``i`` is seeded with
 ``seed + i`` reproduces N single envs exactly. Per-step noise is drawn in blocks of
-``NOISE_BLOCK`` rows of standard normals, refilled at reset and when used up.
+``NOISE_BLOCK`` rows of standard normals, refilled at reset and, inside the compiled step, when used
+up (``buv_gym.envs.noise``: NumPy's values from the vehicle's own bit generator).
 """
 
 from __future__ import annotations
@@ -279,8 +280,8 @@ class DepthTask:
     def reset_envs(
         self, idx: Sequence[int] | np.ndarray, plan: ResetPlan | None = None, *, new_info: bool = True
     ) -> None:
-        """Start new episodes for vehicles ``idx`` following ``plan`` (:meth:`reset_plan`; default:
-        the config's), each vehicle drawing from its own generator.
+        """Start new episodes for vehicles ``idx`` (distinct) following ``plan`` (:meth:`reset_plan`;
+        default: the config's), each vehicle drawing from its own generator.
 
         The info goes into a new array (the other vehicles' values copied) unless
         ``new_info=False``: an autoreset right after :meth:`step`, whose array is not handed out yet.
