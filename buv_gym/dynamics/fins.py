@@ -151,9 +151,9 @@ def fin_drive_batch(
     the build-up of its induced inflow (:func:`fin_inflow`). Updates the actual frequencies ``freq``
     (N, 2), the induced inflows ``inflow`` (N, 2) m/s and the mean thrusts at rest in the water
     ``tbar`` (N, 2) N. With ``p[P_FDYN]`` = 0 the command and its steady thrust act at once. ``S`` is a
-    scratch buffer of at least 10 LANES values (the kernel's block): the flow past each vehicle is
-    computed for a block of LANES vehicles at a time in one loop the compiler vectorises (its sines and
-    cosines), the drive itself vehicle by vehicle.
+    scratch buffer of at least 20 LANES values (the kernel's block): for a block of LANES vehicles at a
+    time, the flow past each vehicle (its sines and cosines) and each fin's inflow period are computed in
+    loops the compiler vectorises, the frequency slew and the thrust table's lookups vehicle by vehicle.
     """
     dynamic = p[P_FDYN] != 0.0
     two_rho_s, st0, stroke, cap, m_a = p[P_IN2RS], p[P_ST0], p[P_STROKE], p[P_INCAP], p[P_INMASS]

@@ -2,21 +2,22 @@
 scalar draws.
 
 Each vehicle draws its sensor and current noise from its own ``numpy.random.Generator``, a block of
-``NOISE_BLOCK`` rows at a time. NumPy's ``standard_normal`` took ~8 ns a value here (6-7 us a block of
-768), and all the vehicles of a vector env run out on the same step: 1024 blocks every 256 steps, ~27 us
-a step on average, a tenth of the step. numba's port of NumPy's ziggurat draws the same values from the
-same bit generator (its state advanced alike; ``tests/test_noise.py`` checks the values and the state
-after every kind of NumPy bit generator) at ~2.2 ns, and inside the compiled step the refill runs on the
-stepping threads without the GIL.
+``NOISE_BLOCK`` rows at a time, and all the vehicles of a vector env run out on the same step: NumPy's
+``standard_normal`` took 6.9 ms for 1024 blocks of 768 values here, every 256 steps, ~27 us a step on
+average, a tenth of the step. numba's port of NumPy's ziggurat draws the same values from the same bit
+generator (its state advanced alike; ``tests/test_noise.py`` checks the values and the state after every
+kind of NumPy bit generator) in 2.0 ms (``python scripts/vector_step_parts.py``), and inside the
+compiled step the refill runs on the stepping threads without the GIL.
 
 :class:`Generators` is the task's list of generators: assigning one (a reset with a seed) writes its bit
 generator's state address and function pointers into an int64 table (N, RNG_WIDTH) the compiled code
-reads (:func:`draw_blocks`, the kernel's field ``rng``). The list holds the generators, so every address
+reads (:func:`draw_block`, the kernel's field ``rng``). The list holds the generators, so every address
 in the table stays valid while the table is in use.
 
 A reset draws a few dozen scalars a vehicle (its mission, current, parameters); ``rng.uniform(a, b)`` cost
-0.9 us a call here, most of it argument handling. :func:`uniform` and :func:`choose` give the same
-values from the same draws (``rng.random()``) for a quarter of that.
+0.96 us a call here against 0.21 us for ``rng.random()`` (``python scripts/reset_rows.py``), most of it
+argument handling. :func:`uniform` and :func:`choose` give the same values from the same draws
+(``rng.random()``).
 """
 
 from __future__ import annotations
