@@ -13,8 +13,8 @@ compiled step the refill runs on the stepping threads without the GIL.
 generator's state address and function pointers into an int64 table (N, RNG_WIDTH) the compiled code
 reads (:func:`draw_block`, the kernel's field ``rng``). The list holds the generators, so every address
 in the table stays valid while the table is in use. The draw builds numba's own model of a NumPy bit
-generator (``numba.np.random.generator_core``: the state pointer and the three function pointers, the
-same members from numba 0.56 to 0.68) over these addresses; ``tests/test_noise.py`` fails if a numba
+generator (``numba.np.random.generator_core``: the state pointer and the three function pointers, as
+numba 0.68 defines them) over these addresses; ``tests/test_noise.py`` fails if a numba
 release changes it.
 
 A reset draws a few dozen scalars a vehicle (its mission, current, parameters); ``rng.uniform(a, b)`` cost
