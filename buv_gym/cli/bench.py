@@ -84,13 +84,9 @@ def _single_env_run(env_id: str, steps: int, **kwargs: Any) -> Callable[[], int]
     return run
 
 
-def single_env_rate(env_id: str, steps: int, repeats: int, **kwargs: Any) -> float:
-    """Steps per second of ``gym.make(env_id)`` with pre-sampled actions (resets included)."""
-    return _median_rate(_single_env_run(env_id, steps, **kwargs), repeats)
-
-
 def single_env_rates(env_ids: tuple[str, ...], steps: int, repeats: int) -> dict[str, float]:
-    """:func:`single_env_rate` of each of ``env_ids``, measured side by side (:func:`_side_by_side`)."""
+    """Steps per second of ``gym.make(env_id)`` with pre-sampled actions (resets included) for each of
+    ``env_ids``, measured side by side (:func:`_side_by_side`)."""
     return _side_by_side({env_id: _single_env_run(env_id, steps) for env_id in env_ids}, repeats)
 
 
